@@ -1,0 +1,3 @@
+from paperpbd.cli.main import main
+
+raise SystemExit(main())

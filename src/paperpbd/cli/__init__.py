@@ -1,0 +1,1 @@
+"""The command line: ``python -m paperpbd SUBCOMMAND``; one module per subcommand."""

@@ -1,0 +1,41 @@
+"""argparse entry point; each subcommand module has add_args(parser) and run(args) -> int."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from paperpbd.errors import PaperpbdError
+
+#: subcommand -> (module, one-line help)
+SUBCOMMANDS = {
+    "run": ("paperpbd.cli.run", "run a scene and write the final mesh and metrics"),
+    "info": ("paperpbd.cli.info", "describe a pattern: size, pieces, boundary loops, problems"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="paperpbd",
+        description="Papercraft assembly simulator: flat patterns that bend like real paper.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, (module, helptext) in SUBCOMMANDS.items():
+        mod = importlib.import_module(module)
+        p = sub.add_parser(name, help=helptext, description=(mod.__doc__ or helptext).strip())
+        mod.add_args(p)
+        p.set_defaults(handler=mod.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.handler(args) or 0)
+    except PaperpbdError as exc:
+        print(f"paperpbd: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("paperpbd: interrupted; no output was written for the unfinished step",
+              file=sys.stderr)
+        return 130

@@ -1,0 +1,84 @@
+"""The Pattern: what was loaded or generated, before any simulation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from paperpbd.pattern.validate import validate_arrays
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Pattern:
+    """A flat papercraft pattern.
+
+    Attributes:
+        rest: (N, 2) float64, rest (pattern) coordinates of the vertices.
+        triangles: (M, 3) int64, vertex indices, counter-clockwise in the pattern
+            plane (the printed side faces +z).
+        uv: (N, 2) float64, texture coordinates; rest normalised to the bounding
+            box when the source has none.
+        texture: path of the printed design image, or None.
+        source: where the pattern came from (a path or a generator call), used in messages.
+    """
+
+    rest: np.ndarray
+    triangles: np.ndarray
+    uv: np.ndarray
+    texture: Path | None = None
+    source: str = "<pattern>"
+    meta: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_arrays(
+        cls,
+        rest,
+        triangles,
+        uv=None,
+        texture: str | Path | None = None,
+        source: str = "<arrays>",
+    ) -> Pattern:
+        """Validate raw arrays and build a Pattern (winding made counter-clockwise)."""
+        rest, triangles, uv = validate_arrays(rest, triangles, uv, source)
+        if uv is None:
+            uv = normalised_uv(rest)
+        tex = Path(texture) if texture is not None else None
+        return cls(_frozen(rest), _frozen(triangles), _frozen(uv), tex, source)
+
+    @property
+    def n_vertices(self) -> int:
+        return int(self.rest.shape[0])
+
+    @property
+    def n_triangles(self) -> int:
+        return int(self.triangles.shape[0])
+
+    @property
+    def size(self) -> float:
+        """Diagonal of the rest bounding box: the length scale of the sheet."""
+        return float(np.linalg.norm(self.rest.max(axis=0) - self.rest.min(axis=0)))
+
+    def area(self) -> float:
+        a, b, c = (self.rest[self.triangles[:, k]] for k in range(3))
+        return float(0.5 * np.abs(np.cross(b - a, c - a)).sum())
+
+    def nearest_vertex(self, point) -> tuple[int, float]:
+        """Index of the rest vertex nearest to a 2D point, and its distance."""
+        d = np.linalg.norm(self.rest - np.asarray(point, dtype=np.float64)[:2], axis=1)
+        i = int(np.argmin(d))
+        return i, float(d[i])
+
+
+def normalised_uv(rest: np.ndarray) -> np.ndarray:
+    lo = rest.min(axis=0)
+    span = rest.max(axis=0) - lo
+    span[span == 0] = 1.0
+    return (rest - lo) / span

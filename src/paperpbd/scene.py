@@ -1,0 +1,393 @@
+"""Scene files: a JSON description of a pattern, a material, a solver and steps.
+
+``load_scene`` validates the whole file (structure, types, vertex references,
+grab/release order) before anything runs and returns a ``Scene``;
+``run_scene`` plays it on a Simulator.  Every error names the file and the key
+path at fault, e.g. ``scene.json: steps[2].drag.frames: expected an integer >= 0``.
+
+Step kinds live in ``STEP_KINDS``: a parser (JSON -> step object, with vertex
+references resolved) and a runner (step object, Simulator -> None).  The format
+is documented in docs/scenes.md.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from paperpbd.errors import PaperpbdError, SceneError
+from paperpbd.pattern import GENERATORS, Pattern, load_pattern
+from paperpbd.pattern.io import check_texture
+from paperpbd.sheet import SheetModel
+from paperpbd.simulator import Simulator
+from paperpbd.solvers import METHODS
+
+#: a `near` point farther than this fraction of the sheet size from every vertex is an error
+NEAR_LIMIT = 0.05
+
+
+# ---------------------------------------------------------------------------- checking
+
+
+class Checker:
+    """Type checks that raise SceneError naming the file and key path."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, path: str, msg: str):
+        raise SceneError(f"{self.source}: {path}: {msg}" if path else f"{self.source}: {msg}")
+
+    def keys(self, obj: Any, path: str, required: tuple = (), optional: tuple = ()) -> dict:
+        if not isinstance(obj, dict):
+            self.fail(path, f"expected an object, got {type(obj).__name__}")
+        allowed = set(required) | set(optional)
+        for k in obj:
+            if k not in allowed:
+                self.fail(path, f"unknown key '{k}' (valid keys: {', '.join(sorted(allowed))})")
+        for k in required:
+            if k not in obj:
+                self.fail(path, f"missing key '{k}'")
+        return obj
+
+    def number(self, v: Any, path: str, lo: float | None = None, hi: float | None = None,
+               lo_open: bool = False) -> float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            self.fail(path, f"expected a finite number, got {json.dumps(v)}")
+        if lo is not None and (v < lo or (lo_open and v == lo)):
+            self.fail(path, f"must be {'>' if lo_open else '>='} {lo}, got {v}")
+        if hi is not None and v > hi:
+            self.fail(path, f"must be <= {hi}, got {v}")
+        return float(v)
+
+    def integer(self, v: Any, path: str, lo: int = 0) -> int:
+        if isinstance(v, bool) or not isinstance(v, int):
+            self.fail(path, f"expected an integer >= {lo}, got {json.dumps(v)}")
+        if v < lo:
+            self.fail(path, f"expected an integer >= {lo}, got {v}")
+        return int(v)
+
+    def string(self, v: Any, path: str, choices=None) -> str:
+        if not isinstance(v, str):
+            self.fail(path, f"expected a string, got {json.dumps(v)}")
+        if choices is not None and v not in choices:
+            self.fail(path, f"'{v}' is not one of {', '.join(choices)}")
+        return v
+
+    def vector(self, v: Any, path: str, n: int = 3) -> np.ndarray:
+        if not isinstance(v, list) or len(v) != n:
+            self.fail(path, f"expected a list of {n} numbers, got {json.dumps(v)}")
+        return np.array([self.number(c, f"{path}[{i}]") for i, c in enumerate(v)])
+
+    def list(self, v: Any, path: str, min_len: int = 0) -> list:
+        if not isinstance(v, list):
+            self.fail(path, f"expected a list, got {type(v).__name__}")
+        if len(v) < min_len:
+            self.fail(path, f"expected at least {min_len} item(s)")
+        return v
+
+
+@dataclass
+class Context:
+    """What step parsers need: the checker, the pattern, and the grab set so far."""
+
+    check: Checker
+    pattern: Pattern
+    sheet: SheetModel
+    scene_dir: Path
+    grabbed: dict[int, str] = field(default_factory=dict)  # vertex -> where it was grabbed
+    released: dict[int, str] = field(default_factory=dict)  # vertex -> where it was released
+
+    def vertex(self, ref: Any, path: str) -> int:
+        """A vertex given by index or by {"near": [x, y]} (nearest rest vertex)."""
+        n = self.pattern.n_vertices
+        if isinstance(ref, bool):
+            self.check.fail(path, "expected a vertex index or {\"near\": [x, y]}, got a boolean")
+        if isinstance(ref, int):
+            if not 0 <= ref < n:
+                self.check.fail(path, f"vertex {ref} is out of range 0..{n - 1}")
+            return int(ref)
+        if isinstance(ref, dict):
+            self.check.keys(ref, path, required=("near",))
+            p = self.check.vector(ref["near"], f"{path}.near", 2)
+            v, d = self.pattern.nearest_vertex(p)
+            if d > NEAR_LIMIT * self.pattern.size:
+                self.check.fail(path, f"no vertex near {p.tolist()}: the nearest (vertex {v} at "
+                                f"{self.pattern.rest[v].tolist()}) is {d:.3g} away, more than "
+                                f"{NEAR_LIMIT:g} of the sheet size {self.pattern.size:.3g}")
+            return v
+        self.check.fail(path, f"expected a vertex index or {{\"near\": [x, y]}}, "
+                        f"got {json.dumps(ref)}")
+
+    def require_grabbed(self, v: int, path: str) -> None:
+        if v not in self.grabbed:
+            why = f" (released at {self.released[v]})" if v in self.released else ""
+            self.check.fail(path, f"vertex {v} is not grabbed{why}; grab it first")
+
+
+# ---------------------------------------------------------------------------- steps
+
+
+@dataclass
+class Grab:
+    vertices: list[int]
+
+
+@dataclass
+class Drag:
+    vertex: int
+    to: np.ndarray
+    frames: int
+    iterations: int | None = None
+
+
+@dataclass
+class Release:
+    vertices: list[int] | None  # None = all
+
+
+@dataclass
+class Solve:
+    tolerance: float
+    max_iterations: int
+
+
+def _parse_grab(spec, ctx: Context, path: str) -> Grab:
+    refs = ctx.check.list(spec, path, min_len=1)
+    vs = [ctx.vertex(r, f"{path}[{i}]") for i, r in enumerate(refs)]
+    for v in vs:
+        ctx.grabbed[v] = path
+        ctx.released.pop(v, None)
+    return Grab(vs)
+
+
+def _parse_drag(spec, ctx: Context, path: str) -> Drag:
+    c = ctx.check
+    c.keys(spec, path, required=("vertex", "to", "frames"), optional=("iterations",))
+    v = ctx.vertex(spec["vertex"], f"{path}.vertex")
+    ctx.require_grabbed(v, f"{path}.vertex")
+    it = spec.get("iterations")
+    return Drag(v, c.vector(spec["to"], f"{path}.to"), c.integer(spec["frames"], f"{path}.frames"),
+                None if it is None else c.integer(it, f"{path}.iterations", 1))
+
+
+def _parse_release(spec, ctx: Context, path: str) -> Release:
+    if spec == "all":
+        for v in list(ctx.grabbed):
+            ctx.released[v] = path
+        ctx.grabbed.clear()
+        return Release(None)
+    refs = ctx.check.list(spec, path, min_len=1)
+    vs = [ctx.vertex(r, f"{path}[{i}]") for i, r in enumerate(refs)]
+    for v in vs:
+        ctx.require_grabbed(v, path)
+        ctx.grabbed.pop(v)
+        ctx.released[v] = path
+    return Release(vs)
+
+
+def _parse_solve(spec, ctx: Context, path: str) -> Solve:
+    c = ctx.check
+    c.keys(spec, path, optional=("tolerance", "max_iterations"))
+    return Solve(c.number(spec.get("tolerance", 1e-6), f"{path}.tolerance", 0, lo_open=True),
+                 c.integer(spec.get("max_iterations", 10_000), f"{path}.max_iterations", 1))
+
+
+def _run_grab(step: Grab, sim: Simulator, run: SceneRun) -> None:
+    sim.grab(step.vertices)
+
+
+def _run_drag(step: Drag, sim: Simulator, run: SceneRun) -> None:
+    if step.frames == 0:  # a 0-frame drag is a jump: one frame at the target
+        sim.set_target(step.vertex, step.to)
+        sim.step(step.iterations)
+        run.frame_done(sim)
+        return
+    sim.drag(step.vertex, step.to, step.frames, step.iterations,
+             on_frame=lambda f: run.frame_done(sim))
+
+
+def _run_release(step: Release, sim: Simulator, run: SceneRun) -> None:
+    sim.release(step.vertices)
+
+
+def _run_solve(step: Solve, sim: Simulator, run: SceneRun) -> None:
+    done = sim.solve(step.tolerance, step.max_iterations)
+    strain = sim.max_strain()
+    run.solves.append({"tolerance": step.tolerance, "iterations": done, "max_strain": strain,
+                       "converged": bool(strain < step.tolerance)})
+    run.frame_done(sim)
+
+
+@dataclass
+class StepKind:
+    parse: Callable[[Any, Context, str], Any]
+    run: Callable[[Any, Simulator, SceneRun], None]
+
+
+STEP_KINDS: dict[str, StepKind] = {
+    "grab": StepKind(_parse_grab, _run_grab),
+    "drag": StepKind(_parse_drag, _run_drag),
+    "release": StepKind(_parse_release, _run_release),
+    "solve": StepKind(_parse_solve, _run_solve),
+}
+
+
+# ---------------------------------------------------------------------------- scene
+
+
+@dataclass
+class Scene:
+    """A validated scene, ready to run."""
+
+    source: Path
+    pattern: Pattern
+    sheet: SheetModel
+    method: str
+    iterations: int
+    tolerance: float
+    bend_stiffness: float
+    steps: list[tuple[str, Any]]
+    raw: dict
+    extras: dict = field(default_factory=dict)  # validated optional sections (e.g. "view")
+
+    def simulator(self) -> Simulator:
+        return Simulator(self.sheet, method=self.method, bend_stiffness=self.bend_stiffness,
+                         iterations=self.iterations, tolerance=self.tolerance)
+
+
+#: top-level sections beyond the core ones: name -> validator(value, checker, path) -> value
+EXTRA_SECTIONS: dict[str, Callable[[Any, Checker, str], Any]] = {}
+
+TOP_KEYS = ("pattern", "texture", "material", "solver", "steps", "description")
+
+
+def load_scene(path: str | Path) -> Scene:
+    path = Path(path)
+    if not path.exists():
+        raise SceneError(f"{path}: no such scene file")
+    try:
+        raw = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise SceneError(f"{path}:{exc.lineno}:{exc.colno}: invalid JSON ({exc.msg})") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(f"{path}: cannot read scene ({exc})") from None
+    return parse_scene(raw, source=str(path), scene_dir=path.parent)
+
+
+def parse_scene(raw: Any, source: str = "<scene>", scene_dir: Path | str = ".") -> Scene:
+    c = Checker(source)
+    scene_dir = Path(scene_dir)
+    c.keys(raw, "", required=("pattern", "steps"),
+           optional=TOP_KEYS + tuple(EXTRA_SECTIONS))
+    texture = raw.get("texture")
+    if texture is not None:
+        texture = scene_dir / c.string(texture, "texture")
+    pattern = _load_pattern(raw["pattern"], c, scene_dir, texture)
+
+    mat = c.keys(raw.get("material", {}), "material", optional=("bend_stiffness",))
+    bend = c.number(mat.get("bend_stiffness", 0.05), "material.bend_stiffness", 0)
+    sol = c.keys(raw.get("solver", {}), "solver", optional=("method", "iterations", "tolerance"))
+    method = c.string(sol.get("method", "newton"), "solver.method", sorted(METHODS))
+    iterations = c.integer(sol.get("iterations", 30), "solver.iterations", 1)
+    tolerance = c.number(sol.get("tolerance", 1e-4), "solver.tolerance", 0)
+    if "description" in raw:
+        c.string(raw["description"], "description")
+
+    sheet = SheetModel(pattern)
+    ctx = Context(c, pattern, sheet, scene_dir)
+    steps = []
+    for i, step in enumerate(c.list(raw["steps"], "steps")):
+        p = f"steps[{i}]"
+        if not isinstance(step, dict) or len(step) != 1:
+            c.fail(p, f"a step is an object with exactly one key (one of "
+                   f"{', '.join(STEP_KINDS)}), got {json.dumps(step)[:80]}")
+        (kind, spec), = step.items()
+        if kind not in STEP_KINDS:
+            c.fail(p, f"unknown step '{kind}' (valid steps: {', '.join(STEP_KINDS)})")
+        steps.append((kind, STEP_KINDS[kind].parse(spec, ctx, f"{p}.{kind}")))
+    extras = {k: EXTRA_SECTIONS[k](raw[k], c, k) for k in EXTRA_SECTIONS if k in raw}
+    return Scene(Path(source), pattern, sheet, method, iterations, tolerance, bend, steps, raw,
+                 extras)
+
+
+def _load_pattern(spec: Any, c: Checker, scene_dir: Path, texture: Path | None) -> Pattern:
+    try:
+        if isinstance(spec, str):
+            return load_pattern(scene_dir / spec, texture=texture)
+        if isinstance(spec, dict) and "generator" in spec:
+            name = c.string(spec["generator"], "pattern.generator", sorted(GENERATORS))
+            params = {k: v for k, v in spec.items() if k != "generator"}
+            import inspect
+
+            allowed = tuple(inspect.signature(GENERATORS[name]).parameters)
+            c.keys(params, "pattern", optional=allowed)
+            pattern = GENERATORS[name](**params)
+            if texture is not None:
+                check_texture(texture, "texture")
+                pattern = Pattern(pattern.rest, pattern.triangles, pattern.uv, texture,
+                                  pattern.source)
+            return pattern
+    except SceneError:
+        raise
+    except PaperpbdError as exc:
+        c.fail("pattern", str(exc))
+    except TypeError as exc:
+        c.fail("pattern", f"bad generator parameters ({exc})")
+    c.fail("pattern", "expected a file name or {\"generator\": NAME, ...parameters}")
+
+
+# ---------------------------------------------------------------------------- running
+
+
+@dataclass
+class SceneRun:
+    """The outcome of playing a scene: the simulator and what was measured on the way."""
+
+    scene: Scene
+    sim: Simulator
+    on_frame: Callable[[Simulator], None] | None = None
+    frame_max_strain: list[float] = field(default_factory=list)
+    solves: list[dict] = field(default_factory=list)
+    wall_time: float = 0.0
+
+    def frame_done(self, sim: Simulator) -> None:
+        self.frame_max_strain.append(sim.max_strain())
+        if self.on_frame is not None:
+            self.on_frame(sim)
+
+    def metrics(self) -> dict:
+        from paperpbd import metrics
+
+        sim, sheet = self.sim, self.scene.sheet
+        out = {"scene": str(self.scene.source), "method": sim.method,
+               "vertices": sheet.n_vertices, "triangles": int(sheet.triangles.shape[0]),
+               "edges": sheet.n_edges, "bend_edges": int(sheet.bend_edges.shape[0]),
+               **metrics.strain_summary(sheet, sim.positions),
+               "max_residual": metrics.grab_residual(sim.positions, sim.state.grabbed,
+                                                     sim.state.targets),
+               "iterations": sim.total_iterations, "frames": sim.frames,
+               "max_frame_strain": max(self.frame_max_strain, default=0.0),
+               "wall_time": self.wall_time, "solves": self.solves}
+        return out
+
+
+def run_scene(scene: Scene, on_frame: Callable[[Simulator], None] | None = None,
+              on_step: Callable[[int, str, Simulator], None] | None = None) -> SceneRun:
+    """Play every step; ``on_frame`` is called after each simulated frame."""
+    sim = scene.simulator()
+    run = SceneRun(scene, sim, on_frame)
+    t0 = time.perf_counter()
+    for i, (kind, step) in enumerate(scene.steps):
+        STEP_KINDS[kind].run(step, sim, run)
+        if on_step is not None:
+            on_step(i, kind, sim)
+    run.wall_time = time.perf_counter() - t0
+    return run

@@ -1,0 +1,215 @@
+"""Numba kernels of the solvers: flat arrays in, outputs last, nothing else.
+
+Constraint convention (one for every kernel): a link (i, j) with rest length L has
+C = |x_i - x_j| - L.  Stretch links are hard (compliance 0); bend links are
+unilateral (they push, never pull: active only while C < 0) with compliance
+1 / bend_stiffness, i.e. bend energy 0.5 * k * C**2 -- the paper's eq. 3 term.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+#: stumpy's fastmath set: leaves out nnan/ninf so NaN checks survive
+FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _project_link(x, inv_mass, i, j, rest, is_bend, compliance, lam, k):
+    dx = x[i, 0] - x[j, 0]
+    dy = x[i, 1] - x[j, 1]
+    dz = x[i, 2] - x[j, 2]
+    length = np.sqrt(dx * dx + dy * dy + dz * dz)
+    wsum = inv_mass[i] + inv_mass[j]
+    if length <= 0.0 or wsum <= 0.0:
+        return
+    c = length - rest
+    if is_bend:
+        if c >= 0.0 and lam[k] <= 0.0:
+            return
+        alpha = compliance
+    else:
+        alpha = 0.0
+    dlam = (-c - alpha * lam[k]) / (wsum + alpha)
+    if is_bend:
+        # push only: the accumulated multiplier stays non-negative
+        if lam[k] + dlam < 0.0:
+            dlam = -lam[k]
+    lam[k] += dlam
+    s = dlam / length
+    wi = inv_mass[i] * s
+    wj = inv_mass[j] * s
+    x[i, 0] += wi * dx
+    x[i, 1] += wi * dy
+    x[i, 2] += wi * dz
+    x[j, 0] -= wj * dx
+    x[j, 1] -= wj * dy
+    x[j, 2] -= wj * dz
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def project_links_coloured(x, inv_mass, links, rest, is_bend, bend_compliance,
+                           colour_ptr, order, iterations, lam):
+    """Gauss-Seidel sweeps, colour by colour; links of one colour run in parallel.
+
+    x: (N, 3) float64 positions, updated in place.  inv_mass: (N,) float64, 0 = pinned.
+    links: (L, 2) int64.  rest: (L,) float64.  is_bend: (L,) bool.
+    colour_ptr, order: colour c is order[colour_ptr[c]:colour_ptr[c+1]].
+    lam: (L,) float64 accumulated XPBD multipliers (zero them to start a frame).
+    """
+    n_colours = colour_ptr.shape[0] - 1
+    for _ in range(iterations):
+        for c in range(n_colours):
+            lo = colour_ptr[c]
+            hi = colour_ptr[c + 1]
+            for t in nb.prange(hi - lo):
+                k = order[lo + t]
+                _project_link(x, inv_mass, links[k, 0], links[k, 1], rest[k], is_bend[k],
+                              bend_compliance, lam, k)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def project_links_sequential(x, inv_mass, links, rest, is_bend, bend_compliance,
+                             iterations, lam):
+    """Plain Gauss-Seidel in link order (the reference the coloured kernel is tested against)."""
+    for _ in range(iterations):
+        for k in range(links.shape[0]):
+            _project_link(x, inv_mass, links[k, 0], links[k, 1], rest[k], is_bend[k],
+                          bend_compliance, lam, k)
+
+
+@nb.njit(cache=True)
+def greedy_link_colours(links, n_vertices):
+    """Colour of each link such that links sharing a vertex differ; greedy, in link order."""
+    n_links = links.shape[0]
+    degree = np.zeros(n_vertices, np.int64)
+    for k in range(n_links):
+        degree[links[k, 0]] += 1
+        degree[links[k, 1]] += 1
+    max_colours = 2 * max(1, degree.max()) + 1
+    used = np.zeros((n_vertices, max_colours), np.bool_)
+    colour = np.empty(n_links, np.int64)
+    for k in range(n_links):
+        i = links[k, 0]
+        j = links[k, 1]
+        c = 0
+        while used[i, c] or used[j, c]:
+            c += 1
+        colour[k] = c
+        used[i, c] = True
+        used[j, c] = True
+    return colour
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def link_lengths(x, links, out):
+    """out[k] = |x[links[k,0]] - x[links[k,1]]|."""
+    for k in nb.prange(links.shape[0]):
+        i = links[k, 0]
+        j = links[k, 1]
+        dx = x[i, 0] - x[j, 0]
+        dy = x[i, 1] - x[j, 1]
+        dz = x[i, 2] - x[j, 2]
+        out[k] = np.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def max_strain(x, edges, rest):
+    """max_k | |x_i - x_j| - L_k | / L_k over mesh edges; NaN if any position is NaN."""
+    worst = 0.0
+    for k in range(edges.shape[0]):
+        i = edges[k, 0]
+        j = edges[k, 1]
+        dx = x[i, 0] - x[j, 0]
+        dy = x[i, 1] - x[j, 1]
+        dz = x[i, 2] - x[j, 2]
+        s = abs(np.sqrt(dx * dx + dy * dy + dz * dz) - rest[k]) / rest[k]
+        if not s <= worst:  # also catches NaN
+            worst = s
+            if np.isnan(s):
+                return s
+    return worst
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def assemble_gauss_newton(x, links, rest, is_bend, w_stretch, w_bend, dof, slots,
+                          data, grad):
+    """Gauss-Newton system of E = sum 0.5 w C^2 over stretch and active bend links.
+
+    dof: (N,) int64 first dof of each free vertex, -1 if grabbed.
+    slots: (L, 4, 3, 3) int64 index in ``data`` of each Hessian entry of a link's
+        blocks (ii, jj, ij, ji); -1 where a block touches a grabbed vertex.
+    data: (nnz,) float64 CSR values, overwritten.  grad: (n_dof,) float64, overwritten.
+    Returns the energy.
+    """
+    data[:] = 0.0
+    grad[:] = 0.0
+    energy = 0.0
+    for k in range(links.shape[0]):
+        i = links[k, 0]
+        j = links[k, 1]
+        d0 = x[i, 0] - x[j, 0]
+        d1 = x[i, 1] - x[j, 1]
+        d2 = x[i, 2] - x[j, 2]
+        length = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        c = length - rest[k]
+        if is_bend[k]:
+            if c >= 0.0:
+                continue
+            w = w_bend
+        else:
+            w = w_stretch
+        energy += 0.5 * w * c * c
+        if length <= 0.0:
+            continue
+        n0 = d0 / length
+        n1 = d1 / length
+        n2 = d2 / length
+        n = (n0, n1, n2)
+        di = dof[i]
+        dj = dof[j]
+        wc = w * c
+        if di >= 0:
+            grad[di] += wc * n0
+            grad[di + 1] += wc * n1
+            grad[di + 2] += wc * n2
+        if dj >= 0:
+            grad[dj] -= wc * n0
+            grad[dj + 1] -= wc * n1
+            grad[dj + 2] -= wc * n2
+        for r in range(3):
+            for s in range(3):
+                h = w * n[r] * n[s]
+                a = slots[k, 0, r, s]
+                if a >= 0:
+                    data[a] += h
+                a = slots[k, 1, r, s]
+                if a >= 0:
+                    data[a] += h
+                a = slots[k, 2, r, s]
+                if a >= 0:
+                    data[a] -= h
+                a = slots[k, 3, r, s]
+                if a >= 0:
+                    data[a] -= h
+    return energy
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def link_energy(x, links, rest, is_bend, w_stretch, w_bend):
+    """E = sum 0.5 w C^2 over stretch links and compressed bend links."""
+    energy = 0.0
+    for k in range(links.shape[0]):
+        i = links[k, 0]
+        j = links[k, 1]
+        d0 = x[i, 0] - x[j, 0]
+        d1 = x[i, 1] - x[j, 1]
+        d2 = x[i, 2] - x[j, 2]
+        c = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - rest[k]
+        if is_bend[k]:
+            if c < 0.0:
+                energy += 0.5 * w_bend * c * c
+        else:
+            energy += 0.5 * w_stretch * c * c
+    return energy

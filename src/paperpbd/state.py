@@ -1,0 +1,56 @@
+"""State: the per-scene, per-frame data of a simulation (positions and grabs)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class State:
+    """Mutable simulation state.
+
+    Attributes:
+        positions: (N, 3) float64 deformed vertex positions.
+        grabbed: (G,) int64 sorted ids of the constraint points (vertices held at targets).
+        targets: (G, 3) float64 where each grabbed vertex is held, row-aligned with ``grabbed``.
+    """
+
+    positions: np.ndarray
+    grabbed: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    targets: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    def copy(self) -> State:
+        return State(self.positions.copy(), self.grabbed.copy(), self.targets.copy())
+
+    def target_of(self, vertex: int) -> np.ndarray:
+        k = np.searchsorted(self.grabbed, vertex)
+        if k >= len(self.grabbed) or self.grabbed[k] != vertex:
+            raise KeyError(vertex)
+        return self.targets[k]
+
+    def grab(self, vertices, targets=None) -> None:
+        vertices = np.asarray(vertices, dtype=np.int64).ravel()
+        if targets is None:
+            targets = self.positions[vertices]
+        targets = np.asarray(targets, dtype=np.float64).reshape(-1, 3)
+        keep = ~np.isin(self.grabbed, vertices)
+        g = np.concatenate([self.grabbed[keep], vertices])
+        t = np.concatenate([self.targets[keep], targets])
+        order = np.argsort(g, kind="stable")
+        self.grabbed, self.targets = g[order], t[order]
+
+    def release(self, vertices=None) -> None:
+        if vertices is None:
+            self.grabbed = np.zeros(0, np.int64)
+            self.targets = np.zeros((0, 3))
+            return
+        keep = ~np.isin(self.grabbed, np.asarray(vertices, dtype=np.int64))
+        self.grabbed, self.targets = self.grabbed[keep], self.targets[keep]
+
+    def set_target(self, vertex: int, target) -> None:
+        k = np.searchsorted(self.grabbed, vertex)
+        if k >= len(self.grabbed) or self.grabbed[k] != vertex:
+            raise KeyError(vertex)
+        self.targets[k] = np.asarray(target, dtype=np.float64)
