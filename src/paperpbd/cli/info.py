@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from paperpbd.pattern import load_pattern
+from paperpbd.pattern.validate import cross2
 from paperpbd.sheet import SheetModel
 
 SLIVER_ASPECT = 100.0
@@ -24,7 +25,7 @@ def problems(sheet: SheetModel) -> list[str]:
     t = sheet.triangles
     r = sheet.rest
     a, b, c = r[t[:, 0]], r[t[:, 1]], r[t[:, 2]]
-    area = 0.5 * np.abs(np.cross(b - a, c - a))
+    area = 0.5 * np.abs(cross2(b - a, c - a))
     longest = np.maximum.reduce([np.linalg.norm(b - a, axis=1), np.linalg.norm(c - b, axis=1),
                                  np.linalg.norm(a - c, axis=1)])
     aspect = longest ** 2 / (2 * area)  # longest edge over the height onto it

@@ -83,10 +83,11 @@ def sector(radius: float = 1.0, angle: float = 120.0, n_radial: int = 12,
         for i in range(n_angular):
             a = first + j * na + i
             b, c, d = a + 1, a + na + 1, a + na
+            # counter-clockwise: inner ray i, outer ray i, outer ray i+1, inner ray i+1
             if (i + j) % 2:
-                tris += [[a, b, c], [a, c, d]]
+                tris += [[a, d, c], [a, c, b]]
             else:
-                tris += [[a, b, d], [b, c, d]]
+                tris += [[a, d, b], [d, c, b]]
     src = (f"sector(radius={radius}, angle={angle}, n_radial={n_radial}, "
            f"n_angular={n_angular}, inner_radius={inner_radius})")
     return Pattern.from_arrays(np.array(pts), np.array(tris), source=src)

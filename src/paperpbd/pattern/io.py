@@ -62,12 +62,20 @@ def check_texture(tex: Path, where: str) -> None:
 
 
 def _read_meshio(path: Path):
+    import contextlib
+    import io as _io
+
     import meshio
 
+    chatter = _io.StringIO()
     try:
-        mesh = meshio.read(path)
-    except Exception as exc:  # noqa: BLE001 - meshio raises many kinds; all mean unreadable
-        raise PatternError(f"{path}: cannot read mesh ({type(exc).__name__}: {exc})") from None
+        # meshio prints and calls sys.exit on some unreadable files
+        with contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter):
+            mesh = meshio.read(path)
+    except (Exception, SystemExit) as exc:  # noqa: BLE001 - all of them mean unreadable
+        detail = str(exc) if not isinstance(exc, SystemExit) else \
+            " ".join(chatter.getvalue().split()) or "unknown format error"
+        raise PatternError(f"{path}: cannot read mesh ({detail})") from None
     tris = [c.data for c in mesh.cells if c.type == "triangle"]
     others = sorted({c.type for c in mesh.cells} - {"triangle", "line", "vertex"})
     if not tris:
@@ -131,21 +139,30 @@ def _read_obj(path: Path):
             raise PatternError(f"{path}:{lineno}: face refers to {what} {i}, but the file has {n}")
         return j
 
-    # a vertex with several UVs (a seam) is split into one vertex per (v, vt) pair
-    key_to_new: dict[tuple[int, int | None], int] = {}
-    points, uv_out, tri = [], [], []
+    # vertices keep their file order; a vertex with several UVs (a seam) gets one extra
+    # vertex per additional UV, appended at the end
+    implicit_uv = nt == nv  # meshio and others write "f 1 2 3" with one vt per v
+    points = [list(v) for v in verts]
+    uv_out: list = [uvs[i] if implicit_uv else None for i in range(nv)]
+    first_uv: dict[int, int | None] = {}
+    extra: dict[tuple[int, int], int] = {}
+    tri = []
     for face in faces:
         lineno = face[3]
         t = []
         for vi, ti in face[:3]:
             v = resolve(vi, nv, "vertex", lineno)
             u = resolve(ti, nt, "texture vertex", lineno) if ti is not None else None
-            key = (v, u)
-            if key not in key_to_new:
-                key_to_new[key] = len(points)
-                points.append(verts[v])
-                uv_out.append(uvs[u] if u is not None else None)
-            t.append(key_to_new[key])
+            if u is None or first_uv.setdefault(v, u) == u:
+                if u is not None:
+                    uv_out[v] = uvs[u]
+                t.append(v)
+                continue
+            if (v, u) not in extra:
+                extra[(v, u)] = len(points)
+                points.append(list(verts[v]))
+                uv_out.append(uvs[u])
+            t.append(extra[(v, u)])
         tri.append(t)
     if any(len(p) < 2 for p in points):
         raise PatternError(f"{path}: a vertex line has fewer than 2 coordinates")

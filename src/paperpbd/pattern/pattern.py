@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from paperpbd.pattern.validate import validate_arrays
+from paperpbd.pattern.validate import cross2, validate_arrays
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -68,7 +68,7 @@ class Pattern:
 
     def area(self) -> float:
         a, b, c = (self.rest[self.triangles[:, k]] for k in range(3))
-        return float(0.5 * np.abs(np.cross(b - a, c - a)).sum())
+        return float(0.5 * np.abs(cross2(b - a, c - a)).sum())
 
     def nearest_vertex(self, point) -> tuple[int, float]:
         """Index of the rest vertex nearest to a 2D point, and its distance."""

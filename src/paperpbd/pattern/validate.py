@@ -11,6 +11,11 @@ import numpy as np
 from paperpbd.errors import PatternError
 
 
+def cross2(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """z-component of the cross product of (..., 2) vectors."""
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
 def _fail(source: str, msg: str):
     raise PatternError(f"{source}: {msg}")
 
@@ -52,7 +57,7 @@ def validate_arrays(rest, triangles, uv, source: str):
         _fail(source, f"triangle {t} has zero area (vertices {', '.join(map(str, tri[t]))})")
 
     a, b, c = rest[tri[:, 0]], rest[tri[:, 1]], rest[tri[:, 2]]
-    signed = 0.5 * np.cross(b - a, c - a)
+    signed = 0.5 * cross2(b - a, c - a)
     e2 = np.maximum.reduce([((b - a) ** 2).sum(1), ((c - b) ** 2).sum(1), ((a - c) ** 2).sum(1)])
     # relative test: a triangle whose area is tiny against its longest edge squared is flat
     flat = np.flatnonzero(np.abs(signed) <= 1e-14 * e2)

@@ -1,0 +1,103 @@
+import numpy as np
+
+import paperpbd as pp
+from paperpbd.solvers import kernels
+from paperpbd.solvers.newton import GaussNewtonSolver
+from tests import reference
+
+
+def _random_state(sheet, rng, amp=0.05):
+    x = sheet.flat_positions() + amp * rng.standard_normal((sheet.n_vertices, 3))
+    inv_mass = np.ones(sheet.n_vertices)
+    inv_mass[[0, 7]] = 0.0
+    return x, inv_mass
+
+
+def test_sequential_kernel_matches_numpy_reference(rng):
+    sheet = pp.SheetModel(pp.patterns.rectangle(1, 0.5, 6, 3))
+    x, w = _random_state(sheet, rng)
+    lam = np.zeros(len(sheet.links))
+    ref_x, ref_lam = reference.project_links(x, w, sheet.links, sheet.link_rest_length,
+                                             sheet.link_is_bend, 20.0, 5, lam)
+    got_x, got_lam = x.copy(), lam.copy()
+    kernels.project_links_sequential(got_x, w, sheet.links, sheet.link_rest_length,
+                                     sheet.link_is_bend, 20.0, 5, got_lam)
+    assert np.abs(got_x - ref_x).max() < 1e-12
+    assert np.abs(got_lam - ref_lam).max() < 1e-10
+    assert np.abs(got_x - x).max() > 1e-3  # the sweep did something
+
+
+def test_coloured_kernel_matches_reference_in_colour_order(rng):
+    sheet = pp.SheetModel(pp.patterns.rectangle(1, 0.5, 8, 4))
+    x, w = _random_state(sheet, rng)
+    lam = np.zeros(len(sheet.links))
+    ref_x, _ = reference.project_links(x, w, sheet.links, sheet.link_rest_length,
+                                       sheet.link_is_bend, 20.0, 3, lam, order=sheet.link_order)
+    got = x.copy()
+    kernels.project_links_coloured(got, w, sheet.links, sheet.link_rest_length,
+                                   sheet.link_is_bend, 20.0, sheet.link_colour_ptr,
+                                   sheet.link_order, 3, lam.copy())
+    assert np.abs(got - ref_x).max() < 1e-12
+
+
+def test_colouring_is_proper():
+    sheet = pp.SheetModel(pp.patterns.sector(1, 200, 6))
+    ptr, order = sheet.link_colour_ptr, sheet.link_order
+    for c in range(sheet.n_colours):
+        v = sheet.links[order[ptr[c]:ptr[c + 1]]].ravel()
+        assert len(np.unique(v)) == len(v)
+    assert sorted(order.tolist()) == list(range(len(sheet.links)))
+
+
+def _one_bend_link():
+    # a hinge: two triangles sharing edge (0, 1); bend link between 2 and 3
+    rest = np.array([[0, 0], [1, 0], [0.5, 0.5], [0.5, -0.5]], float)
+    tri = np.array([[0, 1, 2], [1, 0, 3]])
+    return pp.SheetModel(pp.Pattern.from_arrays(rest, tri))
+
+
+def test_bend_links_push_but_never_pull():
+    sheet = _one_bend_link()
+    bend = np.flatnonzero(sheet.link_is_bend)
+    assert len(bend) == 1
+    links = sheet.links[bend]
+    rest = sheet.link_rest_length[bend]
+    is_bend = sheet.link_is_bend[bend]
+    w = np.ones(4)
+    # extended: 2 and 3 pulled apart beyond rest -> a bend link must not pull them back
+    x = np.column_stack([sheet.rest, np.zeros(4)])
+    x[2, 1] += 0.3
+    x[3, 1] -= 0.3
+    out = x.copy()
+    kernels.project_links_sequential(out, w, links, rest, is_bend, 0.0, 10, np.zeros(1))
+    assert np.array_equal(out, x)
+    # compressed (folded about the hinge): it pushes them apart to the rest length
+    x = np.column_stack([sheet.rest, np.zeros(4)])
+    x[2] = [0.5, 0.3, 0.4]
+    x[3] = [0.5, -0.3, 0.4]
+    out = x.copy()
+    kernels.project_links_sequential(out, w, links, rest, is_bend, 0.0, 10, np.zeros(1))
+    assert abs(np.linalg.norm(out[2] - out[3]) - rest[0]) < 1e-12
+
+
+def test_gauss_newton_ignores_extended_bend_links():
+    sheet = _one_bend_link()
+    solver = GaussNewtonSolver(sheet, bend_stiffness=1.0)
+    x = np.column_stack([sheet.rest, np.zeros(4)])
+    x[2, 1] += 0.3
+    x[3, 1] -= 0.3
+    e = solver.energy(x)
+    ref = reference.gauss_newton_energy(x, sheet.links, sheet.link_rest_length,
+                                        sheet.link_is_bend, solver.w_stretch, solver.w_bend)
+    stretch_only = 0.5 * solver.w_stretch * np.sum(
+        (np.linalg.norm(x[sheet.edges[:, 0]] - x[sheet.edges[:, 1]], axis=1)
+         - sheet.edge_rest_length) ** 2)
+    assert np.isclose(e, ref) and np.isclose(e, stretch_only)
+
+
+def test_max_strain_kernel(rng):
+    sheet = pp.SheetModel(pp.patterns.rectangle(1, 1, 5, 5))
+    x = sheet.flat_positions() * 1.01
+    assert np.isclose(kernels.max_strain(x, sheet.edges, sheet.edge_rest_length), 0.01)
+    x[3, 0] = np.nan
+    assert np.isnan(kernels.max_strain(x, sheet.edges, sheet.edge_rest_length))

@@ -1,0 +1,114 @@
+import json
+
+import numpy as np
+import pytest
+
+import paperpbd as pp
+from paperpbd.errors import SceneError
+from paperpbd.scene import parse_scene
+
+EXAMPLE = {"pattern": "strip.obj", "material": {"bend_stiffness": 0.05},
+           "solver": {"method": "gs", "iterations": 30},
+           "steps": [{"grab": [{"near": [0, 0.125]}, {"near": [1, 0.125]}]},
+                     {"drag": {"vertex": {"near": [1, 0.125]}, "to": [0.55, 0.125, 0.35],
+                               "frames": 40}},
+                     {"solve": {"tolerance": 1e-6, "max_iterations": 200000}}]}
+
+GEN = {"generator": "rectangle", "width": 1, "height": 0.25, "nx": 8, "ny": 2}
+
+
+@pytest.fixture
+def strip_file(tmp_path):
+    p = pp.patterns.rectangle(1, 0.25, 40, 10)
+    pp.write_mesh(tmp_path / "strip.obj", p, pp.SheetModel(p).flat_positions())
+    return tmp_path
+
+
+def test_the_issue_example_parses_as_written(strip_file):
+    path = strip_file / "scene.json"
+    path.write_text(json.dumps(EXAMPLE))
+    scene = pp.load_scene(path)
+    assert scene.method == "gs" and scene.iterations == 30 and scene.bend_stiffness == 0.05
+    kinds = [k for k, _ in scene.steps]
+    assert kinds == ["grab", "drag", "solve"]
+    grab = scene.steps[0][1]
+    assert [scene.pattern.rest[v].tolist() for v in grab.vertices] == [[0, 0.125], [1, 0.125]]
+
+
+def test_the_example_runs_with_newton_to_tolerance(strip_file):
+    raw = json.loads(json.dumps(EXAMPLE))
+    raw["solver"]["method"] = "newton"
+    run = pp.run_scene(parse_scene(raw, scene_dir=strip_file))
+    m = run.metrics()
+    assert m["max_strain"] < 1e-6 and m["max_frame_strain"] < 1e-3
+    assert m["max_residual"] < 1e-6 and m["frames"] == 41 and m["solves"][0]["converged"]
+
+
+def _err(raw, match):
+    with pytest.raises(SceneError, match=match):
+        parse_scene(raw, source="s.json")
+
+
+@pytest.mark.parametrize("raw, match", [
+    ({"pattern": GEN, "steps": [], "colour": 1}, r"s.json: unknown key 'colour'"),
+    ({"steps": []}, r"s.json: missing key 'pattern'"),
+    ({"pattern": GEN, "steps": [], "solver": {"method": "magic"}},
+     r"solver.method: 'magic' is not one of gs, newton"),
+    ({"pattern": GEN, "steps": [], "solver": {"iterations": "30"}},
+     r"solver.iterations: expected an integer >= 1, got \"30\""),
+    ({"pattern": GEN, "steps": [], "material": {"bend_stiffness": -1}},
+     r"material.bend_stiffness: must be >= 0"),
+    ({"pattern": GEN, "steps": [], "material": {"stiffness": 1}},
+     r"material: unknown key 'stiffness'"),
+    ({"pattern": GEN, "steps": [{"grab": [99]}]}, r"steps\[0\].grab\[0\]: vertex 99 is out of range"),
+    ({"pattern": GEN, "steps": [{"grab": [{"near": [5, 5]}]}]},
+     r"steps\[0\].grab\[0\]: no vertex near \[5.0, 5.0\]"),
+    ({"pattern": GEN, "steps": [{"grab": [0]}, {"drag": {"vertex": 1, "to": [0, 0, 1],
+                                                          "frames": 3}}]},
+     r"steps\[1\].drag.vertex: vertex 1 is not grabbed"),
+    ({"pattern": GEN, "steps": [{"grab": [0]}, {"release": [0]},
+                                {"drag": {"vertex": 0, "to": [0, 0, 1], "frames": 3}}]},
+     r"vertex 0 is not grabbed \(released at steps\[1\].release\)"),
+    ({"pattern": GEN, "steps": [{"grab": [0]}, {"drag": {"vertex": 0, "to": [0, 1],
+                                                          "frames": 3}}]},
+     r"steps\[1\].drag.to: expected a list of 3 numbers"),
+    ({"pattern": GEN, "steps": [{"grab": [0]}, {"drag": {"vertex": 0, "to": [0, 0, 1],
+                                                          "frames": -1}}]},
+     r"steps\[1\].drag.frames: expected an integer >= 0"),
+    ({"pattern": GEN, "steps": [{"fly": {}}]}, r"steps\[0\]: unknown step 'fly'"),
+    ({"pattern": GEN, "steps": [{"grab": [0], "release": "all"}]},
+     r"steps\[0\]: a step is an object with exactly one key"),
+    ({"pattern": {"generator": "hexagon"}, "steps": []}, r"pattern.generator: 'hexagon'"),
+    ({"pattern": {"generator": "rectangle", "sides": 3}, "steps": []},
+     r"pattern: unknown key 'sides'"),
+    ({"pattern": {"generator": "rectangle", "nx": 0}, "steps": []},
+     r"pattern: generator parameter 'nx' must be a positive integer"),
+    ({"pattern": "nothere.obj", "steps": []}, r"pattern: .*nothere.obj: no such file"),
+    ({"pattern": GEN, "steps": [], "solver": {"tolerance": float("nan")}},
+     r"solver.tolerance: expected a finite number"),
+])
+def test_malformed_scenes_name_the_key(raw, match):
+    _err(raw, match)
+
+
+def test_invalid_json_names_line_and_column(tmp_path):
+    path = tmp_path / "bad.json"
+    path.write_text('{"pattern": "x.obj",\n "steps": [}\n')
+    with pytest.raises(SceneError, match=r"bad.json:2:\d+: invalid JSON"):
+        pp.load_scene(path)
+
+
+def test_zero_frame_drag_is_a_jump():
+    raw = {"pattern": GEN, "solver": {"method": "newton"},
+           "steps": [{"grab": [0]}, {"drag": {"vertex": 0, "to": [0, 0, 0.1], "frames": 0}}]}
+    run = pp.run_scene(parse_scene(raw))
+    assert np.allclose(run.sim.positions[0], [0, 0, 0.1]) and run.sim.frames == 1
+
+
+def test_release_all_then_grab_again():
+    raw = {"pattern": GEN, "solver": {"method": "newton"},
+           "steps": [{"grab": [0, 8]}, {"release": "all"}, {"grab": [8]},
+                     {"drag": {"vertex": 8, "to": [0.9, 0, 0.2], "frames": 2}}]}
+    run = pp.run_scene(parse_scene(raw))
+    assert run.sim.state.grabbed.tolist() == [8]
+    assert run.metrics()["max_strain"] < 1e-3
