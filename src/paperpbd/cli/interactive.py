@@ -1,0 +1,89 @@
+"""Play a scene interactively: with a display, a window where the scene's steps play and
+then the handles can be dragged (keys: m shaping mode free/cylinder/cone, r release the
+selected point, s save the current state, h help).  Without a display, or with
+--offscreen, the scene's steps are played frame by frame exactly as the window would show
+them, writing PNG screenshots (--screenshots DIR, every --every K frames) and/or a GIF."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+import paperpbd.render  # noqa: F401 - registers the scene's "view" section
+from paperpbd.cli.render import add_view_args, view_with_args
+from paperpbd.errors import PaperpbdError
+
+
+def add_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scene", type=Path, help="scene JSON file")
+    p.add_argument("--offscreen", action="store_true",
+                   help="no window: play the steps and write frames")
+    p.add_argument("--screenshots", type=Path, metavar="DIR",
+                   help="write frame_00000.png ... into DIR")
+    p.add_argument("--every", type=int, default=1, metavar="K",
+                   help="write every K-th frame (the first and last always)")
+    p.add_argument("--gif", type=Path, metavar="FILE", help="write an animated GIF")
+    p.add_argument("--fps", type=float, default=15.0, help="GIF frame rate")
+    p.add_argument("--gif-width", type=int, metavar="PX",
+                   help="scale GIF frames down to this width (smaller files)")
+    p.add_argument("--save", type=Path, metavar="MESH",
+                   help="where the window's s key saves the state (default SCENE_state.vtu)")
+    p.add_argument("--method", help="override the scene's solver method")
+    p.add_argument("--iterations", type=int, help="override the per-frame iteration budget")
+    add_view_args(p)
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+
+
+def run(args: argparse.Namespace) -> int:
+    from paperpbd.scene import load_scene
+    from paperpbd.solvers import METHODS
+
+    if args.every < 1:
+        raise PaperpbdError(f"--every must be >= 1, got {args.every}")
+    if args.gif is not None and args.gif.suffix.lower() != ".gif":
+        raise PaperpbdError(f"{args.gif}: --gif needs a .gif file name")
+    if args.method is not None and args.method not in METHODS:
+        raise PaperpbdError(f"--method {args.method!r} is not one of {', '.join(sorted(METHODS))}")
+    scene = load_scene(args.scene)
+    if args.method:
+        scene.method = args.method
+    if args.iterations:
+        scene.iterations = args.iterations
+    from paperpbd.render.offscreen import scene_view
+
+    view = view_with_args(scene_view(scene), args)
+    offscreen = args.offscreen
+    if not offscreen and not os.environ.get("DISPLAY") and sys.platform.startswith("linux"):
+        print("paperpbd: no display (DISPLAY is unset): playing the scene off-screen",
+              file=sys.stderr)
+        offscreen = True
+    if offscreen:
+        return _offscreen(scene, view, args)
+    from paperpbd.render.window import LiveWindow
+
+    save = args.save or args.scene.with_name(args.scene.stem + "_state.vtu")
+    LiveWindow(scene, view, save_path=save).show()
+    return 0
+
+
+def _offscreen(scene, view, args) -> int:
+    from paperpbd.render.offscreen import play_scene
+
+    if args.screenshots is None and args.gif is None and not args.quiet:
+        print("paperpbd: note: neither --screenshots nor --gif given; frames are rendered but "
+              "not written", file=sys.stderr)
+    stats = play_scene(scene, args.screenshots, args.every, args.gif, args.fps, args.gif_width,
+                       progress=not args.quiet, view=view)
+    if not args.quiet:
+        m = stats.metrics
+        print(f"{scene.source}: {stats.frames} frames ({m['vertices']} vertices, method "
+              f"{m['method']}): solve {stats.solve_time:.3f} s ({stats.solve_fps:.1f} frames/s), "
+              f"render {stats.render_time:.3f} s ({stats.render_fps:.1f} frames/s), "
+              f"{stats.frames_written} pictures; final max strain {m['max_strain']:.3g}")
+        if args.screenshots is not None:
+            print(f"  wrote {args.screenshots}/frame_*.png")
+        if args.gif is not None:
+            print(f"  wrote {args.gif}")
+    return 0

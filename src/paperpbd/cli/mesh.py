@@ -1,0 +1,92 @@
+"""Make a pattern from a texture image (paper section 2): Delaunay-triangulate the points
+given on the image (a CSV of x,y pixel coordinates, y down), remove the triangles listed
+with --delete and, automatically, those outside the shape (from the image's alpha channel
+or its background colour), and write an OBJ whose UVs map the image (with an MTL file
+naming it, so the pattern loads with its texture).  Without --points, points are placed
+automatically: the outline from the image plus interior points at --spacing."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from paperpbd.errors import PaperpbdError
+
+
+def _colour(text: str) -> tuple[int, int, int]:
+    parts = text.replace("#", "").strip()
+    try:
+        if "," in parts:
+            rgb = tuple(int(p) for p in parts.split(","))
+        elif len(parts) == 6:
+            rgb = tuple(int(parts[i:i + 2], 16) for i in (0, 2, 4))
+        else:
+            raise ValueError
+        if len(rgb) != 3 or not all(0 <= c <= 255 for c in rgb):
+            raise ValueError
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected R,G,B (0..255) or a hex colour like ffffff, got {text!r}") from None
+    return rgb
+
+
+def _indices(text: str) -> list[int]:
+    try:
+        return [int(t) for t in text.replace(" ", ",").split(",") if t]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected triangle indices like 3,17,20, got {text!r}") from None
+
+
+def add_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("image", type=Path, help="texture image (PNG with alpha, or any image)")
+    p.add_argument("-o", "--output", type=Path, required=True, help="pattern OBJ to write")
+    p.add_argument("--points", type=Path,
+                   help="CSV of x,y pixel coordinates (x right, y down); default: automatic")
+    p.add_argument("--delete", type=_indices, action="append", default=[], metavar="I,J,...",
+                   help="Delaunay triangles to remove (numbers as in --preview); repeatable")
+    p.add_argument("--spacing", type=float,
+                   help="automatic point spacing in pixels (default: longer side / 24)")
+    p.add_argument("--background", type=_colour, metavar="R,G,B",
+                   help="background colour (default: alpha channel, else the border colour)")
+    p.add_argument("--tolerance", type=float, default=40,
+                   help="colour distance (0..255) that counts as different from the background")
+    p.add_argument("--width", type=float, default=1.0,
+                   help="width of the image in pattern units (default 1)")
+    p.add_argument("--keep-outside", action="store_true",
+                   help="do not remove triangles outside the shape automatically")
+    p.add_argument("--preview", type=Path,
+                   help="PNG of the triangulation over the image, triangles numbered")
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+
+
+def run(args: argparse.Namespace) -> int:
+    from paperpbd.pattern.image import (mesh_from_image, preview, read_points_csv,
+                                        write_textured_obj)
+
+    if args.output.suffix.lower() != ".obj":
+        raise PaperpbdError(f"{args.output}: the pattern is written as OBJ; use a .obj name")
+    for out in (args.output, args.output.with_suffix(".mtl"), args.preview):
+        if out is not None and out.exists() and out.resolve() in (
+                args.image.resolve(), args.points.resolve() if args.points else None):
+            raise PaperpbdError(f"{out}: refusing to overwrite an input file")
+    if args.width <= 0:
+        raise PaperpbdError(f"--width must be > 0, got {args.width}")
+    points = read_points_csv(args.points) if args.points is not None else None
+    delete = [i for group in args.delete for i in group]
+    result = mesh_from_image(args.image, points, delete, args.spacing, args.background,
+                             args.tolerance, args.width, auto_remove=not args.keep_outside)
+    write_textured_obj(args.output, result.pattern)
+    if args.preview is not None:
+        preview(args.preview, result)
+    if not args.quiet:
+        pat = result.pattern
+        print(f"{args.image}: {len(result.points)} points, {len(result.delaunay)} Delaunay "
+              f"triangles -> {pat.n_vertices} vertices, {pat.n_triangles} triangles, "
+              f"area {pat.area():.4g}")
+        for note in result.notes:
+            print(f"  {note}")
+        print(f"  wrote {args.output} (+ {args.output.with_suffix('.mtl').name})")
+        if args.preview is not None:
+            print(f"  wrote {args.preview}")
+    return 0

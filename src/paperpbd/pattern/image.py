@@ -1,0 +1,468 @@
+"""Patterns from a texture image (paper section 2, Fig. 2).
+
+The user gives points on the image (pixel coordinates: x to the right, y down, as
+an image viewer shows them); they are Delaunay-triangulated (scipy).  The convex hull
+covers concave parts and holes, so triangles outside the shape are removed: those
+the user lists, and automatically those whose area lies mostly outside the shape as
+the image shows it (its alpha channel, or where it differs from the background
+colour).  Without points, points are placed automatically: the shape's outline
+(marching squares on the mask, simplified so corners stay sharp, then resampled at
+the spacing) and interior points on a triangular lattice at the same spacing.
+
+Rest coordinates are the pixel coordinates scaled so that the image is ``width``
+wide, with y up; UVs are ``(x / W, 1 - y / H)``, so the image maps onto the sheet
+as it looks on screen.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from paperpbd.errors import PatternError
+from paperpbd.pattern.pattern import Pattern
+
+#: a triangle is kept when at least this fraction of its sample points lies in the shape
+KEEP_FRACTION = 0.5
+#: corners of the outline survive simplification when they stick out more than this (pixels)
+OUTLINE_TOLERANCE = 0.75
+#: background colour distance (max over RGB channels, 0..255) above which a pixel is shape
+DEFAULT_COLOUR_TOLERANCE = 40
+ALPHA_THRESHOLD = 128
+
+
+@dataclass
+class ImageMesh:
+    """The outcome of meshing an image.
+
+    Attributes:
+        pattern: the Pattern (rest in pattern units, uv in [0, 1], texture = the image).
+        points: (K, 2) float64 pixel coordinates of all input points.
+        delaunay: (T, 3) int64 the full Delaunay triangulation of ``points``
+            (the indices that ``delete`` refers to).
+        kept: (T,) bool which Delaunay triangles survived.
+        inside: (T,) float64 fraction of each triangle's samples inside the shape.
+        mask: (H, W) bool the shape as read from the image.
+        scale: pattern units per pixel.
+    """
+
+    pattern: Pattern
+    points: np.ndarray
+    delaunay: np.ndarray
+    kept: np.ndarray
+    inside: np.ndarray
+    mask: np.ndarray
+    scale: float
+    notes: list[str] = field(default_factory=list)
+
+
+# ---------------------------------------------------------------------------- the image
+
+
+def load_image(path: str | Path) -> np.ndarray:
+    """(H, W, 4) uint8 RGBA pixels of an image file (row 0 at the top)."""
+    from PIL import Image
+
+    path = Path(path)
+    if not path.exists():
+        raise PatternError(f"{path}: no such image")
+    try:
+        with Image.open(path) as im:
+            return np.asarray(im.convert("RGBA")).copy()
+    except (OSError, ValueError) as exc:
+        raise PatternError(f"{path}: cannot read image ({exc})") from None
+
+
+def shape_mask(rgba: np.ndarray, background=None,
+               tolerance: float = DEFAULT_COLOUR_TOLERANCE) -> tuple[np.ndarray, str]:
+    """(H, W) bool: which pixels belong to the shape, and how that was decided.
+
+    The alpha channel decides when it is not fully opaque (alpha >= 128 is shape) and no
+    background colour is given; otherwise pixels farther than ``tolerance`` (max over
+    R, G, B) from the background colour are shape.  The background colour defaults to
+    the median colour of the image's border pixels.
+    """
+    alpha = rgba[..., 3]
+    if background is None and alpha.min() < 255:
+        return alpha >= ALPHA_THRESHOLD, "alpha channel"
+    rgb = rgba[..., :3].astype(np.int32)
+    if background is None:
+        border = np.concatenate([rgb[0], rgb[-1], rgb[:, 0], rgb[:, -1]])
+        background = np.median(border, axis=0)
+        how = f"background colour {tuple(int(c) for c in background)} (from the border)"
+    else:
+        how = f"background colour {tuple(int(c) for c in background)}"
+    diff = np.abs(rgb - np.asarray(background, dtype=np.int32)).max(axis=2)
+    return (diff > tolerance) & (alpha >= ALPHA_THRESHOLD), how
+
+
+def read_points_csv(path: str | Path) -> np.ndarray:
+    """(K, 2) float64 pixel coordinates from a CSV of ``x,y`` rows (a header line, blank
+    lines and ``#`` comments are skipped; extra columns are an error)."""
+    path = Path(path)
+    if not path.exists():
+        raise PatternError(f"{path}: no such points file")
+    pts = []
+    for lineno, line in enumerate(path.read_text().splitlines(), 1):
+        s = line.split("#", 1)[0].strip()
+        if not s:
+            continue
+        cells = [c.strip() for c in s.replace(";", ",").replace("\t", ",").split(",")]
+        cells = [c for c in cells if c] if len(cells) > 2 else cells
+        try:
+            if len(cells) != 2:
+                raise ValueError(f"expected 2 columns x,y, got {len(cells)}")
+            x, y = float(cells[0]), float(cells[1])
+        except ValueError as exc:
+            if not pts and lineno == 1 or not pts and all(not _is_number(c) for c in cells):
+                continue  # a header line
+            raise PatternError(f"{path}:{lineno}: bad point {line.strip()!r} ({exc})") from None
+        if not (np.isfinite(x) and np.isfinite(y)):
+            raise PatternError(f"{path}:{lineno}: point {line.strip()!r} is not finite")
+        pts.append((x, y))
+    if len(pts) < 3:
+        raise PatternError(f"{path}: need at least 3 points, got {len(pts)}")
+    return np.array(pts, dtype=np.float64)
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
+
+
+# ---------------------------------------------------------------------------- points
+
+
+def outline_polylines(mask: np.ndarray) -> list[np.ndarray]:
+    """Closed outlines of the mask in pixel coordinates, each (K, 2) float64 without the
+    repeated end point: marching squares at level 0.5 on pixel centres (x + 0.5, y + 0.5),
+    so a straight shape edge lies exactly on the pixel boundary."""
+    import contourpy
+
+    h, w = mask.shape
+    z = np.zeros((h + 2, w + 2))
+    z[1:-1, 1:-1] = mask
+    x = np.arange(w + 2) - 0.5  # padded column j sits at pixel centre (j - 1) + 0.5
+    y = np.arange(h + 2) - 0.5
+    gen = contourpy.contour_generator(x, y, z, line_type=contourpy.LineType.Separate)
+    out = []
+    for line in gen.lines(0.5):
+        line = np.asarray(line, dtype=np.float64)
+        if len(line) > 1 and np.allclose(line[0], line[-1]):
+            line = line[:-1]
+        if len(line) >= 3:
+            out.append(line)
+    return out
+
+
+def simplify_closed(poly: np.ndarray, tol: float) -> np.ndarray:
+    """Douglas-Peucker on a closed polyline (K, 2); returns the kept corners, in order."""
+    n = len(poly)
+    if n <= 3:
+        return poly
+    # split at the two points farthest apart so that both halves are open polylines
+    i0 = 0
+    i1 = int(np.argmax(np.linalg.norm(poly - poly[0], axis=1)))
+    keep = np.zeros(n, dtype=bool)
+    keep[[i0, i1]] = True
+    closed = np.vstack([poly, poly[:1]])
+    stack = [(i0, i1), (i1, n)]
+    while stack:
+        a, b = stack.pop()
+        if b - a < 2:
+            continue
+        p, q = closed[a], closed[b]
+        seg = closed[a + 1:b]
+        d = q - p
+        length = np.linalg.norm(d)
+        if length == 0:
+            dist = np.linalg.norm(seg - p, axis=1)
+        else:
+            dist = np.abs(d[0] * (seg[:, 1] - p[1]) - d[1] * (seg[:, 0] - p[0])) / length
+        k = int(np.argmax(dist))
+        if dist[k] > tol:
+            m = a + 1 + k
+            keep[m % n] = True
+            stack += [(a, m), (m, b)]
+    return poly[keep]
+
+
+def resample_closed(corners: np.ndarray, spacing: float) -> np.ndarray:
+    """Points along a closed polygon: its corners, and each side split evenly into pieces
+    no longer than ``spacing``."""
+    out = []
+    for a, b in zip(corners, np.roll(corners, -1, axis=0), strict=True):
+        k = max(int(np.ceil(np.linalg.norm(b - a) / spacing)), 1)
+        t = np.arange(k)[:, None] / k
+        out.append(a + t * (b - a))
+    return np.concatenate(out)
+
+
+def outline_points(mask: np.ndarray, spacing: float) -> np.ndarray:
+    """(K, 2) float64 pixel points on every outline of the shape, about ``spacing`` apart."""
+    pts = []
+    for line in outline_polylines(mask):
+        corners = simplify_closed(line, OUTLINE_TOLERANCE)
+        if len(corners) < 3:
+            continue
+        perimeter = np.linalg.norm(np.diff(np.vstack([corners, corners[:1]]), axis=0), axis=1)
+        if perimeter.sum() < 3 * spacing:  # specks smaller than one triangle are dropped
+            continue
+        pts.append(resample_closed(corners, spacing))
+    return np.concatenate(pts) if pts else np.zeros((0, 2))
+
+
+def interior_points(mask: np.ndarray, spacing: float) -> np.ndarray:
+    """(K, 2) float64 points of a triangular lattice of the given spacing inside the shape,
+    at least 0.6 spacing from its outline (so that no sliver triangles form there)."""
+    from scipy.ndimage import distance_transform_edt
+
+    h, w = mask.shape
+    dist = distance_transform_edt(np.pad(mask, 1))[1:-1, 1:-1]
+    dy = spacing * np.sqrt(3.0) / 2.0
+    rows = np.arange(dy / 2, h, dy)
+    pts = []
+    for r, y in enumerate(rows):
+        xs = np.arange(spacing / 2 + (spacing / 2 if r % 2 else 0.0), w, spacing)
+        pts.append(np.stack([xs, np.full_like(xs, y)], axis=1))
+    pts = np.concatenate(pts)
+    i = np.clip(pts[:, 1].astype(np.int64), 0, h - 1)
+    j = np.clip(pts[:, 0].astype(np.int64), 0, w - 1)
+    return pts[dist[i, j] >= 0.6 * spacing]
+
+
+def auto_points(mask: np.ndarray, spacing: float) -> np.ndarray:
+    """Outline points plus interior lattice points, both at ``spacing`` pixels."""
+    return np.concatenate([outline_points(mask, spacing), interior_points(mask, spacing)])
+
+
+# ---------------------------------------------------------------------------- triangles
+
+
+def delaunay(points: np.ndarray) -> np.ndarray:
+    """(T, 3) int64 Delaunay triangles of (K, 2) points (scipy/Qhull), counter-clockwise
+    in pixel coordinates (y down)."""
+    from scipy.spatial import Delaunay, QhullError
+
+    try:
+        tri = Delaunay(points).simplices.astype(np.int64)
+    except QhullError as exc:
+        raise PatternError(f"cannot triangulate the points ({str(exc).splitlines()[0]}); "
+                           "are they all on one line?") from None
+    return tri
+
+
+def inside_fraction(mask: np.ndarray, points: np.ndarray, triangles: np.ndarray,
+                    n: int = 6) -> np.ndarray:
+    """(T,) float64 fraction of sample points of each triangle that fall inside the mask.
+
+    Samples are the barycentric grid of order ``n`` strictly inside the triangle
+    ((n - 1)(n - 2) / 2 points: 10 for n = 6), looked up at the pixel they fall in.
+    """
+    ij = [(i, j) for i in range(1, n) for j in range(1, n) if i + j < n]
+    w = np.array([(i / n, j / n, 1 - (i + j) / n) for i, j in ij])  # (S, 3)
+    p = points[triangles]  # (T, 3, 2)
+    s = np.einsum("sk,tkd->tsd", w, p)  # (T, S, 2)
+    h, wd = mask.shape
+    col = np.clip(np.floor(s[..., 0]).astype(np.int64), 0, wd - 1)
+    row = np.clip(np.floor(s[..., 1]).astype(np.int64), 0, h - 1)
+    inside = mask[row, col]
+    outside_image = (s[..., 0] < 0) | (s[..., 0] > wd) | (s[..., 1] < 0) | (s[..., 1] > h)
+    return (inside & ~outside_image).mean(axis=1)
+
+
+def split_bowties(triangles: np.ndarray, n_vertices: int) -> tuple[np.ndarray, np.ndarray]:
+    """Give each fan of triangles around a vertex its own copy of the vertex.
+
+    Removing triangles can leave two fans that touch only at one vertex (a non-manifold
+    bow-tie); the copies make the sheet manifold (the fans are then joined only by
+    their neighbours, as cut paper is).
+
+    Returns:
+        triangles (T, 3) int64 renumbered, and (N',) int64 the original vertex of each
+        vertex.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = len(triangles)
+    # corner (t, k) = 3 t + k; two corners of one vertex are joined when their
+    # triangles share an edge through that vertex
+    corners_v = triangles.ravel()
+    rows, cols = [], []
+    edge_owner: dict[tuple[int, int], list[int]] = {}
+    for t in range(m):
+        a, b, c = (int(v) for v in triangles[t])
+        for u, v in ((a, b), (b, c), (c, a)):
+            edge_owner.setdefault((min(u, v), max(u, v)), []).append(t)
+    for (u, v), ts in edge_owner.items():
+        if len(ts) == 2:
+            t1, t2 = ts
+            for x in (u, v):
+                k1 = int(np.flatnonzero(triangles[t1] == x)[0])
+                k2 = int(np.flatnonzero(triangles[t2] == x)[0])
+                rows.append(3 * t1 + k1)
+                cols.append(3 * t2 + k2)
+    g = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * m, 3 * m))
+    _, label = connected_components(g, directed=False)
+    # one new vertex per (old vertex, fan label)
+    pairs, new = np.unique(np.stack([corners_v, label], axis=1), axis=0, return_inverse=True)
+    return new.reshape(m, 3).astype(np.int64), pairs[:, 0].astype(np.int64)
+
+
+def mesh_from_image(image: str | Path, points: np.ndarray | None = None, delete=(),
+                    spacing: float | None = None, background=None,
+                    tolerance: float = DEFAULT_COLOUR_TOLERANCE, width: float = 1.0,
+                    auto_remove: bool = True) -> ImageMesh:
+    """Build a Pattern from a texture image.
+
+    Args:
+        image: the image file; it becomes the pattern's texture.
+        points: (K, 2) pixel coordinates (x right, y down), or None for automatic points.
+        delete: indices of Delaunay triangles to remove (as numbered in ``delaunay``).
+        spacing: automatic point spacing in pixels (default: the image's longer side / 24).
+        background: RGB background colour (0..255), or None (alpha channel, or border colour).
+        tolerance: colour distance above which a pixel differs from the background.
+        width: the image's width in pattern units (rest = pixels * width / W).
+        auto_remove: remove triangles outside the shape as the image shows it.
+    """
+    image = Path(image)
+    rgba = load_image(image)
+    h, w = rgba.shape[:2]
+    mask, how = shape_mask(rgba, background, tolerance)
+    notes = [f"shape from the {how}: {int(mask.sum())} of {mask.size} pixels"]
+    if not mask.any() and (auto_remove or points is None):
+        raise PatternError(f"{image}: no shape found ({how}: every pixel is background)")
+    if points is None:
+        spacing = float(spacing or max(h, w) / 24.0)
+        if spacing <= 0:
+            raise PatternError(f"spacing must be > 0 pixels, got {spacing}")
+        points = auto_points(mask, spacing)
+        notes.append(f"placed {len(points)} points automatically at a spacing of "
+                     f"{spacing:g} px")
+        if len(points) < 3:
+            raise PatternError(f"{image}: the shape is too small for a spacing of {spacing:g} px")
+    points = np.asarray(points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] != 2 or len(points) < 3:
+        raise PatternError(f"points must be K x 2 with K >= 3, got shape {points.shape}")
+    bad = np.flatnonzero((points[:, 0] < 0) | (points[:, 0] > w) | (points[:, 1] < 0)
+                         | (points[:, 1] > h))
+    if bad.size:
+        raise PatternError(f"point {bad[0]} {points[bad[0]].tolist()} lies outside the "
+                           f"{w} x {h} image")
+    _, first = np.unique(points, axis=0, return_index=True)
+    if len(first) < len(points):
+        dup = sorted(set(range(len(points))) - set(first.tolist()))
+        raise PatternError(f"point {dup[0]} {points[dup[0]].tolist()} repeats an earlier point "
+                           f"({len(dup)} repeated point(s))")
+    tri = delaunay(points)
+    kept = np.ones(len(tri), dtype=bool)
+    delete = [int(d) for d in delete]
+    for d in delete:
+        if not 0 <= d < len(tri):
+            raise PatternError(f"--delete {d}: the triangulation has triangles 0..{len(tri) - 1}")
+    kept[delete] = False
+    frac = inside_fraction(mask, points, tri)
+    if auto_remove:
+        outside = frac < KEEP_FRACTION
+        notes.append(f"removed {int((outside & kept).sum())} triangles outside the shape "
+                     f"and {len(delete)} listed")
+        kept &= ~outside
+    # drop Delaunay slivers on straight outlines (collinear points): zero area
+    p = points[tri]
+    area2 = np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                   - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0]))
+    longest = np.max([np.sum((p[:, a] - p[:, b]) ** 2, axis=1)
+                      for a, b in ((0, 1), (1, 2), (2, 0))], axis=0)
+    kept &= area2 > 1e-9 * longest
+    if not kept.any():
+        raise PatternError(f"{image}: every triangle was removed (no triangle lies mostly "
+                           "inside the shape)")
+    sub = tri[kept]
+    used = np.unique(sub)
+    remap = np.full(len(points), -1, np.int64)
+    remap[used] = np.arange(len(used))
+    sub, origin = split_bowties(remap[sub], len(used))
+    pix = points[used][origin]
+    if len(origin) > len(used):
+        notes.append(f"split {len(origin) - len(used)} vertices where pieces touched at a point")
+    scale = float(width) / w
+    rest = np.stack([pix[:, 0] * scale, (h - pix[:, 1]) * scale], axis=1)
+    uv = np.stack([pix[:, 0] / w, 1.0 - pix[:, 1] / h], axis=1)
+    # Qhull does not promise one winding, and y flips between pixels and rest: make
+    # every triangle counter-clockwise in rest coordinates (the printed side faces +z)
+    q = rest[sub]
+    signed = ((q[:, 1, 0] - q[:, 0, 0]) * (q[:, 2, 1] - q[:, 0, 1])
+              - (q[:, 1, 1] - q[:, 0, 1]) * (q[:, 2, 0] - q[:, 0, 0]))
+    sub = np.where((signed < 0)[:, None], sub[:, [0, 2, 1]], sub)
+    pattern = Pattern.from_arrays(rest, sub, uv, texture=image, source=str(image))
+    return ImageMesh(pattern, points, tri, kept, frac, mask, scale, notes)
+
+
+# ---------------------------------------------------------------------------- output
+
+
+def write_textured_obj(path: str | Path, pattern: Pattern) -> Path:
+    """Write a pattern as OBJ (v x y 0, vt, f v/vt) with an MTL file naming its texture
+    (``map_Kd``, relative to the OBJ), so that ``load_pattern`` finds the image again."""
+    from paperpbd.pattern.io import atomic_write
+
+    path = Path(path)
+    if path.suffix.lower() != ".obj":
+        raise PatternError(f"{path}: the pattern is written as OBJ (with an MTL file for its "
+                           f"texture); use a .obj name")
+    lines = [f"# paperpbd pattern from {pattern.source}"]
+    if pattern.texture is not None:
+        mtl = path.with_suffix(".mtl")
+        tex = os.path.relpath(Path(pattern.texture).resolve(), path.parent.resolve())
+        if any(c.isspace() for c in tex):
+            raise PatternError(f"{pattern.texture}: an OBJ material cannot name a texture path "
+                               "with spaces; move or rename the image")
+        atomic_write(mtl, lambda tmp: tmp.write_text(
+            f"newmtl paper\nKa 1 1 1\nKd 1 1 1\nmap_Kd {tex}\n"))
+        lines += [f"mtllib {mtl.name}", "usemtl paper"]
+    lines += [f"v {x:.9g} {y:.9g} 0" for x, y in pattern.rest]
+    lines += [f"vt {u:.9g} {v:.9g}" for u, v in pattern.uv]
+    lines += [f"f {a}/{a} {b}/{b} {c}/{c}" for a, b, c in pattern.triangles + 1]
+    text = "\n".join(lines) + "\n"
+    return atomic_write(path, lambda tmp: tmp.write_text(text))
+
+
+def preview(path: str | Path, result: ImageMesh, labels: bool = True) -> Path:
+    """A PNG of the image with the Delaunay triangles over it: kept ones green, removed
+    ones red, each labelled with its index (the numbers ``--delete`` takes)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from paperpbd.pattern.io import atomic_write
+
+    img = load_image(result.pattern.texture)
+    h, w = img.shape[:2]
+    fig, ax = plt.subplots(figsize=(8, 8 * h / w), dpi=100)
+    ax.imshow(img, extent=(0, w, h, 0))
+    p, t = result.points, result.delaunay
+    for keep, colour in ((True, "tab:green"), (False, "tab:red")):
+        sel = t[result.kept == keep]
+        if len(sel):
+            ax.triplot(p[:, 0], p[:, 1], sel, color=colour, lw=0.7)
+    if labels and len(t) <= 2000:
+        c = p[t].mean(axis=1)
+        for k, (x, y) in enumerate(c):
+            ax.text(x, y, str(k), fontsize=5, ha="center", va="center",
+                    color="darkgreen" if result.kept[k] else "darkred")
+    ax.set_xlim(0, w)
+    ax.set_ylim(h, 0)
+    ax.set_title(f"{len(t)} Delaunay triangles: {int(result.kept.sum())} kept (green), "
+                 f"{int((~result.kept).sum())} removed (red)", fontsize=9)
+    fig.tight_layout()
+    out = atomic_write(Path(path), lambda tmp: fig.savefig(tmp, format="png"))
+    plt.close(fig)
+    return out
