@@ -146,6 +146,7 @@ class Drag:
     to: np.ndarray
     frames: int
     iterations: int | None = None
+    shape: Any = None  # shaping.steps.DragShape: the sheet is re-shaped every frame
 
 
 @dataclass
@@ -170,12 +171,15 @@ def _parse_grab(spec, ctx: Context, path: str) -> Grab:
 
 def _parse_drag(spec, ctx: Context, path: str) -> Drag:
     c = ctx.check
-    c.keys(spec, path, required=("vertex", "to", "frames"), optional=("iterations",))
+    c.keys(spec, path, required=("vertex", "to", "frames"), optional=("iterations", "shape"))
     v = ctx.vertex(spec["vertex"], f"{path}.vertex")
     ctx.require_grabbed(v, f"{path}.vertex")
     it = spec.get("iterations")
+    from paperpbd.shaping.steps import parse_drag_shape
+
     return Drag(v, c.vector(spec["to"], f"{path}.to"), c.integer(spec["frames"], f"{path}.frames"),
-                None if it is None else c.integer(it, f"{path}.iterations", 1))
+                None if it is None else c.integer(it, f"{path}.iterations", 1),
+                parse_drag_shape(spec, ctx, path, v))
 
 
 def _parse_release(spec, ctx: Context, path: str) -> Release:
@@ -205,6 +209,10 @@ def _run_grab(step: Grab, sim: Simulator, run: SceneRun) -> None:
 
 
 def _run_drag(step: Drag, sim: Simulator, run: SceneRun) -> None:
+    if step.shape is not None:
+        from paperpbd.shaping.steps import run_shaped_drag
+
+        return run_shaped_drag(step, sim, run)
     if step.frames == 0:  # a 0-frame drag is a jump: one frame at the target
         sim.set_target(step.vertex, step.to)
         sim.step(step.iterations)
@@ -391,3 +399,6 @@ def run_scene(scene: Scene, on_frame: Callable[[Simulator], None] | None = None,
             on_step(i, kind, sim)
     run.wall_time = time.perf_counter() - t0
     return run
+
+
+import paperpbd.shaping.steps  # noqa: E402,F401 - registers the cylinder and cone steps

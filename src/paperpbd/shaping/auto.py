@@ -1,0 +1,33 @@
+"""Choosing cylinder or cone automatically (the paper's future work, section 6).
+
+Rule: a cone when the sheet has a valid cone apex for A and B (see ``cone.find_apex``:
+a boundary vertex from which the boundary runs straight to A on one side and to B on
+the other, with equal lengths, both visible) whose angle between A and B is not a
+straight angle -- a sector corner or the tip of a dart; otherwise a cylinder.  A
+vertex in the middle of a straight edge passes the apex test with a 180 degree angle
+(joining two corners of one edge), and paper joined that way rolls, so it gives a
+cylinder.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from paperpbd.sheet import SheetModel
+
+#: angles within this of 180 degrees count as a straight edge, not a corner
+STRAIGHT_TOLERANCE = np.radians(1.0)
+
+
+def choose_shape(sheet: SheetModel, a: int, b: int) -> str:
+    """'cone' or 'cylinder' for joining constraint points A and B."""
+    from paperpbd.shaping.cone import ShapingError, _polar, find_apex
+
+    try:
+        apex, report = find_apex(sheet, a, b)
+    except ShapingError:
+        return "cylinder"
+    if not report.get("valid"):
+        return "cylinder"
+    phi = _polar(sheet, apex, a, b)[2]
+    return "cylinder" if abs(phi - np.pi) < STRAIGHT_TOLERANCE else "cone"

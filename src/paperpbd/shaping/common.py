@@ -1,0 +1,253 @@
+"""What the cylinder and cone shapings share: frames, placement, visibility, move transfer.
+
+Conventions: a *flat map* is an (N, 3) float64 array Y giving every vertex's shaped
+position in the *pattern frame* -- the flat sheet at z = 0 with its printed side
+towards +z (pattern triangles are counter-clockwise, so their normals point to +z).
+A shaping turns a flat map into positions either by placing it rigidly (when the
+current state is still flat) or by transferring its moves onto a bent state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from paperpbd.errors import PaperpbdError
+from paperpbd.metrics import rigid_align
+from paperpbd.shaping import kernels
+from paperpbd.sheet import SheetModel
+
+#: a state whose distance to the rigidly placed flat pattern stays below this fraction
+#: of the sheet size counts as flat (the solver's buckling bump is 1e-4)
+FLAT_TOLERANCE = 1e-3
+#: points closer than this fraction of the sheet size to a line count as on it
+GEOMETRY_TOLERANCE = 1e-9
+
+VARIANTS = ("exact", "paper")
+SIDES = ("out", "in")
+
+
+class ShapingError(PaperpbdError):
+    """A shaping operation cannot be applied (coincident points, no cone apex, ...)."""
+
+
+@dataclass
+class Shaping:
+    """The outcome of a shaping call.
+
+    Attributes:
+        positions: (N, 3) float64 new positions (the solver's initial state).
+        targets: (2, 3) float64 where constraint points A and B should be held.
+        info: what was chosen and measured (variant, turn angle, cone radius, apex, ...).
+    """
+
+    positions: np.ndarray
+    targets: np.ndarray
+    info: dict = field(default_factory=dict)
+
+
+def check_choice(value: str, choices: tuple, what: str) -> str:
+    if value not in choices:
+        raise ShapingError(f"{what} '{value}' is not one of {', '.join(choices)}")
+    return value
+
+
+def check_pair(sheet: SheetModel, a: int, b: int) -> float:
+    """Rest distance of constraint points A and B (an error if they coincide)."""
+    n = sheet.n_vertices
+    for name, v in (("a", a), ("b", b)):
+        if not 0 <= int(v) < n:
+            raise ShapingError(f"constraint point {name} = {v} is out of range 0..{n - 1}")
+    length = float(np.linalg.norm(sheet.rest[b] - sheet.rest[a]))
+    if length <= GEOMETRY_TOLERANCE * sheet.size:
+        raise ShapingError(f"constraint points {a} and {b} are at the same pattern point")
+    return length
+
+
+def lift(rest: np.ndarray) -> np.ndarray:
+    """(N, 3) pattern frame positions of the flat sheet."""
+    return np.column_stack([rest, np.zeros(rest.shape[0])])
+
+
+def is_flat(sheet: SheetModel, positions: np.ndarray, tolerance: float = FLAT_TOLERANCE) -> bool:
+    """Whether positions are the flat pattern moved rigidly (up to tolerance * size)."""
+    flat = rigid_align(lift(sheet.rest), positions)
+    return float(np.linalg.norm(flat - positions, axis=1).max()) < tolerance * sheet.size
+
+
+def pair_targets(positions: np.ndarray, rest: np.ndarray, a: int, b: int,
+                 distance: float) -> np.ndarray:
+    """(2, 3) targets for A and B at ``distance``, about their current midpoint and
+    along their current direction (along the pattern's when they coincide)."""
+    pa, pb = positions[a], positions[b]
+    mid = 0.5 * (pa + pb)
+    d = pb - pa
+    norm = np.linalg.norm(d)
+    if norm <= 1e-12 * max(1.0, np.abs(positions).max()):
+        d = np.r_[rest[b] - rest[a], 0.0]
+        norm = np.linalg.norm(d)
+    u = d / norm
+    return np.stack([mid - 0.5 * distance * u, mid + 0.5 * distance * u])
+
+
+def _rotation_between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Smallest rotation taking unit vector u to unit vector v."""
+    w = np.cross(u, v)
+    c = float(np.dot(u, v))
+    s = float(np.linalg.norm(w))
+    if s < 1e-14:
+        if c > 0:
+            return np.eye(3)
+        # opposite: half turn about any axis perpendicular to u
+        axis = np.cross(u, [1.0, 0.0, 0.0])
+        if np.linalg.norm(axis) < 1e-6:
+            axis = np.cross(u, [0.0, 1.0, 0.0])
+        axis /= np.linalg.norm(axis)
+        return 2.0 * np.outer(axis, axis) - np.eye(3)
+    k = w / s
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + s * kx + (1 - c) * (kx @ kx)
+
+
+def place(shape: np.ndarray, a: int, b: int, pa: np.ndarray, pb: np.ndarray,
+          reference: np.ndarray) -> np.ndarray:
+    """Move ``shape`` (N, 3) rigidly so that A, B sit on the targets pa, pb.
+
+    The midpoint of A and B goes to the targets' midpoint and the direction A->B to
+    pa->pb; the remaining spin about that axis best fits ``reference`` (the current
+    positions), so that a shaping repeated frame by frame does not flip.  When A and B
+    coincide (a closed shape) A goes to pa and the full rotation is fitted.
+    """
+    ya, yb = shape[a], shape[b]
+    mid_y, mid_t = 0.5 * (ya + yb), 0.5 * (pa + pb)
+    cy, ct = yb - ya, pb - pa
+    ny, nt = np.linalg.norm(cy), np.linalg.norm(ct)
+    scale = max(1.0, float(np.abs(shape).max()))
+    src = shape - mid_y
+    dst = reference - reference.mean(0)
+    if ny < 1e-9 * scale or nt < 1e-9 * scale:
+        # closed shape (or target): fit the full rotation about A's spot
+        h = (src - src.mean(0)).T @ dst
+        u, _, vt = np.linalg.svd(h)
+        d = np.sign(np.linalg.det(vt.T @ u.T))
+        rot = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+        return src @ rot.T + mid_t
+    axis = ct / nt
+    r0 = _rotation_between(cy / ny, axis)
+    s1 = src @ r0.T
+    # spin about the axis: maximise sum b . R(phi) a over the parts perpendicular to it
+    s1c = s1 - s1.mean(0)
+    a_perp = s1c - np.outer(s1c @ axis, axis)
+    b_perp = dst - np.outer(dst @ axis, axis)
+    cos_term = float((a_perp * b_perp).sum())
+    sin_term = float((np.cross(axis, a_perp) * b_perp).sum())
+    phi = np.arctan2(sin_term, cos_term) if abs(sin_term) + abs(cos_term) > 0 else 0.0
+    kx = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    spin = np.eye(3) + np.sin(phi) * kx + (1 - np.cos(phi)) * (kx @ kx)
+    return s1 @ spin.T + mid_t
+
+
+def boundary_corners(sheet: SheetModel) -> np.ndarray:
+    """(K, 3) int64 (prev, v, next) of every boundary vertex, in boundary order."""
+    rows = []
+    for loop in sheet.boundary_loops:
+        loop = np.asarray(loop, np.int64)
+        rows.append(np.stack([np.roll(loop, 1), loop, np.roll(loop, -1)], 1))
+    if not rows:
+        return np.zeros((0, 3), np.int64)
+    return np.ascontiguousarray(np.concatenate(rows), dtype=np.int64)
+
+
+def segments_cross(sheet: SheetModel, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """(S,) bool: which pattern segments p[s] -> q[s] leave the sheet (see kernels)."""
+    p = np.ascontiguousarray(np.broadcast_to(p, q.shape if p.ndim == 1 else p.shape),
+                             dtype=np.float64).reshape(-1, 2)
+    q = np.ascontiguousarray(np.broadcast_to(q, p.shape), dtype=np.float64).reshape(-1, 2)
+    out = np.zeros(p.shape[0], dtype=np.bool_)
+    kernels.segments_cross_boundary(p, q, np.ascontiguousarray(sheet.rest, dtype=np.float64),
+                                    boundary_corners(sheet),
+                                    GEOMETRY_TOLERANCE * sheet.size, out)
+    return out
+
+
+def influence_range(sheet: SheetModel, apex: int) -> np.ndarray:
+    """(N,) bool: vertices whose straight segment to the apex, in the pattern, stays in
+    the sheet (paper 4.3.3).  The apex itself is in its range."""
+    rest = sheet.rest
+    inside = ~segments_cross(sheet, np.broadcast_to(rest[apex], rest.shape), rest)
+    inside[apex] = True
+    return inside
+
+
+def components(sheet: SheetModel, mask: np.ndarray) -> tuple[int, np.ndarray]:
+    """Connected components of the mesh restricted to ``mask`` vertices.
+
+    Returns (count, label) with label (N,) int64, -1 outside the mask."""
+    e = sheet.edges
+    keep = mask[e[:, 0]] & mask[e[:, 1]]
+    n = sheet.n_vertices
+    ek = e[keep]
+    g = coo_matrix((np.ones(len(ek)), (ek[:, 0], ek[:, 1])), shape=(n, n))
+    _, lab = connected_components(g, directed=False)
+    label = -np.ones(n, np.int64)
+    uniq, inv = np.unique(lab[mask], return_inverse=True)
+    label[mask] = inv.ravel()
+    return len(uniq), label
+
+
+def vertex_frames(sheet: SheetModel, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-vertex tangent frames of a deformed state.
+
+    Returns (J, n): J (N, 3, 2) float64 maps a pattern vector at the vertex to the
+    deformed state (area-weighted mean of its triangles' deformation gradients, made
+    orthonormal), n (N, 3) float64 the unit normal on the printed side (J e1 x J e2).
+    """
+    t = sheet.triangles
+    r, x = sheet.rest, positions
+    dr = np.stack([r[t[:, 1]] - r[t[:, 0]], r[t[:, 2]] - r[t[:, 0]]], axis=2)  # (M,2,2)
+    dx = np.stack([x[t[:, 1]] - x[t[:, 0]], x[t[:, 2]] - x[t[:, 0]]], axis=2)  # (M,3,2)
+    grad = dx @ np.linalg.inv(dr)  # (M,3,2)
+    area = 0.5 * np.abs(dr[:, 0, 0] * dr[:, 1, 1] - dr[:, 0, 1] * dr[:, 1, 0])
+    acc = np.zeros((sheet.n_vertices, 3, 2))
+    for k in range(3):
+        np.add.at(acc, t[:, k], grad * area[:, None, None])
+    u, _, vt = np.linalg.svd(acc, full_matrices=False)  # polar part: closest orthonormal
+    frame = u @ vt
+    normal = np.cross(frame[:, :, 0], frame[:, :, 1])
+    return frame, normal
+
+
+def transfer_moves(sheet: SheetModel, base: np.ndarray, moves: np.ndarray,
+                   mask: np.ndarray) -> np.ndarray:
+    """Add pattern-frame moves (N, 3) to a bent state, vertex by vertex.
+
+    The in-plane part of a move goes through the vertex's tangent frame, the part
+    along +z along its printed-side normal (paper 4.3.1); only ``mask`` vertices move.
+    On a flat state this is exactly the flat map moved with the sheet.
+    """
+    frame, normal = vertex_frames(sheet, base)
+    out = base.copy()
+    inplane = np.einsum("nij,nj->ni", frame, moves[:, :2])
+    out[mask] += inplane[mask] + moves[mask, 2:3] * normal[mask]
+    return out
+
+
+def spring_correction(sheet: SheetModel, positions: np.ndarray, movable: np.ndarray,
+                      iterations: int = 50, stiffness: float = 1.0) -> float:
+    """Paper eq. 9 over edge and bend links, in place; returns the last max |d|/rest."""
+    n = sheet.n_vertices
+    return float(kernels.correct_springs(positions, sheet.links, sheet.link_rest_length,
+                                         sheet.link_is_bend,
+                                         np.ascontiguousarray(movable, dtype=np.bool_),
+                                         float(stiffness), int(iterations),
+                                         np.zeros((n, 3)), np.zeros(n)))
+
+
+def rigid_fit_residual(rest3: np.ndarray, x: np.ndarray) -> float:
+    """RMS distance between x and the rigidly best-fitted rest3 (0 for < 3 points)."""
+    if x.shape[0] < 3:
+        return 0.0
+    return float(np.sqrt(np.mean(np.sum((rigid_align(rest3, x) - x) ** 2, axis=1))))

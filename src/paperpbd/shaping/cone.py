@@ -1,0 +1,359 @@
+"""Cone processing (paper 4.2): close the sheet about an apex on its boundary.
+
+Polar coordinates (l, psi) about the apex, psi measured through the sheet from the
+direction of A (so B sits at psi = phi, the sheet's angle between A and B at the apex).
+
+Variants:
+* ``exact``: the isometric cone map.  A point (l, psi) goes to slant distance l on a
+  cone of half-angle beta, azimuth psi / sin(beta) (= psi c / r').  sin(beta) is
+  solved so that A and B are at the requested distance: sin(beta) = phi / (2 pi)
+  (r' = r = S / (pi c)) when they meet, 1 (flat) at their rest distance
+  (``exact_sin_beta``).  On a mesh we use its discrete form (``exact_pyramid``): the
+  rays through the vertices keep their angles, so a sector meshed along rays keeps
+  every edge length exactly; sin(beta) tends to the smooth one as the mesh is refined.
+* ``paper``: eq. 6-8 as written.  c = |A - apex|, S = c^2 phi / 2, r = S / (pi c),
+  h = sqrt(c^2 - r^2); height Z = h - (h / c) l (eq. 6), distance from the axis
+  L = (r / c) l (eq. 7), and the rotation about the axis D = S_f theta_R (1 -
+  theta_O / theta_B) (eq. 8) with theta_B = phi / 2 (constraint point to bisector),
+  theta_O the vertex's angle from its constraint point and theta_R = pi - phi / 2
+  (the turn that brings a constraint point to the meeting line).  The paper leaves
+  S_f undefined: we take the S_f in [0, 1] that puts A and B at the requested
+  distance on the paper's cone (S_f = 1 when they meet, where eq. 6-8 give the exact
+  cone).  Heights and radii stay those of the closed cone, so a partly closed paper
+  cone is not isometric.
+
+Apex search: the paper's rule (vertex nearest the midpoint of the shorter boundary
+path between A and B) is tried first and kept when it is valid: the boundary leaves
+the apex straight towards A on one side and towards B on the other (A and B lie on
+the two boundary edges at the apex, so the sheet's wedge there is the angle phi that
+closes), the two boundary paths to be joined have equal length, and the apex sees A
+and B inside the sheet.  For a narrow sector the shorter path is the outer arc and its
+midpoint fails the first test; then every boundary vertex is tried and the valid one
+with the shortest paths is taken.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import brentq
+
+from paperpbd.sheet import SheetModel
+from paperpbd.shaping.common import (
+    SIDES,
+    VARIANTS,
+    Shaping,
+    ShapingError,
+    boundary_corners,
+    check_choice,
+    check_pair,
+    is_flat,
+    pair_targets,
+    place,
+    segments_cross,
+)
+
+#: relative tolerance on "equal length" of the two joined boundary paths
+LENGTH_TOLERANCE = 0.01
+#: radians between a boundary edge at the apex and the direction to A (or B)
+DIRECTION_TOLERANCE = 1e-3
+
+
+# ---------------------------------------------------------------------------- apex
+
+
+def _loop_of(sheet: SheetModel, v: int) -> tuple[np.ndarray, int] | None:
+    for loop in sheet.boundary_loops:
+        hit = np.flatnonzero(loop == v)
+        if hit.size:
+            return np.asarray(loop), int(hit[0])
+    return None
+
+
+def _path_length(rest: np.ndarray, loop: np.ndarray, i: int, j: int) -> float:
+    """Boundary length from loop[i] forward to loop[j]."""
+    n = len(loop)
+    k = (j - i) % n
+    idx = loop[(i + np.arange(k + 1)) % n]
+    return float(np.linalg.norm(np.diff(rest[idx], axis=0), axis=1).sum())
+
+
+def _angle(u: np.ndarray, v: np.ndarray) -> float:
+    nu, nv = np.linalg.norm(u), np.linalg.norm(v)
+    if nu == 0 or nv == 0:
+        return np.pi
+    return float(np.arccos(np.clip(u @ v / (nu * nv), -1.0, 1.0)))
+
+
+def apex_check(sheet: SheetModel, apex: int, a: int, b: int) -> dict:
+    """How well ``apex`` serves as the apex of a cone joining A and B.
+
+    Returns a dict: valid (bool), direction_error (rad: boundary edges at the apex vs the
+    directions to A and B), length_mismatch (relative difference of the two boundary
+    paths apex->A and apex->B), visible (segments apex-A and apex-B inside the sheet).
+    """
+    rest = sheet.rest
+    found = _loop_of(sheet, apex)
+    out = {"apex": int(apex), "valid": False, "direction_error": np.pi,
+           "length_mismatch": np.inf, "visible": False}
+    if found is None or apex in (a, b):
+        return out
+    loop, i = found
+    ia, ib = _loop_of(sheet, a), _loop_of(sheet, b)
+    if ia is None or ib is None or not np.array_equal(ia[0], loop) \
+            or not np.array_equal(ib[0], loop):
+        return out
+    n = len(loop)
+    nxt, prv = loop[(i + 1) % n], loop[(i - 1) % n]
+    q = rest[apex]
+    fwd_a = _angle(rest[nxt] - q, rest[a] - q) + _angle(rest[prv] - q, rest[b] - q)
+    fwd_b = _angle(rest[nxt] - q, rest[b] - q) + _angle(rest[prv] - q, rest[a] - q)
+    if fwd_a <= fwd_b:  # A lies forward along the boundary, B backward
+        la, lb = _path_length(rest, loop, i, ia[1]), _path_length(rest, loop, ib[1], i)
+        err = fwd_a
+    else:
+        la, lb = _path_length(rest, loop, ia[1], i), _path_length(rest, loop, i, ib[1])
+        err = fwd_b
+    vis = ~segments_cross(sheet, np.stack([q, q]), rest[[a, b]])
+    out.update(direction_error=float(err),
+               length_mismatch=float(abs(la - lb) / max(la, lb, 1e-300)),
+               visible=bool(vis.all()), path_a=la, path_b=lb)
+    out["valid"] = bool(err <= 2 * DIRECTION_TOLERANCE and
+                        out["length_mismatch"] <= LENGTH_TOLERANCE and out["visible"])
+    return out
+
+
+def paper_apex(sheet: SheetModel, a: int, b: int) -> int:
+    """The paper's rule: the vertex of the shorter boundary path between A and B nearest
+    the midpoint (by length) of that path."""
+    rest = sheet.rest
+    fa, fb = _loop_of(sheet, a), _loop_of(sheet, b)
+    if fa is None or fb is None:
+        raise ShapingError(f"cone: constraint points {a} and {b} must lie on the sheet's "
+                           "boundary (or name the apex)")
+    loop, ia = fa
+    if not np.array_equal(fb[0], loop):
+        raise ShapingError(f"cone: constraint points {a} and {b} lie on different boundary "
+                           "loops (name the apex)")
+    ib = fb[1]
+    n = len(loop)
+    paths = []
+    for i, j in ((ia, ib), (ib, ia)):
+        idx = loop[(i + np.arange((j - i) % n + 1)) % n]
+        seg = np.linalg.norm(np.diff(rest[idx], axis=0), axis=1)
+        paths.append((seg.sum(), idx, seg))
+    total, idx, seg = min(paths, key=lambda p: p[0])
+    cum = np.r_[0.0, np.cumsum(seg)]
+    k = int(np.clip(np.searchsorted(cum, total / 2) - 1, 0, len(seg) - 1))
+    frac = (total / 2 - cum[k]) / seg[k] if seg[k] > 0 else 0.0
+    mid = rest[idx[k]] + frac * (rest[idx[k + 1]] - rest[idx[k]])
+    inner = idx[1:-1] if len(idx) > 2 else idx
+    return int(inner[np.argmin(np.linalg.norm(rest[inner] - mid, axis=1))])
+
+
+def find_apex(sheet: SheetModel, a: int, b: int) -> tuple[int, dict]:
+    """The cone apex for joining A and B: the paper's choice when valid, else the
+    valid boundary vertex with the shortest joined paths.  Returns (apex, report)."""
+    first = paper_apex(sheet, a, b)
+    check = apex_check(sheet, first, a, b)
+    report = {"rule": "paper", "paper_apex": first, **check}
+    if check["valid"]:
+        return first, report
+    found = _loop_of(sheet, a)
+    best = None
+    for v in found[0]:
+        c = apex_check(sheet, int(v), a, b)
+        if c["valid"] and (best is None or c["path_a"] + c["path_b"] <
+                           best["path_a"] + best["path_b"]):
+            best = c
+    if best is None:
+        report["rule"] = "paper (no valid apex: the cone cannot close exactly)"
+        return first, report
+    return best["apex"], {"rule": "fallback", "paper_apex": first, **best}
+
+
+# ---------------------------------------------------------------------------- maps
+
+
+def _polar(sheet: SheetModel, apex: int, a: int, b: int):
+    """(l, psi, phi, e1, e2) about the apex: psi through the sheet from A's direction."""
+    rest = sheet.rest
+    q = rest[apex]
+    rel = rest - q
+    dist = np.linalg.norm(rel, axis=1)
+    corners = boundary_corners(sheet)
+    row = np.flatnonzero(corners[:, 1] == apex)
+    start = rest[corners[row[0], 2]] - q if row.size else rest[a] - q
+
+    def ccw(vec):
+        ang = np.arctan2(start[0] * vec[..., 1] - start[1] * vec[..., 0], vec @ start)
+        ang = np.where(ang < -1e-12, ang + 2 * np.pi, np.maximum(ang, 0.0))
+        return ang
+
+    raw = ccw(rel)
+    raw[apex] = 0.0
+    pa, pb = raw[a], raw[b]
+    if pa <= pb:
+        psi, phi, orient = raw - pa, pb - pa, 1.0
+    else:
+        psi, phi, orient = pa - raw, pa - pb, -1.0
+    e1 = rel[a] / dist[a]
+    e2 = orient * np.array([-e1[1], e1[0]])
+    return dist, psi, float(phi), e1, e2, orient
+
+
+def _to_pattern(local: np.ndarray, q: np.ndarray, e1, e2, orient) -> np.ndarray:
+    out = np.empty_like(local)
+    out[:, :2] = q + np.outer(local[:, 0], e1) + np.outer(local[:, 1], e2)
+    out[:, 2] = orient * local[:, 2]  # local e3 = e1 x e2 = orient * z
+    return out
+
+
+def _side_sign(sheet: SheetModel, shape: np.ndarray, apex_pos: np.ndarray,
+               axis: np.ndarray) -> float:
+    """+1 when the printed side of ``shape`` faces away from the axis, -1 towards it."""
+    t = sheet.triangles
+    p = shape
+    fn = np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])
+    rel = p[t].mean(1) - apex_pos
+    radial = rel - np.outer(rel @ axis, axis)
+    return float(np.sign((fn * radial).sum()))
+
+
+def exact_sin_beta(la: float, lb: float, phi: float, chord: float) -> float:
+    """sin(beta) of the smooth isometric cone on which A (slant la) and B (slant lb, angle
+    phi from A in the pattern) are ``chord`` apart; clamped to [phi / 2 pi, 1]."""
+    return _solve_sin_beta(la, lb, lambda sb: phi / sb, phi / (2 * np.pi), chord)
+
+
+def _solve_sin_beta(la, lb, azimuth_of_b, lo, chord) -> float:
+    def dist(sb):
+        c = np.cos(azimuth_of_b(sb))
+        return np.sqrt(max(sb * sb * (la * la + lb * lb - 2 * la * lb * c)
+                           + (1 - sb * sb) * (la - lb) ** 2, 0.0))
+
+    if chord >= dist(1.0):
+        return 1.0
+    if chord <= dist(lo):
+        return lo
+    return float(brentq(lambda sb: dist(sb) - chord, lo, 1.0, xtol=1e-15, rtol=1e-15))
+
+
+def exact_pyramid(knots: np.ndarray, la: float, lb: float, chord: float
+                  ) -> tuple[float, np.ndarray]:
+    """The discrete isometric cone: rays at the sorted pattern angles ``knots`` (0 = A's,
+    last = B's) keep the angle between consecutive ones, on a cone of half-angle beta,
+    so the flat wedges between rays are carried over unchanged.  Consecutive rays
+    Delta psi apart get azimuths 2 arcsin(sin(Delta psi / 2) / sin(beta)) apart.
+
+    Returns (sin beta, azimuth of every knot); sin beta solves |A - B| = chord
+    (A and B meet when the azimuths add up to a full turn).
+    """
+    dpsi = np.diff(knots)
+    half = np.sin(dpsi / 2)
+
+    def spread(sb):
+        return np.r_[0.0, np.cumsum(2 * np.arcsin(np.minimum(half / sb, 1.0)))]
+
+    lo = float(half.max()) if half.size else 1.0
+    if spread(lo)[-1] >= 2 * np.pi:
+        lo = brentq(lambda sb: spread(sb)[-1] - 2 * np.pi, lo, 1.0, xtol=1e-15, rtol=1e-15)
+    sb = _solve_sin_beta(la, lb, lambda x: spread(x)[-1], lo, chord)
+    return sb, spread(sb)
+
+
+def cone_map(sheet: SheetModel, a: int, b: int, apex: int, distance: float,
+             variant: str = "exact", side: str = "out") -> tuple[np.ndarray, dict]:
+    """The sheet closed into a cone as a flat map (N, 3) in the pattern frame (apex and
+    A's ray fixed) and a dict of cone parameters."""
+    check_choice(variant, VARIANTS, "cone variant")
+    check_choice(side, SIDES, "cone side")
+    check_pair(sheet, a, b)
+    if apex in (a, b):
+        raise ShapingError(f"cone: the apex {apex} is a constraint point")
+    dist, psi, phi, e1, e2, orient = _polar(sheet, apex, a, b)
+    if not 0 < phi < 2 * np.pi - 1e-9:
+        raise ShapingError(f"cone: the angle at apex {apex} between constraint points {a} and "
+                           f"{b} is {np.degrees(phi):.4g} degrees; it must be in (0, 360)")
+    q = sheet.rest[apex]
+    c = float(dist[a])
+    s_area = c * c * phi / 2
+    r = s_area / (np.pi * c)
+    h = float(np.sqrt(max(c * c - r * r, 0.0)))
+    info = {"shape": "cone", "variant": variant, "side": side, "apex": int(apex),
+            "slant": c, "angle": phi, "area": s_area, "radius": r, "height": h,
+            "requested_distance": float(distance)}
+
+    def build(zsign):
+        if variant == "exact":
+            knots = np.unique(np.r_[0.0, np.clip(psi, 0.0, phi), phi])
+            sb, spread = exact_pyramid(knots, c, float(dist[b]), distance)
+            cb = np.sqrt(max(1 - sb * sb, 0.0))
+            # between knots interpolate; beyond A's or B's ray continue at the smooth rate
+            az = np.interp(psi, knots, spread) + (np.minimum(psi, 0.0) +
+                                                   np.maximum(psi - phi, 0.0)) / sb
+            local = np.stack([dist * sb * np.cos(az), dist * sb * np.sin(az),
+                              -zsign * dist * cb], 1)
+            extra = {"sin_beta": sb, "cone_radius": c * sb, "cone_height": c * cb}
+        else:
+            theta = psi - phi / 2
+            theta_r, theta_b = np.pi - phi / 2, phi / 2
+            sep = 2 * np.pi - 2 * np.arcsin(min(distance / (2 * r), 1.0)) if r > 0 else phi
+            s_f = float(np.clip((sep - phi) / (2 * theta_r), 0.0, 1.0)) if theta_r > 0 else 0.0
+            az = theta * (1 + s_f * theta_r / theta_b) + phi / 2
+            rad = (r / c) * dist
+            local = np.stack([rad * np.cos(az), rad * np.sin(az),
+                              zsign * (h - (h / c) * dist)], 1)
+            extra = {"S_f": s_f, "cone_radius": r, "cone_height": h}
+        return _to_pattern(local, q, e1, e2, orient), extra
+
+    shape, extra = build(1.0)
+    axis = np.array([0.0, 0.0, 1.0])
+    want = 1.0 if side == "out" else -1.0
+    if _side_sign(sheet, shape, np.r_[q, shape[apex, 2]], axis) * want < 0:
+        shape, extra = build(-1.0)
+    info.update(extra)
+    info["chord"] = float(np.linalg.norm(shape[b] - shape[a]))
+    return shape, info
+
+
+# ---------------------------------------------------------------------------- operation
+
+
+def cone(sheet: SheetModel, positions: np.ndarray, a: int, b: int,
+         distance: float | None = None, targets: np.ndarray | None = None,
+         apex: int | None = None, variant: str = "exact", side: str = "out",
+         correction_iterations: int = 50, reference: np.ndarray | None = None) -> Shaping:
+    """Close the sheet into a cone so that constraint points A and B end at ``distance``.
+
+    Args are those of ``cylinder`` plus ``apex`` (a vertex id; default ``find_apex``).
+    ``reference`` (default ``positions``) is the state the placement's spin is fitted to.
+    A flat state is replaced by the cone, placed so that A and B sit on the targets.
+    A bent state (several cones, paper 4.3) gets the cone's moves estimated on the
+    flat pattern -- the exact development, which plays the role of the paper's
+    temporary flat model -- only inside the apex's influence range, through each
+    vertex's tangent frame and normal, then the mass-spring correction (eq. 9) there.
+    """
+    positions = np.asarray(positions, np.float64)
+    if apex is None:
+        apex, report = find_apex(sheet, a, b)
+    else:
+        report = {"rule": "given", **apex_check(sheet, apex, a, b)}
+    if targets is None:
+        if distance is None:
+            raise ValueError("give distance or targets")
+        targets = pair_targets(positions, sheet.rest, a, b, float(distance))
+    targets = np.asarray(targets, np.float64).reshape(2, 3)
+    if distance is None:
+        distance = float(np.linalg.norm(targets[1] - targets[0]))
+    shape, info = cone_map(sheet, a, b, int(apex), float(distance), variant, side)
+    info["apex_search"] = {k: v for k, v in report.items() if k not in ("path_a", "path_b")}
+    if is_flat(sheet, positions):
+        info["mode"] = "placed"
+        ref = positions if reference is None else reference
+        return Shaping(place(shape, a, b, targets[0], targets[1], ref), targets, info)
+    from paperpbd.shaping.multicone import add_cone
+
+    return add_cone(sheet, positions, shape, int(apex), targets, info, correction_iterations)
+
+
+__all__ = ["apex_check", "cone", "cone_map", "find_apex", "paper_apex"]

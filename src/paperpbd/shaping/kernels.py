@@ -1,0 +1,170 @@
+"""Numba kernels of the shaping operations: flat arrays in, outputs last, nothing else.
+
+* ``segments_cross_boundary``: does a straight segment in the pattern leave the sheet?
+  (the influence range of a cone, paper 4.3.3, and the non-rotating regions of a
+  cylinder, paper Fig. 7).
+* ``correct_springs``: the mass-spring distortion correction of paper eq. 9.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from paperpbd.solvers.kernels import FASTMATH
+
+TWO_PI = 2.0 * np.pi
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _ccw_angle(ux, uy, vx, vy):
+    """Angle from u to v counter-clockwise, in [0, 2 pi)."""
+    a = np.arctan2(ux * vy - uy * vx, ux * vx + uy * vy)
+    if a < 0.0:
+        a += TWO_PI
+    return a
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _inside_wedge(rest, prev, v, nxt, wx, wy, ang_tol):
+    """Is direction w at boundary vertex v inside (or on the edge of) the sheet's wedge?
+
+    The sheet lies left of the directed boundary edges prev->v->nxt, so its wedge at v
+    runs counter-clockwise from (nxt - v) to (prev - v).  A zero-width wedge is a slit
+    tip, whose sheet is the full turn.
+    """
+    ox = rest[nxt, 0] - rest[v, 0]
+    oy = rest[nxt, 1] - rest[v, 1]
+    ix = rest[prev, 0] - rest[v, 0]
+    iy = rest[prev, 1] - rest[v, 1]
+    width = _ccw_angle(ox, oy, ix, iy)
+    if width <= ang_tol:
+        width = TWO_PI
+    a = _ccw_angle(ox, oy, wx, wy)
+    if a >= TWO_PI - ang_tol:  # just clockwise of the outgoing edge: along it
+        a = 0.0
+    return a <= width + ang_tol
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def segments_cross_boundary(p, q, rest, corners, tol, out):
+    """For each segment p[s] -> q[s], whether it leaves the closed sheet.
+
+    p, q: (S, 2) float64 segment ends in pattern coordinates.
+    rest: (N, 2) float64 pattern vertices.
+    corners: (K, 3) int64 (prev, v, next) for every boundary vertex, in boundary order,
+        so that (v, next) runs over every directed boundary edge (sheet on its left).
+    tol: float64 length below which points count as on a line (relative to nothing:
+        pass a fraction of the sheet size).
+    out: (S,) bool, True where the segment crosses the boundary.
+
+    A segment crosses when it properly intersects a boundary edge, or passes through
+    (or starts/ends at) a boundary vertex in a direction outside the sheet's wedge
+    there.  Running along the boundary or touching it from inside is not a crossing.
+    """
+    n_seg = p.shape[0]
+    n_corner = corners.shape[0]
+    ang_tol = 1e-9
+    for s in range(n_seg):
+        px = p[s, 0]
+        py = p[s, 1]
+        dx = q[s, 0] - px
+        dy = q[s, 1] - py
+        seg_len = np.sqrt(dx * dx + dy * dy)
+        crossed = False
+        if seg_len > tol:
+            ux = dx / seg_len
+            uy = dy / seg_len
+            for k in range(n_corner):
+                v = corners[k, 1]
+                nb_ = corners[k, 2]
+                ax = rest[v, 0]
+                ay = rest[v, 1]
+                bx = rest[nb_, 0]
+                by = rest[nb_, 1]
+                # signed distances of a, b from the segment's line
+                da = ux * (ay - py) - uy * (ax - px)
+                db = ux * (by - py) - uy * (bx - px)
+                ex = bx - ax
+                ey = by - ay
+                e_len = np.sqrt(ex * ex + ey * ey)
+                if e_len > 0.0 and ((da > tol and db < -tol) or (da < -tol and db > tol)):
+                    # signed distances of p, q from the edge's line
+                    dp = (ex * (py - ay) - ey * (px - ax)) / e_len
+                    dq = (ex * (q[s, 1] - ay) - ey * (q[s, 0] - ax)) / e_len
+                    if (dp > tol and dq < -tol) or (dp < -tol and dq > tol):
+                        crossed = True
+                        break
+                if abs(da) <= tol:
+                    t = ux * (ax - px) + uy * (ay - py)  # position of v along the segment
+                    if -tol <= t <= seg_len + tol:
+                        prev = corners[k, 0]
+                        if t < seg_len - tol and not _inside_wedge(rest, prev, v, nb_, ux, uy,
+                                                                   ang_tol):
+                            crossed = True
+                            break
+                        if t > tol and not _inside_wedge(rest, prev, v, nb_, -ux, -uy,
+                                                         ang_tol):
+                            crossed = True
+                            break
+        out[s] = crossed
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def correct_springs(x, links, rest, is_bend, movable, stiffness, iterations, delta, count):
+    """Mass-spring distortion correction (paper eq. 9): dP = k d e over every link.
+
+    x: (N, 3) float64 positions, updated in place.
+    links: (L, 2) int64 edges then bend links.  rest: (L,) float64 rest lengths.
+    is_bend: (L,) bool; bend links only push (act while shorter than rest), as in the solver.
+    movable: (N,) bool, vertices the correction may move.
+    stiffness: k in (0, 1]; each vertex moves by k times the mean of its links' dP,
+        which keeps the Jacobi update stable whatever the vertex degree.
+    iterations: number of Jacobi sweeps.
+    delta: (N, 3) float64 and count: (N,) float64 work buffers.
+    Returns the largest |d| / rest seen in the last sweep.
+    """
+    n = x.shape[0]
+    worst = 0.0
+    for _ in range(iterations):
+        for i in range(n):
+            delta[i, 0] = 0.0
+            delta[i, 1] = 0.0
+            delta[i, 2] = 0.0
+            count[i] = 0.0
+        worst = 0.0
+        for k in range(links.shape[0]):
+            i = links[k, 0]
+            j = links[k, 1]
+            ex = x[j, 0] - x[i, 0]
+            ey = x[j, 1] - x[i, 1]
+            ez = x[j, 2] - x[i, 2]
+            length = np.sqrt(ex * ex + ey * ey + ez * ez)
+            if length <= 0.0:
+                continue
+            d = length - rest[k]  # the spring's extension
+            if is_bend[k] and d >= 0.0:
+                continue
+            if abs(d) / rest[k] > worst:
+                worst = abs(d) / rest[k]
+            # share the correction between the ends that may move
+            wi = 1.0 if movable[i] else 0.0
+            wj = 1.0 if movable[j] else 0.0
+            if wi + wj == 0.0:
+                continue
+            f = d / length / (wi + wj) * 2.0
+            delta[i, 0] += wi * f * ex * 0.5
+            delta[i, 1] += wi * f * ey * 0.5
+            delta[i, 2] += wi * f * ez * 0.5
+            delta[j, 0] -= wj * f * ex * 0.5
+            delta[j, 1] -= wj * f * ey * 0.5
+            delta[j, 2] -= wj * f * ez * 0.5
+            count[i] += wi
+            count[j] += wj
+        for i in range(n):
+            if count[i] > 0.0:
+                s = stiffness / count[i]
+                x[i, 0] += s * delta[i, 0]
+                x[i, 1] += s * delta[i, 1]
+                x[i, 2] += s * delta[i, 2]
+    return worst
