@@ -193,6 +193,40 @@ def simplify_closed(poly: np.ndarray, tol: float) -> np.ndarray:
     return poly[keep]
 
 
+def drop_collinear(poly: np.ndarray) -> np.ndarray:
+    """A closed polyline (K, 2) without the points that lie on the line of their neighbours."""
+    prev, nxt = np.roll(poly, 1, axis=0), np.roll(poly, -1, axis=0)
+    u, v = poly - prev, nxt - poly
+    cross = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+    keep = np.abs(cross) > 1e-9 * (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1))
+    return poly[keep] if keep.sum() >= 3 else poly
+
+
+def sharpen_corners(poly: np.ndarray, short: float = 1.5, long: float = 2.5) -> np.ndarray:
+    """Replace each short chamfer side (< ``short`` px, what marching squares leaves at a
+    sharp corner) between two long straight sides (>= ``long`` px) by the corner where
+    those sides meet.  Staircases of a slanted edge (sides of about 1 px) are left alone."""
+    pts = [np.asarray(c, dtype=np.float64) for c in drop_collinear(poly)]
+    i = 0
+    while len(pts) > 3 and i < len(pts):
+        n = len(pts)
+        a, p, q, b = pts[(i - 1) % n], pts[i], pts[(i + 1) % n], pts[(i + 2) % n]
+        d1, d2 = p - a, b - q
+        if (np.linalg.norm(q - p) < short and np.linalg.norm(d1) >= long
+                and np.linalg.norm(d2) >= long):
+            den = d1[0] * d2[1] - d1[1] * d2[0]
+            if abs(den) > 1e-6 * np.linalg.norm(d1) * np.linalg.norm(d2):
+                t = ((q - a)[0] * d2[1] - (q - a)[1] * d2[0]) / den
+                corner = a + t * d1
+                if np.linalg.norm(corner - p) < 2 * short:
+                    pts[i] = corner
+                    del pts[(i + 1) % n]
+                    i = max(i - 1, 0)
+                    continue
+        i += 1
+    return np.array(pts)
+
+
 def resample_closed(corners: np.ndarray, spacing: float) -> np.ndarray:
     """Points along a closed polygon: its corners, and each side split evenly into pieces
     no longer than ``spacing``."""
@@ -208,7 +242,7 @@ def outline_points(mask: np.ndarray, spacing: float) -> np.ndarray:
     """(K, 2) float64 pixel points on every outline of the shape, about ``spacing`` apart."""
     pts = []
     for line in outline_polylines(mask):
-        corners = simplify_closed(line, OUTLINE_TOLERANCE)
+        corners = simplify_closed(sharpen_corners(line), OUTLINE_TOLERANCE)
         if len(corners) < 3:
             continue
         perimeter = np.linalg.norm(np.diff(np.vstack([corners, corners[:1]]), axis=0), axis=1)

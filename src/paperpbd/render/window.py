@@ -1,0 +1,223 @@
+"""The live window: a scene plays, then the user drags handles and the sheet follows.
+
+- The scene's steps play first, frame by frame, drawn exactly as off-screen playback
+  draws them (the same ``SheetView``, camera and handles).
+- Then every grabbed vertex gets a sphere widget; dragging one moves that vertex's
+  target and the sheet follows live (one solver frame per widget event).
+- ``p`` over the sheet grabs the vertex nearest the picked point (a new handle).
+- Keys: ``m`` cycles the shaping mode free / cylinder / cone (cylinder and cone need
+  ``paperpbd.shaping`` and exactly two handles: moving one first reshapes the sheet into
+  that developable surface, then the solver cleans up), ``r`` releases the selected
+  handle (the last one moved or grabbed), ``s`` saves the current state as a mesh
+  (point data ``rest`` and ``uv``), ``h`` prints the keys.
+
+The logic lives in methods that do not need a display (``move_handle``, ``grab_vertex``,
+``release_selected``, ``cycle_mode``, ``save``), so it is tested off-screen.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from paperpbd.render.offscreen import make_plotter, sheet_view_for
+from paperpbd.render.view import View
+
+MODES = ("free", "cylinder", "cone")
+HELP = ("drag the orange handles; p: grab the point under the mouse; m: shaping mode; "
+        "r: release the selected handle; s: save the state; q: quit")
+
+
+def shaping_available() -> bool:
+    """Whether ``paperpbd.shaping`` (cylinder and cone initial states) can be imported."""
+    try:
+        from paperpbd.shaping import shape  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+class LiveWindow:
+    """A scene in a (live or off-screen) pyvista window.
+
+    Args:
+        scene: a loaded Scene.
+        view: camera, window size, strain map (default: the scene's ``view`` section).
+        save_path: where ``s`` writes the state (any mesh format ``write_mesh`` takes).
+        off_screen: draw into an off-screen buffer (tests; no widgets are shown).
+        out: where messages go.
+    """
+
+    def __init__(self, scene, view: View | None = None, save_path: Path | None = None,
+                 off_screen: bool = False, out=None):
+        self.scene = scene
+        self.view = view or scene.extras.get("view") or View()
+        self.save_path = Path(save_path) if save_path is not None else Path("state.vtu")
+        self.off_screen = off_screen
+        self.out = out or sys.stdout
+        self.plotter = make_plotter(self.view, off_screen=off_screen)
+        self.sim = scene.simulator()
+        self.sheet_view = sheet_view_for(self.plotter, scene.pattern, self.sim.positions,
+                                         self.view)
+        self.modes = MODES if shaping_available() else MODES[:1]
+        self.mode = "free"
+        self.selected: int | None = None
+        self.widgets: dict[int, object] = {}
+        self.status = None
+        self.live = False
+
+    # ------------------------------------------------------------------ drawing
+
+    def redraw(self, handles: bool = True) -> None:
+        """Update the sheet (and the drawn handles, where no widgets stand in for them)."""
+        grabbed = self.sim.state.grabbed if handles and not self.widgets else ()
+        self.sheet_view.update(self.sim.positions, grabbed)
+        if self.live:
+            self.plotter.update()
+        else:
+            self.plotter.render()
+
+    def _say(self, text: str) -> None:
+        print(text, file=self.out)
+        if self.status is not None:
+            self.status.SetText(2, text)  # upper-left corner
+            if self.live:
+                self.plotter.render()
+
+    # ------------------------------------------------------------------ the scene
+
+    def play(self) -> None:
+        """Play the scene's steps frame by frame; the window's simulator is the result."""
+        from paperpbd.scene import run_scene
+
+        def on_frame(sim) -> None:
+            self.sim = sim
+            self.redraw()
+
+        run = run_scene(self.scene, on_frame=on_frame)
+        self.sim = run.sim
+        self.redraw()
+
+    # ------------------------------------------------------------------ interaction
+
+    def move_handle(self, vertex: int, centre) -> None:
+        """Move a grabbed vertex's target to ``centre`` (3,) and run one frame."""
+        centre = np.asarray(centre, dtype=np.float64)
+        g = list(self.sim.state.grabbed)
+        if vertex not in g:
+            return
+        self.selected = int(vertex)
+        if self.mode != "free" and len(g) == 2:
+            self._shape(g, vertex, centre)
+        self.sim.set_target(vertex, centre)
+        self.sim.step()
+        self.redraw()
+
+    def _shape(self, g: list[int], vertex: int, centre: np.ndarray) -> None:
+        """Reshape the sheet into the mode's developable surface through the two handles."""
+        from paperpbd.errors import PaperpbdError
+        from paperpbd.shaping import shape
+
+        a, b = g
+        targets = np.array([self.sim.state.target_of(a), self.sim.state.target_of(b)])
+        targets[g.index(vertex)] = centre
+        try:
+            result = shape(self.mode, self.sim.sheet, self.sim.positions, a, b,
+                           targets=targets, reference=self.sim.positions)
+        except PaperpbdError as exc:
+            self._say(f"{self.mode}: {exc} (moved freely instead)")
+            return
+        self.sim.positions[:] = result.positions
+        self.sim.set_target(a, result.targets[0])
+        self.sim.set_target(b, result.targets[1])
+
+    def grab_vertex(self, vertex: int) -> None:
+        """Grab a vertex where it is now and give it a handle."""
+        vertex = int(vertex)
+        if vertex in self.sim.state.grabbed:
+            self.selected = vertex
+            return
+        self.sim.grab([vertex])
+        self.selected = vertex
+        if self.live:
+            self._add_widget(vertex)
+        self.redraw()
+        self._say(f"grabbed vertex {vertex}")
+
+    def pick(self, point) -> None:
+        """Grab the sheet vertex nearest a picked 3D point."""
+        if point is None:
+            return
+        d = np.linalg.norm(self.sim.positions - np.asarray(point, np.float64), axis=1)
+        self.grab_vertex(int(np.argmin(d)))
+
+    def release_selected(self) -> None:
+        """Let go of the selected handle (the last moved or grabbed)."""
+        v = self.selected
+        if v is None or v not in self.sim.state.grabbed:
+            g = self.sim.state.grabbed
+            if len(g) == 0:
+                self._say("nothing is grabbed")
+                return
+            v = int(g[-1])
+        self.sim.release([v])
+        widget = self.widgets.pop(v, None)
+        if widget is not None:
+            widget.Off()
+        self.selected = None
+        self.sim.step()
+        self.redraw()
+        self._say(f"released vertex {v}")
+
+    def cycle_mode(self) -> str:
+        """Next shaping mode (free only, when paperpbd.shaping cannot be imported)."""
+        i = self.modes.index(self.mode) if self.mode in self.modes else -1
+        self.mode = self.modes[(i + 1) % len(self.modes)]
+        extra = "" if len(self.modes) > 1 else " (paperpbd.shaping is not available)"
+        self._say(f"shaping mode: {self.mode}{extra}")
+        return self.mode
+
+    def save(self) -> Path:
+        """Write the current state (positions, point data rest and uv)."""
+        from paperpbd.pattern import write_mesh
+
+        path = write_mesh(self.save_path, self.scene.pattern, self.sim.positions)
+        self._say(f"saved {path} (max strain {self.sim.max_strain():.3g})")
+        return path
+
+    # ------------------------------------------------------------------ the window
+
+    def _add_widget(self, vertex: int) -> None:
+        radius = 2.0 * 0.012 * self.scene.pattern.size
+
+        def moved(centre, v=vertex):
+            self.move_handle(v, centre)
+
+        self.widgets[vertex] = self.plotter.add_sphere_widget(
+            moved, center=tuple(self.sim.positions[vertex]), radius=radius,
+            color="orange", selected_color="red", interaction_event="always")
+
+    def show(self) -> None:
+        """Open the window, play the scene, then hand the sheet to the user."""
+        p = self.plotter
+        self.status = p.add_text(HELP, position="lower_left", font_size=9, color="black")
+        self.status = p.add_text("playing the scene...", position="upper_left", font_size=10,
+                                 color="black")
+        p.add_key_event("m", self.cycle_mode)
+        p.add_key_event("r", self.release_selected)
+        p.add_key_event("s", self.save)
+        p.add_key_event("h", lambda: self._say(HELP))
+        self.live = True
+        p.show(title=f"paperpbd: {self.scene.source}", interactive_update=True,
+               auto_close=False)
+        self.play()
+        for v in self.sim.state.grabbed:
+            self._add_widget(int(v))
+        self.redraw()
+        p.enable_point_picking(lambda point: self.pick(point), show_message=False,
+                               use_picker=True, show_point=False)
+        self._say(f"scene done ({self.sim.frames} frames); mode {self.mode}; h: help")
+        p.iren.start()
+        p.close()
