@@ -195,8 +195,12 @@ class SheetView:
         positions = np.asarray(positions, dtype=np.float64)
         self.mesh.points[:] = positions
         self.mesh.point_data["Normals"][:] = vertex_normals(self.triangles, positions)
+        self.mesh.GetPointData().GetNormals().Modified()
         if self.strain_on:
             self.mesh.cell_data["log10 strain"][:] = self._log_strain(positions)
+            # an in-place write does not bump the VTK array's time stamp; the mapper would
+            # keep the old colours
+            self.mesh.GetCellData().GetArray("log10 strain").Modified()
         self.mesh.Modified()
         self.set_handles(positions[np.asarray(grabbed, dtype=np.int64)])
 
@@ -233,7 +237,9 @@ def sheet_view_for(plotter, pattern, positions: np.ndarray, view: View,
 
 
 def screenshot(plotter) -> np.ndarray:
-    """(H, W, 3) uint8 of what the plotter shows now."""
+    """(H, W, 3) uint8 of what the plotter shows now (rendered first: pyvista's screenshot
+    can return the previous frame's buffer when only array contents changed)."""
+    plotter.render()
     return plotter.screenshot(return_img=True)
 
 

@@ -64,6 +64,7 @@ class LiveWindow:
         self.modes = MODES if shaping_available() else MODES[:1]
         self.mode = "free"
         self.selected: int | None = None
+        self._base: np.ndarray | None = None  # where the current shaped drag started
         self.widgets: dict[int, object] = {}
         self.status = None
         self.live = False
@@ -105,33 +106,36 @@ class LiveWindow:
     def move_handle(self, vertex: int, centre) -> None:
         """Move a grabbed vertex's target to ``centre`` (3,) and run one frame."""
         centre = np.asarray(centre, dtype=np.float64)
-        g = list(self.sim.state.grabbed)
+        g = [int(v) for v in self.sim.state.grabbed]
         if vertex not in g:
             return
+        if self.selected != vertex:
+            self._base = None  # a new handle: its shaped drag starts from the state now
         self.selected = int(vertex)
-        if self.mode != "free" and len(g) == 2:
-            self._shape(g, vertex, centre)
         self.sim.set_target(vertex, centre)
+        if self.mode != "free" and len(g) == 2:
+            self._shape(g, vertex)
         self.sim.step()
         self.redraw()
 
-    def _shape(self, g: list[int], vertex: int, centre: np.ndarray) -> None:
-        """Reshape the sheet into the mode's developable surface through the two handles."""
+    def _shape(self, g: list[int], vertex: int) -> None:
+        """Reshape the sheet into the mode's developable surface through the two handles,
+        as a shaped drag does: from the state the handle's drag started from, with both
+        handles on their targets (the solver then cleans up)."""
         from paperpbd.errors import PaperpbdError
         from paperpbd.shaping import shape
 
-        a, b = g
-        targets = np.array([self.sim.state.target_of(a), self.sim.state.target_of(b)])
-        targets[g.index(vertex)] = centre
+        if self._base is None:
+            self._base = self.sim.positions.copy()
+        partner = g[0] if g[1] == vertex else g[1]
+        targets = np.stack([self.sim.state.target_of(partner), self.sim.state.target_of(vertex)])
         try:
-            result = shape(self.mode, self.sim.sheet, self.sim.positions, a, b,
+            result = shape(self.mode, self.sim.sheet, self._base, partner, vertex,
                            targets=targets, reference=self.sim.positions)
         except PaperpbdError as exc:
             self._say(f"{self.mode}: {exc} (moved freely instead)")
             return
         self.sim.positions[:] = result.positions
-        self.sim.set_target(a, result.targets[0])
-        self.sim.set_target(b, result.targets[1])
 
     def grab_vertex(self, vertex: int) -> None:
         """Grab a vertex where it is now and give it a handle."""
@@ -141,6 +145,7 @@ class LiveWindow:
             return
         self.sim.grab([vertex])
         self.selected = vertex
+        self._base = None
         if self.live:
             self._add_widget(vertex)
         self.redraw()
@@ -167,6 +172,7 @@ class LiveWindow:
         if widget is not None:
             widget.Off()
         self.selected = None
+        self._base = None
         self.sim.step()
         self.redraw()
         self._say(f"released vertex {v}")
@@ -175,6 +181,7 @@ class LiveWindow:
         """Next shaping mode (free only, when paperpbd.shaping cannot be imported)."""
         i = self.modes.index(self.mode) if self.mode in self.modes else -1
         self.mode = self.modes[(i + 1) % len(self.modes)]
+        self._base = None
         extra = "" if len(self.modes) > 1 else " (paperpbd.shaping is not available)"
         self._say(f"shaping mode: {self.mode}{extra}")
         return self.mode
