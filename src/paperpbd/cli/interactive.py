@@ -28,6 +28,9 @@ def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fps", type=float, default=15.0, help="GIF frame rate")
     p.add_argument("--gif-width", type=int, metavar="PX",
                    help="scale GIF frames down to this width (smaller files)")
+    p.add_argument("--fit-camera", action="store_true",
+                   help="off-screen: play the scene once first and fix the camera on all its "
+                        "frames (unless the scene's view names a camera)")
     p.add_argument("--save", type=Path, metavar="MESH",
                    help="where the window's s key saves the state (default SCENE_state.vtu)")
     p.add_argument("--method", help="override the scene's solver method")
@@ -75,7 +78,7 @@ def _offscreen(scene, view, args) -> int:
         print("paperpbd: note: neither --screenshots nor --gif given; frames are rendered but "
               "not written", file=sys.stderr)
     stats = play_scene(scene, args.screenshots, args.every, args.gif, args.fps, args.gif_width,
-                       progress=not args.quiet, view=view)
+                       progress=not args.quiet, view=view, fit=args.fit_camera)
     if not args.quiet:
         m = stats.metrics
         print(f"{scene.source}: {stats.frames} frames ({m['vertices']} vertices, method "

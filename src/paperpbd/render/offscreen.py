@@ -167,9 +167,10 @@ class SheetView:
             self.front = plotter.add_mesh(
                 self.mesh, scalars="log10 strain", cmap="viridis", clim=(lo, hi),
                 show_scalar_bar=False, **shading)
-            plotter.add_scalar_bar("log10 edge strain", n_labels=5, fmt="%.0f",
-                                   color="black", vertical=True, position_x=0.86,
-                                   position_y=0.15, height=0.7, width=0.08)
+            plotter.add_scalar_bar("log10 strain", n_labels=int(hi - lo) + 1, fmt="%.0f",
+                                   color="black", vertical=True, position_x=0.84,
+                                   position_y=0.12, height=0.7, width=0.07,
+                                   title_font_size=14, label_font_size=12)
             self.back = None
         else:
             tex = None
@@ -342,6 +343,26 @@ def count_frames(scene) -> int:
     return n
 
 
+def fit_camera(scene, view: View) -> tuple:
+    """A fixed camera that frames every frame of the scene: the scene is played once
+    without pictures and the camera is fitted to the box around all its frames."""
+    from paperpbd.scene import run_scene
+
+    x0 = scene.sheet.flat_positions()
+    box = [x0.min(axis=0), x0.max(axis=0)]
+
+    def grow(sim) -> None:
+        box[0] = np.minimum(box[0], sim.positions.min(axis=0))
+        box[1] = np.maximum(box[1], sim.positions.max(axis=0))
+
+    run_scene(scene, on_frame=grow)
+    lo, hi = box
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                        for z in (lo[2], hi[2])])
+    w, h = view.window_size
+    return auto_camera(corners, view, w / h)
+
+
 @dataclass
 class PlaybackStats:
     """What playing a scene cost: frames, and seconds spent solving and rendering."""
@@ -364,7 +385,7 @@ class PlaybackStats:
 
 def play_scene(scene, screenshots: Path | None = None, every: int = 1, gif: Path | None = None,
                gif_fps: float = 15.0, gif_width: int | None = None, progress: bool = True,
-               view: View | None = None, plotter=None,
+               view: View | None = None, plotter=None, fit: bool = False,
                on_image: Callable[[int, np.ndarray], None] | None = None) -> PlaybackStats:
     """Play a scene's steps frame by frame off-screen, as the window would, writing frames.
 
@@ -375,6 +396,9 @@ def play_scene(scene, screenshots: Path | None = None, every: int = 1, gif: Path
         gif: animated GIF of the same frames, or None.
         view: overrides the scene's ``view`` section.
         plotter: an existing plotter to draw on (default: a new off-screen one).
+        fit: without a camera in the view, play the scene once first and fix the camera on
+            the box around all its frames (the solve is then done twice; the stats count
+            the second play only).
         on_image: called with (frame number, (H, W, 3) uint8) for every rendered frame.
     Returns:
         PlaybackStats with the solve and render times measured separately.
@@ -384,6 +408,10 @@ def play_scene(scene, screenshots: Path | None = None, every: int = 1, gif: Path
     if every < 1:
         raise RenderError(f"--every must be >= 1, got {every}")
     view = view or scene_view(scene)
+    if fit and view.camera is None:
+        import dataclasses
+
+        view = dataclasses.replace(view, camera=fit_camera(scene, view))
     own = plotter is None
     plotter = plotter or make_plotter(view)
     sv = sheet_view_for(plotter, scene.pattern, scene.sheet.flat_positions(), view)
