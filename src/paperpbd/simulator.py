@@ -16,6 +16,12 @@ from paperpbd.state import State
 #: that compression buckles it; the bump is towards +z, the printed side
 FLAT_BUCKLE_BUMP = 1e-4
 
+#: a grabbed point that jumps farther than this fraction of the sheet size in one frame
+#: carries its piece rigidly first (the solver then only has to bend it, not drag it)
+JUMP_FRACTION = 0.25
+#: grabbed moves shorter than this many mean edge lengths per frame get no warm start
+JUMP_EDGES = 2.0
+
 
 class Simulator:
     """Advance a sheet under grabbed-vertex targets.
@@ -59,7 +65,42 @@ class Simulator:
         self.solver.set_grabbed(self.state.grabbed)
 
     def set_target(self, vertex: int, target) -> None:
+        target = np.asarray(target, dtype=np.float64)
+        if target.shape != (3,) or not np.isfinite(target).all():
+            raise SolverError(f"target of vertex {vertex} must be 3 finite numbers, "
+                              f"got {target.tolist()}")
         self.state.set_target(vertex, target)
+
+    def held_targets(self) -> np.ndarray:
+        """(G, 3) where the grabbed vertices are actually held: the requested targets,
+        pulled together where two grabs of one piece are asked to be farther apart than
+        their rest distance (paper cannot stretch, so it goes taut between them)."""
+        g, t = self.state.grabbed, self.state.targets
+        if len(g) < 2:
+            return t.copy()
+        rest = self.sheet.rest[g]
+        limit = np.linalg.norm(rest[:, None] - rest[None], axis=2)
+        limit[self.sheet.piece[g][:, None] != self.sheet.piece[g][None]] = np.inf
+        p = t.copy()
+        eps = 1e-12 * self.sheet.size
+        for _ in range(200):
+            d = p[:, None] - p[None]
+            dist = np.linalg.norm(d, axis=2)
+            excess = np.where(dist > limit, dist - limit, 0.0)
+            if excess.max() <= eps:
+                break
+            # each pair moves both ends halfway towards meeting its limit (Jacobi; averaged)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                pull = np.where(excess[..., None] > 0, d / dist[..., None] * excess[..., None], 0)
+            count = np.maximum((excess > 0).sum(1), 1)
+            p -= 0.5 * pull.sum(1) / count[:, None]
+        return p
+
+    def infeasible_grabs(self, tolerance: float = 1e-9) -> np.ndarray:
+        """Grabbed vertices whose requested target cannot be reached (taut sheet)."""
+        held = self.held_targets()
+        off = np.linalg.norm(held - self.state.targets, axis=1)
+        return self.state.grabbed[off > tolerance * self.sheet.size]
 
     def step(self, iterations: int | None = None) -> int:
         """One frame: grabbed vertices jump to their targets, the solver relaxes the rest."""
@@ -85,7 +126,9 @@ class Simulator:
         t0 = time.perf_counter()
         x = self.state.positions
         before = x.copy()
-        x[self.state.grabbed] = self.state.targets
+        held = self.held_targets()
+        self._follow_jumps(x, held)
+        x[self.state.grabbed] = held
         self._buckle_if_flat(x)
         self.solver.begin_frame()
         done = self.solver.iterate(x, budget, tolerance)
@@ -98,6 +141,35 @@ class Simulator:
         self.solve_time += time.perf_counter() - t0
         return done
 
+    def _follow_jumps(self, x: np.ndarray, held: np.ndarray) -> None:
+        """Warm start for grabbed points that move more than JUMP_EDGES edge lengths in a
+        frame: the piece follows them rigidly (translation, or the best rigid motion for a
+        jump beyond JUMP_FRACTION of the sheet), and what the rigid motion leaves of their
+        moves is spread over the piece by inverse-square rest distance (Shepard).  Without
+        it, a big jump tangles the triangles next to the grabbed vertex before the solver
+        runs, and no local or Gauss-Newton step untangles that quickly."""
+        g = self.state.grabbed
+        if len(g) == 0:
+            return
+        move = held - x[g]
+        piece = self.sheet.piece
+        h = JUMP_EDGES * float(np.mean(self.sheet.edge_rest_length))
+        for pc in np.unique(piece[g]):
+            sel = piece[g] == pc
+            m = move[sel]
+            if not np.linalg.norm(m, axis=1).max() > h:
+                continue
+            verts = np.flatnonzero(piece == pc)
+            if np.abs(m - m[0]).max() <= 1e-12 * self.sheet.size:
+                x[verts] += m[0]
+                continue
+            if np.linalg.norm(m, axis=1).max() > JUMP_FRACTION * self.sheet.size:
+                x[verts] = _rigid_fit(x[g[sel]], held[sel], x[verts])
+            left = held[sel] - x[g[sel]]
+            d2 = ((self.sheet.rest[verts, None] - self.sheet.rest[g[sel]][None]) ** 2).sum(2)
+            w = 1.0 / (d2 + (0.5 * h) ** 2)
+            x[verts] += (w @ left) / w.sum(1, keepdims=True)
+
     def _buckle_if_flat(self, x: np.ndarray) -> None:
         z = x[:, 2]
         free = self.solver.inv_mass > 0
@@ -109,6 +181,51 @@ class Simulator:
         bump = np.sin(np.pi * u[:, 0]) * np.sin(np.pi * u[:, 1])
         x[free, 2] += FLAT_BUCKLE_BUMP * self.sheet.size * bump[free]
 
+    def save(self, path) -> None:
+        """Save the state (positions, grabs, targets) to an .npz file, atomically."""
+        from paperpbd.state import save_state
+
+        save_state(path, self.state, self.sheet.rest)
+
+    def load(self, path) -> None:
+        """Restore a state saved by ``save`` for this sheet."""
+        from paperpbd.state import load_state
+
+        self.state = load_state(path, self.sheet.rest)
+        self.solver.set_grabbed(self.state.grabbed)
+
     def max_strain(self) -> float:
         return float(kernels.max_strain(self.state.positions, self.sheet.edges,
                                         self.sheet.edge_rest_length))
+
+
+def _rigid_fit(src: np.ndarray, dst: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """``points`` moved by the proper rigid motion that best maps ``src`` onto ``dst``
+    (Kabsch; with two points, the smallest rotation aligning the segments)."""
+    cs, cd = src.mean(0), dst.mean(0)
+    a, b = src - cs, dst - cd
+    if len(src) == 2:
+        u, v = a[1] - a[0], b[1] - b[0]
+        nu, nv = np.linalg.norm(u), np.linalg.norm(v)
+        if nu == 0 or nv == 0:
+            return points + (cd - cs)
+        u, v = u / nu, v / nv
+        axis = np.cross(u, v)
+        s, c = np.linalg.norm(axis), float(u @ v)
+        if s < 1e-12:
+            r = np.eye(3) if c > 0 else -np.eye(3) + 2 * np.outer(_perp(u), _perp(u))
+        else:
+            k = axis / s
+            kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+            r = np.eye(3) + s * kx + (1 - c) * kx @ kx
+    else:
+        u, _, vt = np.linalg.svd(a.T @ b)
+        d = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
+        r = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+    return (points - cs) @ r.T + cd
+
+
+def _perp(u: np.ndarray) -> np.ndarray:
+    w = np.eye(3)[np.argmin(np.abs(u))]
+    p = np.cross(u, w)
+    return p / np.linalg.norm(p)

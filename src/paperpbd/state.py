@@ -54,3 +54,43 @@ class State:
         if k >= len(self.grabbed) or self.grabbed[k] != vertex:
             raise KeyError(vertex)
         self.targets[k] = np.asarray(target, dtype=np.float64)
+
+
+def save_state(path, state: State, rest: np.ndarray | None = None) -> None:
+    """Write a state to an .npz file atomically (the pattern's rest coordinates go along
+    so that loading can check the state belongs to the same sheet)."""
+    from paperpbd.pattern.io import atomic_write
+
+    arrays = {"positions": state.positions, "grabbed": state.grabbed, "targets": state.targets}
+    if rest is not None:
+        arrays["rest"] = np.asarray(rest)
+
+    def write(tmp):
+        with open(tmp, "wb") as f:
+            np.savez(f, **arrays)
+
+    atomic_write(path, write)
+
+
+def load_state(path, rest: np.ndarray | None = None) -> State:
+    """Read a state saved by ``save_state``; with ``rest``, check it is the same sheet."""
+    from pathlib import Path
+
+    from paperpbd.errors import PaperpbdError
+
+    path = Path(path)
+    if not path.exists():
+        raise PaperpbdError(f"{path}: no such state file")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+    except Exception as exc:  # noqa: BLE001 - any failure means it is not a state file
+        raise PaperpbdError(f"{path}: not a paperpbd state file ({exc})") from None
+    missing = {"positions", "grabbed", "targets"} - set(arrays)
+    if missing:
+        raise PaperpbdError(f"{path}: not a paperpbd state file (missing {sorted(missing)})")
+    if rest is not None and ("rest" not in arrays or arrays["rest"].shape != np.shape(rest)
+                             or not np.array_equal(arrays["rest"], rest)):
+        raise PaperpbdError(f"{path}: the state belongs to a different pattern")
+    return State(arrays["positions"].astype(np.float64), arrays["grabbed"].astype(np.int64),
+                 arrays["targets"].astype(np.float64))

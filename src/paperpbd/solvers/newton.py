@@ -5,7 +5,10 @@ vertices eliminated and rho = STRETCH_PENALTY * max(1, k): stretch is a stiff
 penalty, so at convergence edge strain sits orders of magnitude below the bend
 compression that balances it.  Every iteration solves one sparse linear system,
 which propagates a correction across the whole sheet at once (the global error
-local sweeps cannot remove).
+local sweeps cannot remove), then POLISH_SWEEPS hard stretch-only Gauss-Seidel
+sweeps remove what the penalty leaves (its strain floor, ~1e-7) and the local error
+of very short or sliver edges, whose absolute length errors the least-squares
+energy barely sees.
 """
 
 from __future__ import annotations
@@ -19,6 +22,8 @@ from paperpbd.solvers import kernels
 from paperpbd.solvers.base import Solver
 
 STRETCH_PENALTY = 1e7
+POLISH_SWEEPS = 2
+STALLED_SWEEPS = 20
 
 
 class GaussNewtonSolver(Solver):
@@ -32,6 +37,11 @@ class GaussNewtonSolver(Solver):
         self._rest = sheet.link_rest_length
         self._is_bend = sheet.link_is_bend
         self.damping = 1e-6
+        from paperpbd.sheet import colour_links
+
+        self._edge_ptr, self._edge_order = colour_links(sheet.edges, sheet.n_vertices)
+        self._edge_lam = np.zeros(sheet.n_edges)
+        self._no_bend = np.zeros(sheet.n_edges, dtype=bool)
         self.set_grabbed(np.zeros(0, np.int64))
 
     def set_grabbed(self, grabbed: np.ndarray) -> None:
@@ -109,7 +119,14 @@ class GaussNewtonSolver(Solver):
                     accepted = True
                     break
                 self.damping = min(self.damping * 10.0, 1e6)
+            # at the penalty's floor Gauss-Newton cannot lower the energy any more; the
+            # hard sweeps still lower the strain, so they run either way
+            self._polish(x, POLISH_SWEEPS if accepted else STALLED_SWEEPS)
             done += 1
-            if not accepted:
-                break
         return done
+
+    def _polish(self, x: np.ndarray, sweeps: int) -> None:
+        kernels.project_links_coloured(x, self.inv_mass, self.sheet.edges,
+                                       self.sheet.edge_rest_length, self._no_bend, 0.0,
+                                       self._edge_ptr, self._edge_order, sweeps,
+                                       self._edge_lam)
