@@ -12,6 +12,7 @@ from paperpbd.errors import PaperpbdError
 SUBCOMMANDS = {
     "run": ("paperpbd.cli.run", "run a scene and write the final mesh and metrics"),
     "info": ("paperpbd.cli.info", "describe a pattern: size, pieces, boundary loops, problems"),
+    "bench": ("paperpbd.cli.bench", "benchmark: speed against error, every method side by side"),
     "interactive": ("paperpbd.cli.interactive", "play a scene live, or off-screen to PNG/GIF"),
     "render": ("paperpbd.cli.render", "render one picture of a scene, pattern or result mesh"),
     "mesh": ("paperpbd.cli.mesh", "make a textured pattern from an image (Delaunay + cut-out)"),

@@ -2,12 +2,14 @@
 
 from paperpbd.solvers.base import Solver
 from paperpbd.solvers.gs import GaussSeidelSolver
+from paperpbd.solvers.hybrid import HybridSolver
 from paperpbd.solvers.newton import GaussNewtonSolver
 
 #: method name (as in scenes and the CLI) -> solver class
 METHODS: dict[str, type[Solver]] = {
     GaussSeidelSolver.name: GaussSeidelSolver,
     GaussNewtonSolver.name: GaussNewtonSolver,
+    HybridSolver.name: HybridSolver,
 }
 
 

@@ -213,3 +213,40 @@ def link_energy(x, links, rest, is_bend, w_stretch, w_bend):
         else:
             energy += 0.5 * w_stretch * c * c
     return energy
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
+    """Local step of projective dynamics: rhs[row[i]] += w (p_k), rhs[row[j]] -= w p_k.
+
+    p_k is the link vector x_i - x_j projected on its constraint set: rescaled to the
+    rest length for stretch links; for bend links (push only) left alone when not
+    shorter than the rest length, else rescaled to it.
+    x: (N, 3) float64.  links: (L, 2) int64.  rest, weight: (L,) float64.
+    is_bend: (L,) bool.  row: (N,) int64 row of each free vertex, -1 if grabbed.
+    rhs: (F, 3) float64, accumulated into (zero it first).  Sequential: the
+    scatter-add into shared vertices is not run in parallel.
+    """
+    for k in range(links.shape[0]):
+        i = links[k, 0]
+        j = links[k, 1]
+        d0 = x[i, 0] - x[j, 0]
+        d1 = x[i, 1] - x[j, 1]
+        d2 = x[i, 2] - x[j, 2]
+        length = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        if length <= 0.0:
+            continue
+        s = rest[k] / length
+        if is_bend[k] and s < 1.0:
+            s = 1.0
+        s *= weight[k]
+        ri = row[i]
+        rj = row[j]
+        if ri >= 0:
+            rhs[ri, 0] += s * d0
+            rhs[ri, 1] += s * d1
+            rhs[ri, 2] += s * d2
+        if rj >= 0:
+            rhs[rj, 0] -= s * d0
+            rhs[rj, 1] -= s * d1
+            rhs[rj, 2] -= s * d2

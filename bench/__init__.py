@@ -1,0 +1,1 @@
+"""paperpbd benchmark suite: cases, methods, runner, report (not collected by pytest)."""

@@ -1,0 +1,288 @@
+"""The methods side by side, behind one interface.
+
+A method is prepared on a Problem (untimed: building solvers, factorising
+nothing yet unless the method itself would do it at its first frame), then
+``frame(targets, budget)`` moves the grabbed vertices to ``targets`` and runs
+``budget`` iterations (timed by the runner), and ``positions()`` returns the
+(N, 3) result (untimed).  ``relax(budget)`` continues the same frame.
+
+- paperpbd solvers (``gs``, ``newton``, ``chord``, ...) through make_solver;
+- ``jacobi``: a plain numpy Jacobi position-based baseline (averaged corrections);
+- ``scipy-lsq``: scipy.optimize.least_squares on the same residuals with a sparse
+  Jacobian by finite differences (``jac_sparsity``), as a user would write the paper's
+  least-squares step; one ``budget`` = ``max_nfev``;
+- ``pypbd``: Jan Bender's PositionBasedDynamics (PyPI ``pypbd``), when installed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from bench.cases import Problem
+
+
+class Method:
+    name = "base"
+    #: iteration budgets per frame in the drag case (quick run uses the first two)
+    budgets: tuple[int, ...] = (10, 30, 100)
+    #: relax: first chunk of iterations and growth factor of the chunks
+    relax_chunk: int = 10
+    relax_growth: float = 1.5
+    #: sizes this method is run on (the scipy baseline cannot run 100k)
+    sizes: tuple[str, ...] = ("1k", "10k", "100k")
+
+    def prepare(self, problem: Problem) -> None:
+        raise NotImplementedError
+
+    def frame(self, targets: np.ndarray, budget: int) -> None:
+        raise NotImplementedError
+
+    def relax(self, budget: int) -> None:
+        raise NotImplementedError
+
+    def positions(self) -> np.ndarray:
+        raise NotImplementedError
+
+
+class PaperpbdMethod(Method):
+    """A paperpbd solver, driven exactly as Simulator._relax drives it."""
+
+    def __init__(self, method: str):
+        self.name = method
+        if method == "newton":
+            self.budgets = (1, 3, 10)
+            self.relax_chunk, self.relax_growth = 1, 1.0
+        elif method == "hybrid":  # a budget counts PD steps and Gauss-Newton steps alike
+            self.budgets = (3, 10, 30)
+            self.relax_chunk, self.relax_growth = 1, 1.0
+
+    def prepare(self, problem: Problem) -> None:
+        from paperpbd.solvers import make_solver
+
+        self.p = problem
+        self.x = np.ascontiguousarray(problem.start.copy())
+        self.solver = make_solver(self.name, problem.sheet, problem.bend_stiffness)
+        self.solver.set_grabbed(problem.grabbed)
+
+    def frame(self, targets: np.ndarray, budget: int) -> None:
+        self.x[self.p.grabbed] = targets
+        self.solver.begin_frame()
+        self.solver.iterate(self.x, budget, 0.0)
+
+    def relax(self, budget: int) -> None:
+        self.solver.iterate(self.x, budget, 0.0)
+
+    def positions(self) -> np.ndarray:
+        return self.x
+
+
+class JacobiMethod(Method):
+    """Plain numpy Jacobi PBD: every link's correction computed from the same positions,
+    summed per vertex with bincount and divided by the vertex's link count (Jacobi
+    averaging), relaxation OMEGA.  Bend links push only, scaled by k / (1 + k)."""
+
+    name = "jacobi"
+    OMEGA = 1.5
+
+    def prepare(self, problem: Problem) -> None:
+        s = problem.sheet
+        self.p = problem
+        self.x = problem.start.copy()
+        self.i, self.j = s.links[:, 0], s.links[:, 1]
+        self.rest = s.link_rest_length
+        self.is_bend = s.link_is_bend
+        k = problem.bend_stiffness
+        self.weight = np.where(self.is_bend, k / (1.0 + k), 1.0)
+        n = s.n_vertices
+        w = np.ones(n)
+        w[problem.grabbed] = 0.0
+        self.w = w
+        count = np.bincount(self.i, minlength=n) + np.bincount(self.j, minlength=n)
+        self.scale = self.OMEGA * w / np.maximum(count, 1)
+        self.n = n
+
+    def _iterate(self, budget: int) -> None:
+        x, i, j, n = self.x, self.i, self.j, self.n
+        wi, wj = self.w[i], self.w[j]
+        wsum = np.maximum(wi + wj, 1e-300)
+        for _ in range(int(budget)):
+            d = x[i] - x[j]
+            length = np.sqrt((d * d).sum(1))
+            c = length - self.rest
+            c = np.where(self.is_bend, np.minimum(c, 0.0), c) * self.weight
+            s = (c / (np.maximum(length, 1e-300) * wsum))[:, None] * d
+            corr = np.empty((n, 3))
+            for a in range(3):
+                corr[:, a] = (np.bincount(j, s[:, a] * wj, minlength=n)
+                              - np.bincount(i, s[:, a] * wi, minlength=n))
+            x += corr * self.scale[:, None]
+
+    def frame(self, targets: np.ndarray, budget: int) -> None:
+        self.x[self.p.grabbed] = targets
+        self._iterate(budget)
+
+    def relax(self, budget: int) -> None:
+        self._iterate(budget)
+
+    def positions(self) -> np.ndarray:
+        return self.x
+
+
+class ScipyLeastSquaresMethod(Method):
+    """scipy.optimize.least_squares (trf, lsmr) on residuals sqrt(rho) C_edge and
+    sqrt(k) min(C_bend, 0), free vertices only, Jacobian by finite differences with
+    ``jac_sparsity``; a budget is ``max_nfev``.  Each frame is one least_squares call
+    warm-started from the last frame."""
+
+    name = "scipy-lsq"
+    budgets = (2, 5, 20)
+    relax_chunk, relax_growth = 2, 2.0
+    sizes = ("1k", "10k")
+
+    def prepare(self, problem: Problem) -> None:
+        from paperpbd.solvers.newton import STRETCH_PENALTY
+
+        s = problem.sheet
+        self.p = problem
+        self.x = problem.start.copy()
+        n = s.n_vertices
+        free = np.ones(n, bool)
+        free[problem.grabbed] = False
+        self.free = free
+        dof = -np.ones(n, np.int64)
+        dof[free] = np.arange(int(free.sum()))
+        k = problem.bend_stiffness
+        self.sw = np.where(s.link_is_bend, np.sqrt(k), np.sqrt(STRETCH_PENALTY * max(1.0, k)))
+        self.links, self.rest, self.is_bend = s.links, s.link_rest_length, s.link_is_bend
+        rows, cols = [], []
+        for end in (0, 1):
+            d = dof[self.links[:, end]]
+            ok = d >= 0
+            for a in range(3):
+                rows.append(np.flatnonzero(ok))
+                cols.append(3 * d[ok] + a)
+        r, c = np.concatenate(rows), np.concatenate(cols)
+        self.sparsity = sp.coo_matrix((np.ones(len(r)), (r, c)),
+                                      shape=(len(self.links), 3 * int(free.sum()))).tocsr()
+
+    def _residual(self, q: np.ndarray) -> np.ndarray:
+        x = self.x.copy()
+        x[self.free] = q.reshape(-1, 3)
+        d = x[self.links[:, 0]] - x[self.links[:, 1]]
+        c = np.sqrt((d * d).sum(1)) - self.rest
+        c = np.where(self.is_bend, np.minimum(c, 0.0), c)
+        return self.sw * c
+
+    def _solve(self, budget: int) -> None:
+        from scipy.optimize import least_squares
+
+        res = least_squares(self._residual, self.x[self.free].ravel(), jac_sparsity=self.sparsity,
+                            method="trf", tr_solver="lsmr", max_nfev=int(budget),
+                            x_scale="jac")
+        self.x[self.free] = res.x.reshape(-1, 3)
+
+    def frame(self, targets: np.ndarray, budget: int) -> None:
+        self.x[self.p.grabbed] = targets
+        self._solve(budget)
+
+    def relax(self, budget: int) -> None:
+        self._solve(budget)
+
+    def positions(self) -> np.ndarray:
+        return self.x
+
+
+class PypbdMethod(Method):
+    """pypbd's TimeStepController (one sub-step, ``budget`` position iterations, no
+    velocity iterations) on a TriangleModel of the same mesh.  Stretch: a
+    DistanceConstraint per edge, stiffness 1.  Bending: a DistanceConstraint per bend
+    link with stiffness k (pypbd's is bilateral and its stiffness is a per-iteration
+    fraction, ours is unilateral with XPBD compliance 1/k).  Grabbed vertices get mass
+    0; gravity cannot be changed from Python, so the time step is 1e-5 s (gravity moves
+    a vertex 1e-9 per step).  pypbd keeps velocities, so each frame starts from its own
+    inertial prediction (a warm start like ours)."""
+
+    name = "pypbd"
+    DT = 1e-5
+
+    @staticmethod
+    def available() -> bool:
+        try:
+            import pypbd  # noqa: F401
+        except ImportError:
+            return False
+        return True
+
+    def prepare(self, problem: Problem) -> None:
+        import pypbd
+
+        s = problem.sheet
+        self.p = problem
+        sim = pypbd.Simulation.getCurrent()
+        sim.initDefault()
+        model = sim.getModel()
+        model.cleanup()
+        start = problem.start
+        model.addTriangleModel(list(start), s.triangles.ravel().tolist())
+        self.particles = model.getParticles()
+        for i, j in s.edges:
+            model.addDistanceConstraint(int(i), int(j), 1.0)
+        for i, j in s.bend_edges:
+            model.addDistanceConstraint(int(i), int(j), float(problem.bend_stiffness))
+        for v in problem.grabbed:
+            self.particles.setMass(int(v), 0.0)
+        ts = sim.getTimeStep()
+        tsc = pypbd.TimeStepController
+        _set(ts, tsc.NUM_SUB_STEPS, 1)
+        _set(ts, tsc.MAX_ITERATIONS_V, 0)
+        pypbd.TimeManager.getCurrent().setTimeStepSize(self.DT)
+        self.ts, self.model, self.tsc = ts, model, tsc
+        self._budget = None
+        if self.particles.getNumberOfParticles() != s.n_vertices:
+            raise RuntimeError("pypbd model was not reset between problems")
+
+    def _step(self, budget: int) -> None:
+        if budget != self._budget:
+            _set(self.ts, self.tsc.MAX_ITERATIONS, int(budget))
+            self._budget = budget
+        self.ts.step(self.model)
+
+    def frame(self, targets: np.ndarray, budget: int) -> None:
+        for v, t in zip(self.p.grabbed, targets, strict=True):
+            self.particles.setPosition(int(v), t)
+        self._step(budget)
+
+    def relax(self, budget: int) -> None:
+        self._step(budget)
+
+    def positions(self) -> np.ndarray:
+        return np.array(self.particles.getVertices(), dtype=np.float64).reshape(-1, 3)
+
+
+def _set(obj, pid: int, value: int) -> None:
+    """pypbd's time-step parameters are unsigned ints (setValueInt says 'Type mismatch')."""
+    obj.setValueUInt(pid, int(value))
+
+
+def all_methods(names: list[str] | None = None) -> tuple[list[Method], list[str]]:
+    """The methods to run and the lines saying which were skipped and why."""
+    from paperpbd.solvers import METHODS
+
+    wanted = names or [*sorted(METHODS), "jacobi", "scipy-lsq", "pypbd"]
+    methods, skipped = [], []
+    for name in wanted:
+        if name in METHODS:
+            methods.append(PaperpbdMethod(name))
+        elif name == "jacobi":
+            methods.append(JacobiMethod())
+        elif name == "scipy-lsq":
+            methods.append(ScipyLeastSquaresMethod())
+        elif name == "pypbd":
+            if PypbdMethod.available():
+                methods.append(PypbdMethod())
+            else:
+                skipped.append("pypbd: not installed (pip install 'paperpbd[bench]'); skipped")
+        else:
+            skipped.append(f"{name}: unknown method; skipped")
+    return methods, skipped

@@ -1,0 +1,224 @@
+"""Benchmark report: markdown tables, JSON, speed-against-error PNG plots."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from paperpbd.pattern.io import atomic_write
+
+#: the issue's targets: drag median frame time per size (s) at max strain 1e-3
+DRAG_TARGET_S = {"10k": 0.010, "100k": 0.100}
+TARGET_STRAIN = 1e-3
+PEERS = ("pypbd", "scipy-lsq")
+
+
+def _ms(t: float | None) -> str:
+    return "—" if t is None else (f"{1e3 * t:.1f} ms" if t < 1 else f"{t:.2f} s")
+
+
+def _e(v: float | None) -> str:
+    return "—" if v is None or not math.isfinite(v) else f"{v:.1e}"
+
+
+def drag_table(results: dict) -> str:
+    sizes = results["settings"]["sizes"]
+    rows = {}
+    for r in results["drag"]:
+        rows.setdefault((r["method"], r["budget"]), {})[r["size"]] = r
+    head = "| method | iterations / frame | " + " | ".join(
+        f"{s}: median frame, worst max strain (frames)" for s in sizes) + " |"
+    lines = [head, "|" + "---|" * (2 + len(sizes))]
+    for (m, b), by in rows.items():
+        cells = []
+        for s in sizes:
+            r = by.get(s)
+            cells.append("—" if r is None else f"{_ms(r['median_frame_s'])}, "
+                         f"{_e(r['max_strain'])} ({r['frames_run']}/{r['frames']})")
+        lines.append(f"| {m} | {b} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def relax_table(results: dict) -> str:
+    sizes = results["settings"]["sizes"]
+    rows = {}
+    for r in results["relax"]:
+        rows.setdefault(r["method"], {})[r["size"]] = r
+    head = "| method | " + " | ".join(f"{s}: to 1e-3, to 1e-5, lowest (time run)"
+                                     for s in sizes) + " |"
+    lines = [head, "|" + "---|" * (1 + len(sizes))]
+    for m, by in rows.items():
+        cells = []
+        for s in sizes:
+            r = by.get(s)
+            cells.append("—" if r is None else
+                         f"{_ms(r['time_to_0.001'])}, {_ms(r['time_to_1e-05'])}, "
+                         f"{_e(r['best_strain'])} ({_ms(r['total_s'])})")
+        lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _time_to(traj: list, level: float) -> float | None:
+    for t, _n, s in traj:
+        if math.isfinite(s) and s <= level:
+            return t
+    return None
+
+
+def relax_ratios(results: dict, ours: str) -> list[dict]:
+    """Speed of ``ours`` against each peer at equal max strain, relax case.
+
+    The level is 1e-3, or the lowest strain the peer reached when it never got to
+    1e-3 (then the peer's time is its time to that lowest strain, and the ratio is
+    a lower bound: the peer was stopped at its cap)."""
+    by = {(r["method"], r["size"]): r for r in results["relax"]}
+    out = []
+    for (m, size), peer in by.items():
+        mine = by.get((ours, size))
+        if m == ours or mine is None:
+            continue
+        level = max(TARGET_STRAIN, peer["best_strain"])
+        tp, to = _time_to(peer["trajectory"], level), _time_to(mine["trajectory"], level)
+        out.append({"size": size, "peer": m, "level": level, "peer_s": tp, "ours_s": to,
+                    "ratio": (tp / to) if tp and to else None,
+                    "lower_bound": peer["best_strain"] > TARGET_STRAIN})
+    return out
+
+
+def drag_ratios(results: dict, ours: str) -> list[dict]:
+    """Drag: for each peer point, our fastest point with worst max strain at least as
+    low; ratio = peer median frame / ours."""
+    out = []
+    for p in results["drag"]:
+        if p["method"] == ours or not math.isfinite(p["max_strain"]):
+            continue
+        mine = [r for r in results["drag"] if r["method"] == ours and r["size"] == p["size"]
+                and math.isfinite(r["max_strain"]) and r["max_strain"] <= p["max_strain"]]
+        best = min(mine, key=lambda r: r["median_frame_s"]) if mine else None
+        out.append({"size": p["size"], "peer": p["method"], "peer_budget": p["budget"],
+                    "peer_strain": p["max_strain"], "peer_s": p["median_frame_s"],
+                    "ours_budget": best["budget"] if best else None,
+                    "ours_s": best["median_frame_s"] if best else None,
+                    "ratio": p["median_frame_s"] / best["median_frame_s"] if best else None})
+    return out
+
+
+def plot(results: dict, out: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    methods = sorted({r["method"] for r in results["drag"] + results["relax"]})
+    colour = {m: f"C{k}" for k, m in enumerate(methods)}
+    for size in results["settings"]["sizes"]:
+        rows = [r for r in results["drag"] if r["size"] == size]
+        if rows:
+            fig, ax = plt.subplots(figsize=(6, 4.5))
+            for m in methods:
+                pts = sorted((r["median_frame_s"], r["max_strain"], r["budget"])
+                             for r in rows if r["method"] == m and math.isfinite(r["max_strain"]))
+                if pts:
+                    ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-", color=colour[m],
+                              label=m)
+                    for t, s, b in pts:
+                        ax.annotate(str(b), (t, s), fontsize=7, xytext=(3, 3),
+                                    textcoords="offset points")
+            ax.axhline(TARGET_STRAIN, color="k", ls=":", lw=1)
+            if size in DRAG_TARGET_S:
+                ax.axvline(DRAG_TARGET_S[size], color="k", ls="--", lw=1)
+            ax.set(xlabel="median frame time [s]", ylabel="worst-frame max edge strain",
+                   title=f"drag, {size} vertices ({rows[0]['n_vertices']}); labels: iterations")
+            ax.legend(fontsize=8)
+            fig.tight_layout()
+            p = out / f"drag_{size}.png"
+            fig.savefig(p, dpi=90)
+            plt.close(fig)
+            paths.append(p)
+        rows = [r for r in results["relax"] if r["size"] == size]
+        if rows:
+            fig, ax = plt.subplots(figsize=(6, 4.5))
+            for r in rows:
+                traj = [(t, s) for t, _n, s in r["trajectory"] if t > 0 and math.isfinite(s)]
+                if traj:
+                    ax.loglog(*zip(*traj, strict=True), ".-", color=colour[r["method"]],
+                              label=r["method"], ms=3)
+            for level in (1e-3, 1e-5):
+                ax.axhline(level, color="k", ls=":", lw=1)
+            if size == "10k":
+                ax.axvline(0.5, color="k", ls="--", lw=1)
+                ax.axvline(2.0, color="k", ls="--", lw=1)
+            ax.set(xlabel="wall time [s]", ylabel="max edge strain",
+                   title=f"relax, {size} vertices ({rows[0]['n_vertices']})")
+            ax.legend(fontsize=8)
+            fig.tight_layout()
+            p = out / f"relax_{size}.png"
+            fig.savefig(p, dpi=90)
+            plt.close(fig)
+            paths.append(p)
+    # cost growth: relax time to 1e-3 against N, with an N^1.2 reference
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    any_line = False
+    for m in methods:
+        pts = sorted((r["n_vertices"], r["time_to_0.001"]) for r in results["relax"]
+                     if r["method"] == m and r["time_to_0.001"])
+        if len(pts) >= 1:
+            ax.loglog(*zip(*pts, strict=True), "o-", color=colour[m], label=m)
+            if len(pts) >= 2 and not any_line:
+                n0, t0 = pts[0]
+                ns = np.array([n0, 100 * n0])
+                ax.loglog(ns, t0 * (ns / n0) ** 1.2, "k--", lw=1, label="N^1.2 from " + m)
+                any_line = True
+    ax.set(xlabel="vertices N", ylabel="relax: time to max strain 1e-3 [s]",
+           title="cost growth")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    p = out / "growth.png"
+    fig.savefig(p, dpi=90)
+    plt.close(fig)
+    paths.append(p)
+    return paths
+
+
+def markdown(results: dict, ours: str = "hybrid") -> str:
+    cfg, mach = results["settings"], results["machine"]
+    parts = [f"# paperpbd benchmark ({'quick' if results['quick'] else 'full'} run)", "",
+             f"{mach['date']}, Python {mach['python']}, numpy {mach['numpy']}, scipy "
+             f"{mach['scipy']}, numba {mach['numba']} ({mach['numba_threads']} threads); "
+             f"run took {results['wall_s']:.0f} s.", "", "```", mach["lscpu"], "```", "",
+             f"Caps: a drag run stops after {cfg['drag_cap']} s of solver time (frames run "
+             f"are shown); a relax run after {cfg['relax_cap']} s.", ""]
+    for line in results["skipped"]:
+        parts.append(f"- {line}")
+    parts += ["", "## drag", "", drag_table(results), "", "## relax", "", relax_table(results),
+              "", f"## {ours} against the peers at equal max strain", "",
+              "| case | size | peer | level | peer | ours | ratio |", "|---|---|---|---|---|---|---|"]
+    for q in relax_ratios(results, ours):
+        if q["peer"] in PEERS or q["peer"] in ("gs", "newton", "jacobi"):
+            ratio = "—" if q["ratio"] is None else (
+                f"{'>' if q['lower_bound'] else ''}{q['ratio']:.0f}x")
+            parts.append(f"| relax | {q['size']} | {q['peer']} | {q['level']:.1e} | "
+                         f"{_ms(q['peer_s'])} | {_ms(q['ours_s'])} | {ratio} |")
+    for q in drag_ratios(results, ours):
+        ratio = "— (ours never as low)" if q["ratio"] is None else f"{q['ratio']:.1f}x"
+        parts.append(f"| drag | {q['size']} | {q['peer']} ({q['peer_budget']} it) | "
+                     f"{q['peer_strain']:.1e} | {_ms(q['peer_s'])} | {_ms(q['ours_s'])} "
+                     f"({q['ours_budget']} it) | {ratio} |")
+    return "\n".join(parts) + "\n"
+
+
+def write(results: dict, out: Path, ours: str = "hybrid") -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    paths = plot(results, out)
+    md = markdown(results, ours)
+
+    def dump(path: Path, text: str) -> None:
+        atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+
+    dump(out / "results.md", md)
+    dump(out / "results.json", json.dumps(results, indent=1, default=float))
+    return [out / "results.md", out / "results.json", *paths]

@@ -1,0 +1,167 @@
+"""Run every case for every method, one after the other in one process.
+
+Timing: only the method's own work is timed (``frame`` / ``relax`` calls); strain is
+measured outside the timed region.  Numba kernels are warmed on a small problem first.
+Drag figures are medians over the frames run; relax figures are the first checkpoint
+at which a strain level is reached, so they are upper bounds (checkpoints grow by
+the method's chunk factor; Gauss-Newton methods are checked every iteration).
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+import subprocess
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from bench import cases
+from bench.methods import Method, all_methods
+from paperpbd.solvers import kernels
+
+LEVELS = (1e-3, 1e-5)
+
+SETTINGS = {
+    # sizes, drag budgets per method (how many of each method's list), caps in seconds
+    "quick": {"sizes": ["1k", "10k"], "n_budgets": 2, "drag_cap": 2.0, "relax_cap": 4.0,
+              "drag_frames": cases.DRAG_FRAMES},
+    "full": {"sizes": ["1k", "10k", "100k"], "n_budgets": 3, "drag_cap": 6.0,
+             "relax_cap": 15.0, "drag_frames": cases.DRAG_FRAMES},
+}
+#: relax stops once max strain is below this
+RELAX_STOP = 1e-6
+
+
+def strain_of(problem: cases.Problem, x: np.ndarray) -> float:
+    s = problem.sheet
+    return float(kernels.max_strain(np.ascontiguousarray(x, dtype=np.float64), s.edges,
+                                    s.edge_rest_length))
+
+
+def run_drag(method: Method, problem: cases.Problem, budget: int, cap: float) -> dict:
+    method.prepare(problem)
+    times, strains = [], []
+    for f in range(1, problem.frames + 1):
+        targets = problem.targets(f)
+        t0 = time.perf_counter()
+        method.frame(targets, budget)
+        times.append(time.perf_counter() - t0)
+        strains.append(strain_of(problem, method.positions()))
+        if not math.isfinite(strains[-1]) or sum(times) > cap:
+            break
+    finite = all(math.isfinite(s) for s in strains)
+    return {"method": method.name, "budget": budget, "frames_run": len(times),
+            "frames": problem.frames, "median_frame_s": float(np.median(times)),
+            "max_strain": float(max(strains)) if finite else float("nan"),
+            "median_strain": float(np.median(strains)) if finite else float("nan"),
+            "frame_s": times, "frame_strain": strains}
+
+
+def run_relax(method: Method, problem: cases.Problem, cap: float) -> dict:
+    method.prepare(problem)
+    t, iters = 0.0, 0
+    chunk = float(method.relax_chunk)
+    traj = [(0.0, 0, strain_of(problem, method.positions()))]
+    last = 0.0
+    # stop before a chunk that would run far past the cap (chunks grow geometrically)
+    while t < cap and t + last * method.relax_growth <= 1.5 * cap:
+        n = max(1, int(round(chunk)))
+        t0 = time.perf_counter()
+        method.relax(n)
+        last = time.perf_counter() - t0
+        t += last
+        iters += n
+        s = strain_of(problem, method.positions())
+        traj.append((t, iters, s))
+        if not math.isfinite(s) or s < RELAX_STOP:
+            break
+        chunk *= method.relax_growth
+    finite = [p for p in traj if math.isfinite(p[2])]
+    out = {"method": method.name, "trajectory": traj, "cap_s": cap,
+           "best_strain": min(p[2] for p in finite), "total_s": t, "iterations": iters}
+    for level in LEVELS:
+        hit = [p[0] for p in finite if p[2] <= level]
+        out[f"time_to_{level:g}"] = hit[0] if hit else None
+    return out
+
+
+def machine() -> dict:
+    try:
+        lscpu = subprocess.run(["lscpu"], capture_output=True, text=True, timeout=10).stdout
+    except (OSError, subprocess.SubprocessError):
+        lscpu = ""
+    import numba
+    import scipy
+
+    return {"lscpu": "\n".join(lscpu.splitlines()[:12]), "python": platform.python_version(),
+            "numpy": np.__version__, "scipy": scipy.__version__, "numba": numba.__version__,
+            "numba_threads": numba.get_num_threads(), "date": time.strftime("%Y-%m-%d %H:%M UTC",
+                                                                             time.gmtime())}
+
+
+def warm_up(methods: list[Method]) -> None:
+    """Compile every numba kernel before anything is timed."""
+    for m in methods:
+        for case in ("drag", "relax"):
+            p = cases.CASES[case]("warmup")
+            if case == "drag":
+                run_drag(m, p, m.budgets[0], cap=1.0)
+            else:
+                run_relax(m, p, cap=0.5)
+
+
+def run_bench(quick: bool = False, methods: list[str] | None = None,
+              sizes: list[str] | None = None, cases_wanted: list[str] | None = None,
+              relax_cap: float | None = None, log: Callable[[str], None] = print) -> dict:
+    cfg = dict(SETTINGS["quick" if quick else "full"])
+    if sizes:
+        cfg["sizes"] = sizes
+    if relax_cap is not None:
+        cfg["relax_cap"] = relax_cap
+    wanted = cases_wanted or ["drag", "relax", "shape"]
+    ms, skipped = all_methods(methods)
+    for line in skipped:
+        log(line)
+    results = {"settings": cfg, "machine": machine(), "skipped": skipped, "drag": [],
+               "relax": [], "quick": quick}
+    t_start = time.perf_counter()
+    log("warming up the JIT ...")
+    warm_up(ms)
+    if "shape" in wanted and not cases.shape_available():
+        line = "shape: skipped (needs Simulator.cylinder / Simulator.cone from the shaping issue)"
+        skipped.append(line)
+        log(line)
+    for size in cfg["sizes"]:
+        if "drag" in wanted:
+            problem = cases.drag(size, cfg["drag_frames"])
+            for m in ms:
+                if size not in m.sizes:
+                    skipped.append(f"drag {size} {m.name}: not run at this size")
+                    continue
+                for budget in m.budgets[: cfg["n_budgets"]]:
+                    r = run_drag(m, problem, budget, cfg["drag_cap"])
+                    r.update(size=size, n_vertices=problem.n_vertices)
+                    results["drag"].append(r)
+                    log(f"drag  {size:>4} {m.name:>10} budget {budget:>4}: median frame "
+                        f"{1e3 * r['median_frame_s']:9.2f} ms, max strain {r['max_strain']:.2e}"
+                        f" ({r['frames_run']}/{r['frames']} frames)")
+        if "relax" in wanted:
+            problem = cases.relax(size)
+            for m in ms:
+                if size not in m.sizes:
+                    skipped.append(f"relax {size} {m.name}: not run at this size")
+                    continue
+                r = run_relax(m, problem, cfg["relax_cap"])
+                r.update(size=size, n_vertices=problem.n_vertices)
+                results["relax"].append(r)
+                t3, t5 = r["time_to_0.001"], r["time_to_1e-05"]
+                log(f"relax {size:>4} {m.name:>10}: to 1e-3 {_fmt_s(t3)}, to 1e-5 {_fmt_s(t5)},"
+                    f" best {r['best_strain']:.2e} in {r['total_s']:.2f} s")
+    results["wall_s"] = time.perf_counter() - t_start
+    return results
+
+
+def _fmt_s(t: float | None) -> str:
+    return "   never" if t is None else f"{t:7.3f}s"

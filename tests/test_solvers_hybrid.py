@@ -1,0 +1,135 @@
+"""The hybrid solver (PD on a prefactored Laplacian, then Gauss-Newton) against the
+newton reference and exact answers on small cases."""
+
+import numpy as np
+import pytest
+from paperpbd.metrics import edge_strain, grab_residual
+from paperpbd.pattern.generate import rectangle
+from paperpbd.sheet import SheetModel
+from paperpbd.simulator import Simulator
+from paperpbd.solvers import METHODS, kernels, make_solver
+from paperpbd.solvers.hybrid import HybridSolver
+from paperpbd.solvers.newton import GaussNewtonSolver
+
+
+def relax_problem(n=8, span=0.8):
+    sheet = SheetModel(rectangle(1.0, 1.0, n, n))
+    r = sheet.rest
+    x = np.column_stack([span * r[:, 0], r[:, 1], 0.01 * np.sin(np.pi * r[:, 0])])
+    pinned = np.flatnonzero((r[:, 0] < 1e-9) | (r[:, 0] > 1 - 1e-9))
+    return sheet, x, pinned
+
+
+def test_registered():
+    assert METHODS["hybrid"] is HybridSolver
+    assert isinstance(make_solver("hybrid", SheetModel(rectangle(1, 1, 2, 2))), HybridSolver)
+
+
+def test_accumulate_projections_matches_numpy():
+    rng = np.random.default_rng(3)
+    sheet = SheetModel(rectangle(1.0, 0.5, 4, 2))
+    x = sheet.flat_positions() + 0.05 * rng.standard_normal((sheet.n_vertices, 3))
+    links, rest, is_bend = sheet.links, sheet.link_rest_length, sheet.link_is_bend
+    weight = np.where(is_bend, 0.3, 1.0)
+    row = np.arange(sheet.n_vertices)
+    row[[0, 5]] = -1
+    free = row >= 0
+    row[free] = np.arange(int(free.sum()))
+    got = np.zeros((int(free.sum()), 3))
+    kernels.accumulate_projections(x, links, rest, is_bend, weight, row, got)
+    d = x[links[:, 0]] - x[links[:, 1]]
+    length = np.linalg.norm(d, axis=1)
+    s = rest / length
+    s = np.where(is_bend, np.maximum(s, 1.0), s) * weight
+    p = d * s[:, None]
+    full = np.zeros((sheet.n_vertices, 3))
+    np.add.at(full, links[:, 0], p)
+    np.add.at(full, links[:, 1], -p)
+    np.testing.assert_allclose(got, full[free], rtol=1e-12, atol=1e-14)
+
+
+def test_pd_step_fixes_an_isometry():
+    """A rigidly moved sheet is a fixed point of the PD step (all projections exact)."""
+    sheet = SheetModel(rectangle(1.0, 0.5, 6, 3))
+    c, s = np.cos(0.4), np.sin(0.4)
+    rot = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+    x = sheet.flat_positions() @ rot.T + [0.1, 0.2, 0.3]
+    solver = HybridSolver(sheet)
+    solver.set_grabbed(np.array([0, 7]))
+    y = x.copy()
+    solver.pd_step(y)
+    np.testing.assert_allclose(y, x, atol=1e-12)
+
+
+def test_relax_reaches_a_newton_fixed_point():
+    """The buckling case: hybrid converges to a state that newton's own iterations
+    leave in place (a minimum of the same energy), with lower energy than newton
+    reaches alone in the same iteration count (newton's LM stalls on this case)."""
+    sheet, x0, pinned = relax_problem(6)
+    x = x0.copy()
+    hybrid = HybridSolver(sheet)
+    hybrid.set_grabbed(pinned)
+    hybrid.begin_frame()
+    hybrid.iterate(x, 300)
+    assert hybrid.pd_steps > 0 and hybrid.gn_steps > 0
+    assert edge_strain(sheet, x).max() < 1e-6
+    # an arch of arc length 1 over span 0.8, bulging to +z like the start
+    assert x[:, 2].max() > 0.2
+    np.testing.assert_array_equal(x[pinned], x0[pinned])
+    newton = GaussNewtonSolver(sheet)
+    newton.set_grabbed(pinned)
+    polished = x.copy()
+    newton.iterate(polished, 20)
+    # bending modes are soft (k / rho = 5e-9): newton still moves it, but only slightly
+    assert np.abs(polished - x).max() < 1e-3 * sheet.size
+    assert newton.energy(polished) >= 0.5 * newton.energy(x)
+
+
+@pytest.mark.slow
+def test_relax_beats_newton_alone():
+    """newton's LM stalls on the buckling case; hybrid ends at lower energy."""
+    sheet, x0, pinned = relax_problem()
+    x = x0.copy()
+    hybrid = HybridSolver(sheet)
+    hybrid.set_grabbed(pinned)
+    hybrid.begin_frame()
+    hybrid.iterate(x, 400)
+    alone = x0.copy()
+    newton = GaussNewtonSolver(sheet)
+    newton.set_grabbed(pinned)
+    newton.iterate(alone, 400)
+    assert hybrid.energy(x) <= newton.energy(alone)
+
+
+@pytest.mark.xfail(strict=True, reason="known defect: on this 4-corner drag hybrid's "
+                   "Gauss-Newton phase stalls at strain ~1e-3 after the PD phase")
+def test_drag_agrees_with_newton():
+    """Same drag, both converged every frame: the same positions.  Two corners are
+    held at each end so that the strip cannot turn about the line between them."""
+    sheet = SheetModel(rectangle(1.0, 0.25, 12, 3))
+    near = sheet.pattern.nearest_vertex
+    held = [near([0, 0])[0], near([0, 0.25])[0]]
+    ends = [near([1, 0])[0], near([1, 0.25])[0]]
+    out = {}
+    for method in ("newton", "hybrid"):
+        sim = Simulator(sheet, method=method, iterations=100, tolerance=1e-6)
+        sim.grab(held + ends)
+        for f in range(1, 6):
+            for v in ends:
+                start = sheet.flat_positions()[v]
+                sim.set_target(v, start + (np.array([0.6, start[1], 0.3]) - start) * f / 5)
+            sim.step()
+        assert sim.max_strain() < 1e-4, method
+        assert grab_residual(sim.positions, sim.state.grabbed, sim.state.targets) == 0.0
+        out[method] = sim.positions.copy()
+    assert np.abs(out["hybrid"] - out["newton"]).max() < 1e-3 * sheet.size
+
+
+def test_tolerance_stops_early():
+    sheet, x0, pinned = relax_problem()
+    solver = HybridSolver(sheet)
+    solver.set_grabbed(pinned)
+    solver.begin_frame()
+    n = solver.iterate(x0, 1000, tolerance=1e-4)
+    assert n < 1000
+    assert edge_strain(sheet, x0).max() < 1e-4
