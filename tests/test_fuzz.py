@@ -1,0 +1,76 @@
+"""Randomised patterns and drags: invariants hold whatever the input (seeded, reproducible)."""
+
+import numpy as np
+import pytest
+from scipy.spatial import Delaunay
+
+import paperpbd as pp
+from paperpbd.errors import PatternError
+
+SEEDS = range(12)
+
+
+def _random_pattern(rng):
+    pts = rng.random((int(rng.integers(25, 70)), 2)) * [1.0, rng.uniform(0.3, 1.0)]
+    tri = Delaunay(pts).simplices
+    keep = rng.random(len(tri)) > rng.uniform(0.0, 0.2)  # random cuts and holes
+    tri = tri[keep]
+    used = np.unique(tri)
+    remap = -np.ones(len(pts), np.int64)
+    remap[used] = np.arange(len(used))
+    return pts[used], remap[tri]
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_random_patterns_validate_or_fail_cleanly(seed):
+    rng = np.random.default_rng(seed)
+    rest, tri = _random_pattern(rng)
+    try:
+        pattern = pp.Pattern.from_arrays(rest, tri, source=f"fuzz[{seed}]")
+    except PatternError as exc:
+        assert str(exc).startswith(f"fuzz[{seed}]: ")
+        return
+    sheet = pp.SheetModel(pattern)
+    assert sheet.n_pieces >= 1
+    assert sum(len(loop) for loop in sheet.boundary_loops) == len(sheet.boundary_edges)
+
+
+def _random_drag_run(seed):
+    rng = np.random.default_rng(1000 + seed)
+    for _attempt in range(50):  # draw until the random pattern is a valid one
+        rest, tri = _random_pattern(rng)
+        try:
+            pattern = pp.Pattern.from_arrays(rest, tri)
+            break
+        except PatternError:
+            continue
+    sheet = pp.SheetModel(pattern)
+    big = np.argmax(np.bincount(sheet.piece))
+    candidates = np.flatnonzero(sheet.piece == big)
+    grabbed = rng.choice(candidates, size=2, replace=False)
+    sim = pp.Simulator(sheet, method="newton")
+    sim.grab(grabbed)
+    v = grabbed[1]
+    for _ in range(3):
+        to = sim.state.target_of(v) + rng.normal(scale=0.2 * sheet.size, size=3)
+        sim.drag(v, to, 4)
+        assert np.isfinite(sim.positions).all()
+    sim.solve(1e-6, 300)
+    assert np.isfinite(sim.positions).all()
+    held = sim.held_targets()
+    assert np.array_equal(sim.positions[sim.state.grabbed], held)  # pinned exactly
+    if sim.infeasible_grabs().size == 0:
+        assert np.array_equal(held, sim.state.targets)
+    loaded = sim.max_strain()
+    sim.release()
+    sim.solve(1e-6, 300)
+    assert np.isfinite(sim.positions).all() and sim.max_strain() < 1e-3  # recovers
+    return loaded
+
+
+def test_random_drags_keep_the_invariants():
+    """A generic random triangulation has few isometric motions (about one per boundary
+    vertex), so some random targets lock it: finite, pinned and recovering always, and
+    inextensible under load in all but a few of the runs."""
+    loaded = np.array([_random_drag_run(seed) for seed in SEEDS])
+    assert (loaded < 1e-3).sum() >= len(SEEDS) - 2, loaded
