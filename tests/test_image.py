@@ -8,8 +8,13 @@ from PIL import Image
 import paperpbd as pp
 from paperpbd.cli.main import main
 from paperpbd.errors import PatternError
-from paperpbd.pattern.image import (inside_fraction, mesh_from_image, read_points_csv,
-                                    split_bowties, write_textured_obj)
+from paperpbd.pattern.image import (
+    inside_fraction,
+    mesh_from_image,
+    read_points_csv,
+    split_bowties,
+    write_textured_obj,
+)
 from paperpbd.sheet import SheetModel
 
 W = H = 400

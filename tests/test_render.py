@@ -12,10 +12,19 @@ from PIL import Image
 import paperpbd as pp
 from paperpbd.cli.main import main
 from paperpbd.errors import SceneError
-from paperpbd.render.offscreen import (BACKGROUND, PAPER_COLOUR, GifWriter, SheetView,
-                                       count_frames, make_plotter, picture_of_pattern,
-                                       play_scene, render_still, screenshot,
-                                       triangle_strain)
+from paperpbd.render.offscreen import (
+    BACKGROUND,
+    PAPER_COLOUR,
+    GifWriter,
+    SheetView,
+    count_frames,
+    make_plotter,
+    picture_of_pattern,
+    play_scene,
+    render_still,
+    screenshot,
+    triangle_strain,
+)
 from paperpbd.render.view import View
 from paperpbd.scene import parse_scene
 
@@ -176,9 +185,12 @@ def test_gif_writer_scales_frames(tmp_path):
 def test_view_section_is_validated(texture, tmp_path):
     d = _scene_dict(texture, view={"camera": {"position": [0, 0, 2], "focal_point": [0, 0, 0],
                                               "up": [0, 1, 0]}, "strain": True,
-                                   "strain_range": [1e-5, 1e-3], "window_size": [320, 200]})
+                                   "strain_range": [1e-5, 1e-3], "window_size": [320, 200],
+                                   "multi_samples": 0})
     v = parse_scene(d, "s.json", tmp_path).extras["view"]
     assert v.strain and v.strain_range == (1e-5, 1e-3) and v.window_size == (320, 200)
+    assert v.multi_samples == 0 and parse_scene(_scene_dict(texture), "s.json",
+                                                tmp_path).extras["view"].multi_samples == 4
     assert v.camera[0] == (0, 0, 2)
     bad = [({"camera": {"position": [0, 0, 1], "focal_point": [0, 0, 1]}},
             "view.camera: position and focal_point coincide"),
@@ -187,6 +199,7 @@ def test_view_section_is_validated(texture, tmp_path):
            ({"strain_range": [1e-3, 1e-5]}, "view.strain_range: lo must be below hi"),
            ({"window_size": [10, 100]}, r"view.window_size\[0\]"),
            ({"strain": "yes"}, "view.strain: expected true or false"),
+           ({"multi_samples": 32}, "view.multi_samples: must be <= 16"),
            ({"zoom": 2}, "view: unknown key 'zoom'")]
     for view, msg in bad:
         with pytest.raises(SceneError, match=msg):

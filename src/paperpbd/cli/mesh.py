@@ -61,8 +61,7 @@ def add_args(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from paperpbd.pattern.image import (mesh_from_image, preview, read_points_csv,
-                                        write_textured_obj)
+    from paperpbd.pattern.image import mesh_from_image, preview, read_points_csv, write_textured_obj
 
     if args.output.suffix.lower() != ".obj":
         raise PaperpbdError(f"{args.output}: the pattern is written as OBJ; use a .obj name")

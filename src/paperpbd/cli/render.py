@@ -43,6 +43,8 @@ def add_view_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--size", type=_size, metavar="WxH", help="image size in pixels")
     p.add_argument("--direction", type=_vec3, metavar="DX,DY,DZ",
                    help="automatic camera: direction from the sheet towards the eye")
+    p.add_argument("--multi-samples", type=int, choices=range(0, 17), metavar="N",
+                   help="anti-aliasing samples (0: none, faster on software rendering)")
 
 
 def view_with_args(view, args: argparse.Namespace):
@@ -52,6 +54,8 @@ def view_with_args(view, args: argparse.Namespace):
         changes["strain"] = True
     if args.size:
         changes["window_size"] = args.size
+    if args.multi_samples is not None:
+        changes["multi_samples"] = args.multi_samples
     if args.direction:
         changes["direction"] = args.direction
         changes["camera"] = None
@@ -68,8 +72,12 @@ def add_args(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from paperpbd.render.offscreen import (picture_of_pattern, read_sheet_mesh, render_still,
-                                           scene_view)
+    from paperpbd.render.offscreen import (
+        picture_of_pattern,
+        read_sheet_mesh,
+        render_still,
+        scene_view,
+    )
     from paperpbd.render.view import View
 
     if args.output.suffix.lower() != ".png":

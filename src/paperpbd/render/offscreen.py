@@ -126,6 +126,7 @@ def make_plotter(view: View, off_screen: bool = True, window_size=None):
     """A pyvista Plotter with the project's background and lights."""
     pv = _pv()
     plotter = pv.Plotter(off_screen=off_screen, window_size=list(window_size or view.window_size))
+    plotter.ren_win.SetMultiSamples(int(view.multi_samples))
     plotter.set_background(BACKGROUND)
     return plotter
 
@@ -145,8 +146,9 @@ class SheetView:
 
     def __init__(self, plotter, triangles: np.ndarray, uv: np.ndarray, positions: np.ndarray,
                  texture: Path | None = None, rest: np.ndarray | None = None,
-                 view: View = View(), size: float | None = None):
+                 view: View | None = None, size: float | None = None):
         pv = _pv()
+        view = view or View()
         self.plotter = plotter
         self.triangles = np.ascontiguousarray(triangles, dtype=np.int64)
         self.rest = None if rest is None else np.asarray(rest, dtype=np.float64)
@@ -422,6 +424,8 @@ def play_scene(scene, screenshots: Path | None = None, every: int = 1, gif: Path
     writer = GifWriter(gif, gif_fps, gif_width) if gif is not None else None
     bar = Progress(count_frames(scene), enabled=progress)
     wants = screenshots is not None or writer is not None or on_image is not None
+    if own or plotter.off_screen:
+        screenshot(plotter)  # the first picture sets the pipeline up (render() is a no-op before)
 
     def render(positions, grabbed, frame: int, force: bool = False) -> None:
         t0 = time.perf_counter()

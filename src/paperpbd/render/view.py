@@ -10,7 +10,8 @@ JSON form (every key optional)::
              "direction": [dx, dy, dz],
              "window_size": [800, 600],
              "strain": false,
-             "strain_range": [1e-6, 1e-2]}
+             "strain_range": [1e-6, 1e-2],
+             "multi_samples": 4}
 
 Without ``camera`` the camera is placed automatically, looking at the sheet from
 ``direction`` (from the focal point towards the eye), and stays fixed for the scene.
@@ -41,6 +42,8 @@ class View:
         window_size: (width, height) in pixels.
         strain: colour the sheet by edge strain instead of its texture.
         strain_range: (lo, hi) strain values at the two ends of the (log) colour bar.
+        multi_samples: MSAA samples (0 = no anti-aliasing; on a software renderer such as
+            llvmpipe 4 samples cost about twice the frame time).
     """
 
     camera: tuple | None = None
@@ -48,12 +51,13 @@ class View:
     window_size: tuple[int, int] = (800, 600)
     strain: bool = False
     strain_range: tuple[float, float] = DEFAULT_STRAIN_RANGE
+    multi_samples: int = 4
 
 
 def parse_view(value: Any, c: Checker, path: str) -> View:
     """Validate a ``"view"`` section (messages name the key path) and return a View."""
     c.keys(value, path, optional=("camera", "direction", "window_size", "strain",
-                                  "strain_range"))
+                                  "strain_range", "multi_samples"))
     camera = None
     if "camera" in value:
         cam = c.keys(value["camera"], f"{path}.camera", required=("position", "focal_point"),
@@ -93,7 +97,12 @@ def parse_view(value: Any, c: Checker, path: str) -> View:
         if not lo < hi:
             c.fail(f"{path}.strain_range", f"lo must be below hi, got [{lo:g}, {hi:g}]")
         rng = (lo, hi)
-    return View(camera, direction, size, strain, rng)
+    ms = 4
+    if "multi_samples" in value:
+        ms = c.integer(value["multi_samples"], f"{path}.multi_samples", 0)
+        if ms > 16:
+            c.fail(f"{path}.multi_samples", f"must be <= 16, got {ms}")
+    return View(camera, direction, size, strain, rng, ms)
 
 
 EXTRA_SECTIONS["view"] = parse_view
