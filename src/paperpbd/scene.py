@@ -402,3 +402,4 @@ def run_scene(scene: Scene, on_frame: Callable[[Simulator], None] | None = None,
 
 
 import paperpbd.shaping.steps  # noqa: E402,F401 - registers the cylinder and cone steps
+import paperpbd.render.view  # noqa: E402,F401 - registers the "view" section (no pyvista import)
