@@ -221,17 +221,26 @@ def vertex_frames(sheet: SheetModel, positions: np.ndarray) -> tuple[np.ndarray,
 
 
 def transfer_moves(sheet: SheetModel, base: np.ndarray, moves: np.ndarray,
-                   mask: np.ndarray) -> np.ndarray:
-    """Add pattern-frame moves (N, 3) to a bent state, vertex by vertex.
+                   mask: np.ndarray, source: np.ndarray | None = None) -> np.ndarray:
+    """Add the moves (N, 3) of a shaped sheet to another state, vertex by vertex.
 
-    The in-plane part of a move goes through the vertex's tangent frame, the part
-    along +z along its printed-side normal (paper 4.3.1); only ``mask`` vertices move.
-    On a flat state this is exactly the flat map moved with the sheet.
+    A move is read in the tangent frame and normal of the vertex in ``source`` (the
+    state the moves start from; default the flat pattern, whose frame is the pattern
+    axes and +z) and applied in the frame of the vertex in ``base``: the in-plane part
+    through its tangent frame, the out-of-plane part along its printed-side normal
+    (paper 4.3.1).  Only ``mask`` vertices move.  When ``base`` is ``source`` moved
+    rigidly this is exactly the shaped sheet moved the same way.
     """
     frame, normal = vertex_frames(sheet, base)
+    to_base = np.concatenate([frame, normal[:, :, None]], axis=2)  # (N, 3, 3)
+    if source is None:
+        local = moves
+    else:
+        sf, sn = vertex_frames(sheet, source)
+        from_src = np.concatenate([sf, sn[:, :, None]], axis=2)
+        local = np.einsum("nji,nj->ni", from_src, moves)
     out = base.copy()
-    inplane = np.einsum("nij,nj->ni", frame, moves[:, :2])
-    out[mask] += inplane[mask] + moves[mask, 2:3] * normal[mask]
+    out[mask] += np.einsum("nij,nj->ni", to_base[mask], local[mask])
     return out
 
 

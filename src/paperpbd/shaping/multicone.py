@@ -21,6 +21,7 @@ import numpy as np
 from paperpbd.sheet import SheetModel
 from paperpbd.shaping.common import (
     Shaping,
+    components,
     influence_range,
     lift,
     spring_correction,
@@ -34,15 +35,32 @@ def estimation_model(sheet: SheetModel, apex: int) -> tuple[np.ndarray, np.ndarr
     return lift(sheet.rest), influence_range(sheet, apex)
 
 
-def fit_onto(shape: np.ndarray, flat: np.ndarray, mask: np.ndarray) -> np.ndarray:
+def fit_onto(shape: np.ndarray, flat: np.ndarray, mask: np.ndarray,
+             weight: np.ndarray | None = None) -> np.ndarray:
     """``shape`` (N, 3) moved by the rigid motion that best fits its ``mask`` part onto
-    ``flat`` (Kabsch, no reflection)."""
+    ``flat`` (weighted Kabsch, no reflection)."""
+    w = np.ones(int(mask.sum())) if weight is None else weight[mask]
+    w = w / w.sum()
     src, dst = shape[mask], flat[mask]
-    cs, cd = src.mean(0), dst.mean(0)
-    u, _, vt = np.linalg.svd((src - cs).T @ (dst - cd))
+    cs, cd = w @ src, w @ dst
+    u, _, vt = np.linalg.svd((w[:, None] * (src - cs)).T @ (dst - cd))
     d = np.sign(np.linalg.det(vt.T @ u.T))
     rot = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
     return (shape - cs) @ rot.T + cd
+
+
+def bending_weight(sheet: SheetModel, positions: np.ndarray) -> np.ndarray:
+    """(N,) float64 weight of each vertex: 1e-3 plus the squared largest dihedral angle
+    (radians) of its edges, normalised to a maximum of 1."""
+    from paperpbd.metrics import dihedral_angles
+
+    ang = np.nan_to_num(dihedral_angles(sheet, positions))
+    per = np.zeros(sheet.n_vertices)
+    np.maximum.at(per, sheet.edges[:, 0], ang)
+    np.maximum.at(per, sheet.edges[:, 1], ang)
+    per = per ** 2
+    top = per.max()
+    return 1e-3 + (per / top if top > 0 else per)
 
 
 def add_cone(sheet: SheetModel, positions: np.ndarray, shape: np.ndarray, apex: int,
@@ -53,11 +71,80 @@ def add_cone(sheet: SheetModel, positions: np.ndarray, shape: np.ndarray, apex: 
     runs on them with the rest of the sheet held.
     """
     flat, mask = estimation_model(sheet, apex)
-    shape = fit_onto(shape, flat, mask)
-    new = transfer_moves(sheet, positions, shape - flat, mask)
-    info = dict(info, mode="composed", influence=int(mask.sum()))
-    info["correction_strain"] = spring_correction(sheet, new, mask, correction_iterations)
+    # carrying a move through the tangent frames is exact where the state is flat and
+    # errs in proportion to the move where it is bent, so fit the cone where it is bent
+    shape = fit_onto(shape, flat, mask, bending_weight(sheet, positions))
+    new, worst = add_moves(sheet, positions, flat, shape, mask, correction_iterations)
+    info = dict(info, mode="composed", influence=int(mask.sum()), correction_strain=worst)
     return Shaping(new, np.asarray(targets, np.float64), info)
+
+
+def add_moves(sheet: SheetModel, positions: np.ndarray, source: np.ndarray,
+              target: np.ndarray, mask: np.ndarray, correction_iterations: int = 50
+              ) -> tuple[np.ndarray, float]:
+    """Carry the moves source -> target (two flat maps, N x 3) onto ``positions``.
+
+    Moves apply to ``mask`` vertices (transfer_moves), the mass-spring correction
+    (eq. 9) runs on them, and the parts outside the mask follow rigidly.
+    Returns (new positions, the correction's last max |d| / rest).
+    """
+    new = transfer_moves(sheet, positions, target - source, mask, source=source)
+    worst = spring_correction(sheet, new, mask, correction_iterations)
+    follow_rigidly(sheet, positions, new, ~mask)
+    return new, worst
+
+
+class Continuation:
+    """A shaping applied in small steps to a bent sheet (a shaped drag, frame by frame).
+
+    Each call carries the moves from the previous step's flat map to this step's onto
+    the current (solved) state, so every move is small and the frame transfer stays
+    accurate however bent the sheet already is.  ``mask`` is the range that moves
+    (a cone's influence range; everything for a cylinder).
+    """
+
+    def __init__(self, sheet: SheetModel, mask: np.ndarray, start: np.ndarray,
+                 positions: np.ndarray):
+        self.sheet = sheet
+        self.mask = mask
+        self.weight = bending_weight(sheet, positions)
+        self.previous = fit_onto(start, lift(sheet.rest), mask, self.weight)
+
+    def advance(self, positions: np.ndarray, shape: np.ndarray, iterations: int = 20
+                ) -> tuple[np.ndarray, float]:
+        shape = fit_onto(shape, self.previous, self.mask, self.weight)
+        new, worst = add_moves(self.sheet, positions, self.previous, shape, self.mask,
+                               iterations)
+        self.previous = shape
+        return new, worst
+
+
+def follow_rigidly(sheet: SheetModel, before: np.ndarray, after: np.ndarray,
+                   hidden: np.ndarray) -> None:
+    """Move each connected group of ``hidden`` vertices rigidly with the vertices next to
+    it, in place on ``after``.
+
+    The paper leaves vertices outside the influence range where they are, which tears
+    the sheet wherever a hidden part hangs from the range (the solver has to stitch it
+    back); carrying the part along with the best rigid motion of its neighbours keeps
+    it whole and keeps its own shape.
+    """
+    count, label = components(sheet, hidden)
+    ptr, nbr = sheet.neighbors_ptr, sheet.neighbors
+    for g in range(count):
+        members = np.flatnonzero(label == g)
+        ring = np.unique(np.concatenate([nbr[ptr[v]:ptr[v + 1]] for v in members]))
+        ring = ring[~hidden[ring]]
+        if ring.size == 0:
+            continue
+        src, dst = before[ring], after[ring]
+        cs, cd = src.mean(0), dst.mean(0)
+        rot = np.eye(3)
+        if ring.size >= 3 and np.linalg.matrix_rank(src - cs, tol=1e-9 * sheet.size) >= 2:
+            u, _, vt = np.linalg.svd((src - cs).T @ (dst - cd))
+            d = np.sign(np.linalg.det(vt.T @ u.T))
+            rot = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+        after[members] = (before[members] - cs) @ rot.T + cd
 
 
 def several_cones(sheet: SheetModel, positions: np.ndarray, joins, variant: str = "exact",

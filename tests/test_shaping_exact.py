@@ -1,0 +1,121 @@
+"""Shaped drags against the exact developable shapes (issue 3, 'What it must show').
+
+A strip whose end midpoints are brought to a chord d must become the circular
+cylinder with that chord; a disk sector whose outer corners are brought together
+must become the cone of base radius r = S / (pi c).  The shaping writes the state,
+the Gauss-Newton solver (A and B grabbed) cleans up to 1e-8, and the result is
+compared with the exact smooth surface after rigid alignment.
+"""
+
+import numpy as np
+import pytest
+
+from paperpbd import metrics
+from paperpbd.scene import parse_scene, run_scene
+from paperpbd.shaping import exact_turn
+from paperpbd.shaping.cone import exact_sin_beta
+
+RMS_LIMIT = 1e-3  # of the strip length / sector radius
+STRAIN_LIMIT = 1e-4
+
+
+def exact_cylinder(rest, chord, length=1.0, mid=0.125):
+    """The smooth circular cylinder: the strip's centre line an arc with this chord."""
+    turn = exact_turn(length, chord)
+    s, t = rest[:, 0], rest[:, 1] - mid
+    if turn < 1e-12:
+        return np.column_stack([s, t, 0 * s])
+    r = length / turn
+    return np.column_stack([r * np.sin(s / r), t, r * (np.cos(s / r) - 1)])
+
+
+def exact_cone(rest, angle_deg, chord, radius=1.0):
+    """The smooth cone of a sector (apex at the origin) whose corners are ``chord`` apart."""
+    phi = np.radians(angle_deg)
+    sb = exact_sin_beta(radius, radius, phi, chord)
+    l = np.linalg.norm(rest, axis=1)
+    psi = np.mod(np.arctan2(rest[:, 1], rest[:, 0]), 2 * np.pi)
+    psi[l < 1e-12] = 0.0
+    out = np.column_stack([l * sb * np.cos(psi / sb), l * sb * np.sin(psi / sb),
+                           -l * np.sqrt(1 - sb * sb)])
+    return out, sb
+
+
+def strip_scene(chord, shape="cylinder", variant="exact", nx=40, ny=10, frames=10,
+                max_iterations=200):
+    drag = {"vertex": {"near": [1, 0.125]}, "to": [chord, 0.125, 0.0], "frames": frames}
+    if shape:
+        drag["shape"] = {"kind": shape, "variant": variant}
+    return {"pattern": {"generator": "rectangle", "width": 1, "height": 0.25, "nx": nx,
+                        "ny": ny},
+            "solver": {"method": "newton", "iterations": 10},
+            "steps": [{"grab": [{"near": [0, 0.125]}, {"near": [1, 0.125]}]}, {"drag": drag},
+                      {"solve": {"tolerance": 1e-8, "max_iterations": max_iterations}}]}
+
+
+def sector_scene(angle, chord, shape="cone", variant="exact", n_radial=8, n_angular=24,
+                 frames=10, max_iterations=200):
+    corner = [float(np.cos(np.radians(angle))), float(np.sin(np.radians(angle)))]
+    a, b = np.array([1.0, 0, 0]), np.array(corner + [0.0])
+    to = a + chord * (b - a) / np.linalg.norm(b - a)
+    drag = {"vertex": {"near": corner}, "to": to.tolist(), "frames": frames}
+    if shape:
+        drag["shape"] = {"kind": shape, "variant": variant}
+    return {"pattern": {"generator": "sector", "radius": 1, "angle": angle,
+                        "n_radial": n_radial, "n_angular": n_angular},
+            "solver": {"method": "newton", "iterations": 10},
+            "steps": [{"grab": [{"near": [1, 0]}, {"near": corner}]}, {"drag": drag},
+                      {"solve": {"tolerance": 1e-8, "max_iterations": max_iterations}}]}
+
+
+def play(raw):
+    scene = parse_scene(raw)
+    run = run_scene(scene)
+    return scene, run, run.sim.positions
+
+
+def error_to(x, exact):
+    return metrics.shape_error(metrics.rigid_align(x, exact), exact, 1.0)["rms_shape_error"]
+
+
+@pytest.mark.parametrize("chord", [0.0, 0.3, 0.6, 0.9])
+def test_strip_rolls_into_the_exact_cylinder(chord):
+    scene, run, x = play(strip_scene(chord))
+    assert error_to(x, exact_cylinder(scene.pattern.rest, chord)) < RMS_LIMIT
+    assert metrics.edge_strain(scene.sheet, x).max() < STRAIN_LIMIT
+    a, b = run.sim.state.grabbed
+    assert abs(np.linalg.norm(x[a] - x[b]) - chord) < 1e-6
+    assert metrics.grab_residual(x, run.sim.state.grabbed, run.sim.state.targets) < 1e-9
+
+
+@pytest.mark.parametrize("angle", [270.0, 60.0])
+@pytest.mark.parametrize("chord", [0.0, 0.3])
+def test_sector_closes_into_the_exact_cone(angle, chord):
+    scene, run, x = play(sector_scene(angle, chord))
+    exact, sin_beta = exact_cone(scene.pattern.rest, angle, chord)
+    assert error_to(x, exact) < RMS_LIMIT
+    assert metrics.edge_strain(scene.sheet, x).max() < STRAIN_LIMIT
+    if chord == 0.0:  # closed: the base radius is S / (pi c) = c phi / (2 pi)
+        r = np.radians(angle) / (2 * np.pi)
+        assert sin_beta == pytest.approx(r, rel=1e-12)
+        rim = np.flatnonzero(np.isclose(np.linalg.norm(scene.pattern.rest, axis=1), 1.0))
+        rim = rim[rim != run.sim.state.grabbed[1]]  # B sits on A: count the spot once
+        radius = np.linalg.norm(x[rim] - x[rim].mean(0), axis=1)
+        assert radius.mean() == pytest.approx(r, rel=5e-3)
+
+
+@pytest.mark.parametrize("kind, raw_of, exact_of", [
+    ("cylinder", lambda shape: strip_scene(0.3, shape, max_iterations=40),
+     lambda rest: exact_cylinder(rest, 0.3)),
+    ("cone", lambda shape: sector_scene(60.0, 0.0, shape, max_iterations=40),
+     lambda rest: exact_cone(rest, 60.0, 0.0)[0]),
+])
+def test_without_shaping_the_same_drag_is_far_worse(kind, raw_of, exact_of):
+    # measured with these drags: shaped 9.9e-5 (strip) and 2.9e-4 (cone), unshaped
+    # 0.16 and 0.078 -- ratios of 1660 and 270; assert a factor 50
+    scene, _, shaped = play(raw_of(kind))
+    _, _, plain = play(raw_of(None))
+    exact = exact_of(scene.pattern.rest)
+    e_shaped, e_plain = error_to(shaped, exact), error_to(plain, exact)
+    assert e_plain > 50 * e_shaped
+    assert e_plain > 0.02
