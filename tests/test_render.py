@@ -259,7 +259,9 @@ def test_live_window_logic_off_screen(texture, tmp_path):
     out = open(os.devnull, "w")
     win = LiveWindow(scene, save_path=tmp_path / "state.vtu", off_screen=True, out=out)
     win.play()
-    assert win.sim.frames == 4
+    from paperpbd.scene import run_scene
+
+    np.testing.assert_array_equal(win.sim.positions, run_scene(scene).sim.positions)
     before = win.sim.positions.copy()
     b = int(win.sim.state.grabbed[1])
     target = win.sim.positions[b] + np.array([-0.1, 0.0, 0.05])
@@ -302,4 +304,27 @@ def test_live_window_cylinder_mode_rolls_the_sheet(texture, tmp_path):
     # rolled: the strip's middle rises (or sinks) well out of the plane, strain stays small
     assert np.ptp(x[:, 2]) > 0.15
     assert win.sim.max_strain() < 0.05
+    win.plotter.close()
+
+
+def test_live_window_show_off_screen_widgets_drive_the_sheet(texture, tmp_path):
+    """The window's set-up without a display: the scene plays, each grabbed vertex gets a
+    sphere widget on it, and moving a widget (its interaction event) moves the sheet."""
+    from paperpbd.render.offscreen import screenshot
+    from paperpbd.render.window import LiveWindow
+
+    scene = parse_scene(_scene_dict(texture, frames=3), "s.json", tmp_path)
+    win = LiveWindow(scene, off_screen=True, out=open(os.devnull, "w"))
+    win.show()
+    assert sorted(win.widgets) == sorted(int(v) for v in win.sim.state.grabbed)
+    for v, widget in win.widgets.items():
+        np.testing.assert_allclose(widget.GetCenter(), win.sim.positions[v], atol=1e-12)
+    before = screenshot(win.plotter)
+    v = int(win.sim.state.grabbed[1])
+    goal = win.sim.positions[v] + np.array([-0.15, 0.0, 0.1])
+    win.widgets[v].SetCenter(*goal)
+    win.widgets[v].InvokeEvent("InteractionEvent")
+    np.testing.assert_allclose(win.sim.positions[v], goal, atol=1e-9)
+    after = screenshot(win.plotter)
+    assert np.abs(after.astype(int) - before.astype(int)).max() > 50
     win.plotter.close()

@@ -207,16 +207,17 @@ class LiveWindow:
             color="orange", selected_color="red", interaction_event="always")
 
     def show(self) -> None:
-        """Open the window, play the scene, then hand the sheet to the user."""
+        """Open the window, play the scene, then hand the sheet to the user (off-screen:
+        everything but the hand-over, so that the set-up itself can be tested)."""
         p = self.plotter
-        self.status = p.add_text(HELP, position="lower_left", font_size=9, color="black")
+        p.add_text(HELP, position="lower_left", font_size=10, color="black")
         self.status = p.add_text("playing the scene...", position="upper_left", font_size=10,
                                  color="black")
         p.add_key_event("m", self.cycle_mode)
         p.add_key_event("r", self.release_selected)
         p.add_key_event("s", self.save)
         p.add_key_event("h", lambda: self._say(HELP))
-        self.live = True
+        self.live = not self.off_screen
         p.show(title=f"paperpbd: {self.scene.source}", interactive_update=True,
                auto_close=False)
         self.play()
@@ -226,5 +227,6 @@ class LiveWindow:
         p.enable_point_picking(lambda point: self.pick(point), show_message=False,
                                use_picker=True, show_point=False)
         self._say(f"scene done ({self.sim.frames} frames); mode {self.mode}; h: help")
-        p.iren.start()
-        p.close()
+        if not self.off_screen:
+            p.iren.start()
+            p.close()
