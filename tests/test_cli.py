@@ -102,3 +102,13 @@ def test_help_everywhere():
         r = subprocess.run([sys.executable, "-m", "paperpbd", *args], capture_output=True,
                            text=True, cwd=ROOT)
         assert r.returncode == 0 and "usage:" in r.stdout
+
+
+def test_a_result_mesh_renders_bent_not_flat(scene_dir):
+    from paperpbd.render.offscreen import read_sheet_mesh
+
+    out = scene_dir / "final.vtu"
+    assert main(["run", str(scene_dir / "scene.json"), "-o", str(out), "-q"]) == 0
+    picture = read_sheet_mesh(out)
+    assert np.ptp(picture.positions[:, 2]) > 0.1
+    assert np.array_equal(picture.rest, pp.load_pattern(scene_dir / "strip.obj").rest)

@@ -492,6 +492,22 @@ def picture_of_pattern(pattern, positions: np.ndarray | None = None, grabbed=())
                         pattern.source)
 
 
+def _has_rest_data(path: Path) -> bool:
+    """A ``run`` result carries point data ``rest``: draw its points, not its pattern."""
+    if path.suffix.lower() == ".obj" or not path.exists():
+        return False
+    import contextlib
+    import io
+
+    import meshio
+
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            return "rest" in meshio.read(path).point_data
+    except (Exception, SystemExit):  # noqa: BLE001 - unreadable: load_pattern names the problem
+        return False
+
+
 def read_sheet_mesh(path: Path, texture: Path | None = None) -> SheetPicture:
     """A still of a mesh file: a ``run`` result (point data ``rest`` and ``uv``; an OBJ
     result keeps only its UVs) or a flat pattern file."""
@@ -501,11 +517,12 @@ def read_sheet_mesh(path: Path, texture: Path | None = None) -> SheetPicture:
     from paperpbd.pattern import load_pattern
 
     path = Path(path)
-    try:
-        return picture_of_pattern(load_pattern(path, texture=texture))
-    except PatternError as exc:
-        if "not planar" not in str(exc):
-            raise
+    if not _has_rest_data(path):
+        try:
+            return picture_of_pattern(load_pattern(path, texture=texture))
+        except PatternError as exc:
+            if "not planar" not in str(exc):
+                raise
     try:
         mesh = meshio.read(path)
     except Exception as exc:  # noqa: BLE001 - meshio raises many kinds; all mean unreadable
