@@ -112,3 +112,15 @@ def test_a_result_mesh_renders_bent_not_flat(scene_dir):
     picture = read_sheet_mesh(out)
     assert np.ptp(picture.positions[:, 2]) > 0.1
     assert np.array_equal(picture.rest, pp.load_pattern(scene_dir / "strip.obj").rest)
+
+
+def test_run_saves_a_state_that_reloads_exactly(scene_dir):
+    state = scene_dir / "final.npz"
+    out = scene_dir / "final.vtu"
+    assert main(["run", str(scene_dir / "scene.json"), "-o", str(out), "--state", str(state),
+                 "-q"]) == 0
+    scene = pp.load_scene(scene_dir / "scene.json")
+    sim = scene.simulator()
+    sim.load(state)
+    assert np.array_equal(sim.positions, meshio.read(out).points)
+    assert len(sim.state.grabbed) == 2

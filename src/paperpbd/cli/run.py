@@ -18,6 +18,8 @@ def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", type=Path,
                    help=f"final mesh ({', '.join(MESH_OUTPUT_EXTENSIONS)})")
     p.add_argument("--metrics", type=Path, help="metrics JSON file")
+    p.add_argument("--state", type=Path,
+                   help="save the final state (positions, grabs, targets) to this .npz file")
     p.add_argument("--method", choices=sorted(METHODS), help="override the scene's solver method")
     p.add_argument("--iterations", type=int, help="override the per-frame iteration budget")
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
@@ -36,7 +38,9 @@ def run(args: argparse.Namespace) -> int:
     inputs = [args.scene]
     if isinstance(scene.raw.get("pattern"), str):
         inputs.append(args.scene.parent / scene.raw["pattern"])
-    check_outputs_safe([args.output, args.metrics], inputs)
+    check_outputs_safe([args.output, args.metrics, args.state], inputs)
+    if args.state is not None and args.state.suffix.lower() != ".npz":
+        raise PaperpbdError(f"{args.state}: states are saved as .npz; use a .npz name")
     if args.output is not None and args.output.suffix.lower() not in MESH_OUTPUT_EXTENSIONS:
         raise PaperpbdError(f"{args.output}: cannot write mesh format "
                             f"'{args.output.suffix or '(none)'}'; valid extensions: "
@@ -49,6 +53,8 @@ def run(args: argparse.Namespace) -> int:
     metrics = result.metrics()
     if args.output is not None:
         write_mesh(args.output, scene.pattern, result.sim.positions)
+    if args.state is not None:
+        result.sim.save(args.state)
     if args.metrics is not None:
         atomic_write(args.metrics,
                      lambda tmp: tmp.write_text(json.dumps(metrics, indent=2) + "\n"))
