@@ -214,6 +214,10 @@ def test_render_command_scene_and_result_mesh(texture, tmp_path, capsys):
     img = np.asarray(Image.open(out).convert("RGB"))
     assert img.shape == (150, 200, 3) and _foreground(img).mean() > 0.02
     assert _reds(img).any() or _blues(img).any()
+    # --flat: the pattern before any step, both halves of the texture in view
+    assert main(["render", str(scene), "-o", str(out), "--size", "200x150", "--flat"]) == 0
+    img = np.asarray(Image.open(out).convert("RGB"))
+    assert _reds(img).sum() > 100 and _blues(img).sum() > 100
     # a result mesh from `run` (point data rest and uv), with the texture given
     vtu = tmp_path / "final.vtu"
     assert main(["run", str(scene), "-o", str(vtu), "-q"]) == 0

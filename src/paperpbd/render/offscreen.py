@@ -332,16 +332,17 @@ def scene_view(scene) -> View:
 
 
 def count_frames(scene) -> int:
-    """How many frames playing ``scene`` produces (drag frames, one per jump and solve);
-    step kinds that do not say are counted as one frame."""
+    """How many frames playing ``scene`` produces: a drag's frames (one for a jump), one per
+    solve, and ``step.frames`` for other step kinds that have it (the rest, such as grab,
+    release and the shaping steps, draw no frame).  Only the progress bar uses it."""
     n = 0
     for kind, step in scene.steps:
         if kind == "drag":
             n += max(step.frames, 1)
-        elif kind in ("grab", "release"):
-            continue
+        elif kind == "solve":
+            n += 1
         else:
-            n += max(int(getattr(step, "frames", 1) or 1), 1)
+            n += max(int(getattr(step, "frames", 0) or 0), 0)
     return n
 
 
