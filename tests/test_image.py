@@ -257,3 +257,12 @@ def test_mesh_command_automatic_and_errors(square_png, tmp_path, capsys):
     Image.fromarray(np.zeros((50, 50, 4), np.uint8)).save(blank)
     assert main(["mesh", str(blank), "-o", str(out)]) == 2
     assert "no shape found" in capsys.readouterr().err
+
+
+def test_warns_about_triangles_that_straddle_the_outline(square_png):
+    good = mesh_from_image(square_png, _corner_points())
+    assert not any(n.startswith("warning") for n in good.notes)
+    # without the notch's corners, Delaunay triangles cross the notch's outline
+    pts = np.delete(_corner_points(), [1, 2, 3, 4], axis=0)
+    r = mesh_from_image(square_png, pts)
+    assert any("lie partly outside the shape" in n for n in r.notes)

@@ -408,6 +408,11 @@ def mesh_from_image(image: str | Path, points: np.ndarray | None = None, delete=
         notes.append(f"removed {int((outside & kept).sum())} triangles outside the shape "
                      f"and {len(delete)} listed")
         kept &= ~outside
+    straddle = np.flatnonzero(kept & (frac > 0.1) & (frac < 0.9))
+    if straddle.size:
+        notes.append(f"warning: {straddle.size} kept triangles lie partly outside the shape "
+                     f"(e.g. {', '.join(map(str, straddle[:5]))}): add points along the outline "
+                     "there, or --delete them")
     # drop Delaunay slivers on straight outlines (collinear points): zero area
     p = points[tri]
     area2 = np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
