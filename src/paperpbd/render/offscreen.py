@@ -178,6 +178,8 @@ class SheetView:
             tex = None
             if texture is not None:
                 tex = pv.Texture(load_texture_image(Path(texture)))
+                tex.interpolate = True  # bilinear, and mipmaps so that a sheet seen far off
+                tex.mipmap = True  # or edge-on does not shimmer with broken grid lines
             self.front = plotter.add_mesh(self.mesh, texture=tex, culling="back",
                                           color=None if tex is not None else FRONT_COLOUR,
                                           **shading)
