@@ -161,13 +161,25 @@ def boundary_corners(sheet: SheetModel) -> np.ndarray:
     return np.ascontiguousarray(np.concatenate(rows), dtype=np.int64)
 
 
-def segments_cross(sheet: SheetModel, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """(S,) bool: which pattern segments p[s] -> q[s] leave the sheet (see kernels)."""
-    p = np.ascontiguousarray(np.broadcast_to(p, q.shape if p.ndim == 1 else p.shape),
-                             dtype=np.float64).reshape(-1, 2)
-    q = np.ascontiguousarray(np.broadcast_to(q, p.shape), dtype=np.float64).reshape(-1, 2)
-    out = np.zeros(p.shape[0], dtype=np.bool_)
-    kernels.segments_cross_boundary(p, q, np.ascontiguousarray(sheet.rest, dtype=np.float64),
+def segments_cross(sheet: SheetModel, p: np.ndarray, q: np.ndarray,
+                   p_vertex=None, q_vertex=None) -> np.ndarray:
+    """(S,) bool: which pattern segments p[s] -> q[s] leave the sheet (see kernels).
+
+    p_vertex, q_vertex: (S,) int vertex ids of the ends where they are vertices (-1 or
+    None where not), so that a split vertex's other copies do not count at that end.
+    """
+    q = np.ascontiguousarray(q, dtype=np.float64).reshape(-1, 2)
+    p = np.ascontiguousarray(np.broadcast_to(p, q.shape), dtype=np.float64)
+    n = p.shape[0]
+
+    def ids(v):
+        if v is None:
+            return -np.ones(n, np.int64)
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(v, np.int64), (n,)))
+
+    out = np.zeros(n, dtype=np.bool_)
+    kernels.segments_cross_boundary(p, q, ids(p_vertex), ids(q_vertex),
+                                    np.ascontiguousarray(sheet.rest, dtype=np.float64),
                                     boundary_corners(sheet),
                                     GEOMETRY_TOLERANCE * sheet.size, out)
     return out
@@ -177,7 +189,8 @@ def influence_range(sheet: SheetModel, apex: int) -> np.ndarray:
     """(N,) bool: vertices whose straight segment to the apex, in the pattern, stays in
     the sheet (paper 4.3.3).  The apex itself is in its range."""
     rest = sheet.rest
-    inside = ~segments_cross(sheet, np.broadcast_to(rest[apex], rest.shape), rest)
+    inside = ~segments_cross(sheet, np.broadcast_to(rest[apex], rest.shape), rest,
+                             p_vertex=apex, q_vertex=np.arange(sheet.n_vertices))
     inside[apex] = True
     return inside
 
@@ -244,15 +257,24 @@ def transfer_moves(sheet: SheetModel, base: np.ndarray, moves: np.ndarray,
     return out
 
 
+#: weight of the bend links in the spring correction relative to the edges.  A bend
+#: link only pushes where the sheet bends, so at full weight eq. 9 would undo the very
+#: bending the shaping made; the solver weighs them by bend_stiffness / stretch penalty
+#: (about 1e-8), which is nothing at this scale.
+CORRECTION_BEND_WEIGHT = 0.0
+
+
 def spring_correction(sheet: SheetModel, positions: np.ndarray, movable: np.ndarray,
-                      iterations: int = 50, stiffness: float = 1.0) -> float:
-    """Paper eq. 9 over edge and bend links, in place; returns the last max |d|/rest."""
+                      iterations: int = 50, stiffness: float = 1.0,
+                      bend_weight: float = CORRECTION_BEND_WEIGHT) -> float:
+    """Paper eq. 9 over edge (and, with bend_weight > 0, bend) links, in place on the
+    ``movable`` vertices; returns the last max |d| / rest."""
     n = sheet.n_vertices
     return float(kernels.correct_springs(positions, sheet.links, sheet.link_rest_length,
                                          sheet.link_is_bend,
                                          np.ascontiguousarray(movable, dtype=np.bool_),
-                                         float(stiffness), int(iterations),
-                                         np.zeros((n, 3)), np.zeros(n)))
+                                         float(stiffness), float(bend_weight),
+                                         int(iterations), np.zeros((n, 3)), np.zeros(n)))
 
 
 def rigid_fit_residual(rest3: np.ndarray, x: np.ndarray) -> float:

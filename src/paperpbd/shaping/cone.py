@@ -113,7 +113,8 @@ def apex_check(sheet: SheetModel, apex: int, a: int, b: int) -> dict:
     else:
         la, lb = _path_length(rest, loop, ia[1], i), _path_length(rest, loop, i, ib[1])
         err = fwd_b
-    vis = ~segments_cross(sheet, np.stack([q, q]), rest[[a, b]])
+    vis = ~segments_cross(sheet, np.stack([q, q]), rest[[a, b]], p_vertex=apex,
+                          q_vertex=[a, b])
     out.update(direction_error=float(err),
                length_mismatch=float(abs(la - lb) / max(la, lb, 1e-300)),
                visible=bool(vis.all()), path_a=la, path_b=lb)

@@ -75,7 +75,7 @@ def nonrotating(sheet: SheetModel, a: int, b: int) -> np.ndarray:
     cand = np.flatnonzero((s >= -tol) & (s <= length + tol))
     foot = rest[a] + np.outer(s[cand], u)
     out = np.zeros(sheet.n_vertices, bool)
-    out[cand] = segments_cross(sheet, rest[cand], foot)
+    out[cand] = segments_cross(sheet, rest[cand], foot, p_vertex=cand)
     return out
 
 

@@ -47,10 +47,13 @@ def _inside_wedge(rest, prev, v, nxt, wx, wy, ang_tol):
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def segments_cross_boundary(p, q, rest, corners, tol, out):
+def segments_cross_boundary(p, q, p_vertex, q_vertex, rest, corners, tol, out):
     """For each segment p[s] -> q[s], whether it leaves the closed sheet.
 
     p, q: (S, 2) float64 segment ends in pattern coordinates.
+    p_vertex, q_vertex: (S,) int64 the vertex each end is, or -1.  At an end that is a
+        vertex only that vertex's wedge counts: the other copies of a split (slit)
+        vertex sit on the same spot but bound the sheet on the other side of the cut.
     rest: (N, 2) float64 pattern vertices.
     corners: (K, 3) int64 (prev, v, next) for every boundary vertex, in boundary order,
         so that (v, next) runs over every directed boundary edge (sheet on its left).
@@ -99,6 +102,10 @@ def segments_cross_boundary(p, q, rest, corners, tol, out):
                     t = ux * (ax - px) + uy * (ay - py)  # position of v along the segment
                     if -tol <= t <= seg_len + tol:
                         prev = corners[k, 0]
+                        if t <= tol and p_vertex[s] >= 0 and v != p_vertex[s]:
+                            continue
+                        if t >= seg_len - tol and q_vertex[s] >= 0 and v != q_vertex[s]:
+                            continue
                         if t < seg_len - tol and not _inside_wedge(rest, prev, v, nb_, ux, uy,
                                                                    ang_tol):
                             crossed = True
@@ -111,15 +118,17 @@ def segments_cross_boundary(p, q, rest, corners, tol, out):
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def correct_springs(x, links, rest, is_bend, movable, stiffness, iterations, delta, count):
+def correct_springs(x, links, rest, is_bend, movable, stiffness, bend_weight, iterations,
+                    delta, count):
     """Mass-spring distortion correction (paper eq. 9): dP = k d e over every link.
 
     x: (N, 3) float64 positions, updated in place.
     links: (L, 2) int64 edges then bend links.  rest: (L,) float64 rest lengths.
     is_bend: (L,) bool; bend links only push (act while shorter than rest), as in the solver.
     movable: (N,) bool, vertices the correction may move.
-    stiffness: k in (0, 1]; each vertex moves by k times the mean of its links' dP,
-        which keeps the Jacobi update stable whatever the vertex degree.
+    stiffness: k in (0, 1]; each vertex moves by k times the weighted mean of its links'
+        dP, which keeps the Jacobi update stable whatever the vertex degree.
+    bend_weight: weight of a bend link relative to an edge (0 skips them).
     iterations: number of Jacobi sweeps.
     delta: (N, 3) float64 and count: (N,) float64 work buffers.
     Returns the largest |d| / rest seen in the last sweep.
@@ -143,22 +152,24 @@ def correct_springs(x, links, rest, is_bend, movable, stiffness, iterations, del
             if length <= 0.0:
                 continue
             d = length - rest[k]  # the spring's extension
-            if is_bend[k] and d >= 0.0:
+            if is_bend[k] and (d >= 0.0 or bend_weight <= 0.0):
                 continue
+            lw = bend_weight if is_bend[k] else 1.0
             if abs(d) / rest[k] > worst:
                 worst = abs(d) / rest[k]
             # share the correction between the ends that may move
-            wi = 1.0 if movable[i] else 0.0
-            wj = 1.0 if movable[j] else 0.0
+            wi = lw if movable[i] else 0.0
+            wj = lw if movable[j] else 0.0
             if wi + wj == 0.0:
                 continue
-            f = d / length / (wi + wj) * 2.0
-            delta[i, 0] += wi * f * ex * 0.5
-            delta[i, 1] += wi * f * ey * 0.5
-            delta[i, 2] += wi * f * ez * 0.5
-            delta[j, 0] -= wj * f * ex * 0.5
-            delta[j, 1] -= wj * f * ey * 0.5
-            delta[j, 2] -= wj * f * ez * 0.5
+            # dP = d e, split between the movable ends (all of it to a lone movable end)
+            f = d / length * lw / (wi + wj)
+            delta[i, 0] += wi * f * ex
+            delta[i, 1] += wi * f * ey
+            delta[i, 2] += wi * f * ez
+            delta[j, 0] -= wj * f * ex
+            delta[j, 1] -= wj * f * ey
+            delta[j, 2] -= wj * f * ez
             count[i] += wi
             count[j] += wj
         for i in range(n):

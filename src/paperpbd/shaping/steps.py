@@ -199,7 +199,12 @@ def shape_frames(sim, run, kind, a, b, variant, side, apex, frames, iterations,
     if not is_flat(sheet, base):
         mask = influence_range(sheet, apex) if kind == "cone" else \
             np.ones(sheet.n_vertices, bool)
-        cont = Continuation(sheet, mask, lift(sheet.rest), sim.positions)
+        # the exact map starts from where A and B are now (a bent sheet may have closed
+        # or opened the gap already); the paper's moves are added in full, from flat
+        d0 = float(np.linalg.norm(base[b] - base[a]))
+        start = lift(sheet.rest) if variant == "paper" else _or_scene_error(
+            run, kind, lambda: _flat_map(kind, sheet, a, b, d0, apex, variant, side))[0]
+        cont = Continuation(sheet, mask, start, sim.positions)
     info = {}
     for f in range(1, frames + 1):
         targets = np.stack(targets_at(f))
