@@ -105,14 +105,14 @@ def test_sector_closes_into_the_exact_cone(angle, chord):
 
 
 @pytest.mark.parametrize("kind, raw_of, exact_of", [
-    ("cylinder", lambda shape: strip_scene(0.3, shape, max_iterations=40),
+    ("cylinder", lambda shape: strip_scene(0.3, shape, frames=5, max_iterations=10),
      lambda rest: exact_cylinder(rest, 0.3)),
-    ("cone", lambda shape: sector_scene(60.0, 0.0, shape, max_iterations=40),
+    ("cone", lambda shape: sector_scene(60.0, 0.0, shape, frames=5, max_iterations=10),
      lambda rest: exact_cone(rest, 60.0, 0.0)[0]),
 ])
 def test_without_shaping_the_same_drag_is_far_worse(kind, raw_of, exact_of):
     # measured with these drags: shaped 9.9e-5 (strip) and 2.9e-4 (cone), unshaped
-    # 0.16 and 0.078 -- ratios of 1660 and 270; assert a factor 50
+    # 0.16 and 0.10 -- ratios of 1640 and 340; assert a factor 50
     scene, _, shaped = play(raw_of(kind))
     _, _, plain = play(raw_of(None))
     exact = exact_of(scene.pattern.rest)

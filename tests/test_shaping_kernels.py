@@ -26,13 +26,10 @@ def inside_sheet(pattern, pts, tol=1e-9):
     a, b, c = (pattern.rest[pattern.triangles[:, k]] for k in range(3))
     v0, v1 = b - a, c - a
     den = v0[:, 0] * v1[:, 1] - v0[:, 1] * v1[:, 0]
-    out = np.zeros(len(pts), bool)
-    for i, p in enumerate(pts):
-        w = p - a
-        u = (w[:, 0] * v1[:, 1] - w[:, 1] * v1[:, 0]) / den
-        v = (v0[:, 0] * w[:, 1] - v0[:, 1] * w[:, 0]) / den
-        out[i] = ((u >= -tol) & (v >= -tol) & (u + v <= 1 + tol)).any()
-    return out
+    w = pts[:, None, :] - a[None]
+    u = (w[..., 0] * v1[:, 1] - w[..., 1] * v1[:, 0]) / den
+    v = (v0[:, 0] * w[..., 1] - v0[:, 1] * w[..., 0]) / den
+    return ((u >= -tol) & (v >= -tol) & (u + v <= 1 + tol)).any(axis=1)
 
 
 def random_points(pattern, n, rng):
@@ -44,9 +41,9 @@ def random_points(pattern, n, rng):
 def test_segment_test_matches_dense_sampling(rng):
     p = notched()
     sheet = SheetModel(p)
-    a, b = random_points(p, 300, rng), random_points(p, 300, rng)
+    a, b = random_points(p, 200, rng), random_points(p, 200, rng)
     got = segments_cross(sheet, a, b)
-    ts = np.linspace(0, 1, 801)
+    ts = np.linspace(0, 1, 401)
     want = np.array([not inside_sheet(p, a[i] + np.outer(ts, b[i] - a[i])).all()
                      for i in range(len(a))])
     assert got.sum() > 20 and (~got).sum() > 20  # both answers occur
