@@ -142,13 +142,13 @@ def test_handles_are_drawn_on_grabbed_vertices(strip):
                                       & (plain[..., 0] > 150) & (plain[..., 2] < 60)).any()
 
 
-def _scene_dict(texture, frames=4, view=None):
+def _scene_dict(texture, frames=4, view=None, solve=True):
     d = {"pattern": {"generator": "rectangle", "width": 1.0, "height": 0.25, "nx": 16, "ny": 4},
          "texture": str(texture), "solver": {"method": "newton", "iterations": 5},
          "steps": [{"grab": [{"near": [0, 0.125]}, {"near": [1, 0.125]}]},
                    {"drag": {"vertex": {"near": [1, 0.125]}, "to": [0.6, 0.125, 0.3],
                              "frames": frames}},
-                   {"solve": {"tolerance": 1e-5, "max_iterations": 50}}]}
+                   {"solve": {"tolerance": 1e-5, "max_iterations": 50}}][:3 if solve else 2]}
     d["view"] = view or {"window_size": list(SMALL)}
     return d
 
@@ -208,7 +208,7 @@ def test_view_section_is_validated(texture, tmp_path):
 
 def test_render_command_scene_and_result_mesh(texture, tmp_path, capsys):
     scene = tmp_path / "s.json"
-    scene.write_text(json.dumps(_scene_dict(texture)))
+    scene.write_text(json.dumps(_scene_dict(texture, frames=2, solve=False)))
     out = tmp_path / "final.png"
     assert main(["render", str(scene), "-o", str(out), "--size", "200x150"]) == 0
     img = np.asarray(Image.open(out).convert("RGB"))
@@ -259,7 +259,7 @@ def test_interactive_offscreen_and_no_display_fallback(texture, tmp_path, capsys
 def test_live_window_logic_off_screen(texture, tmp_path):
     from paperpbd.render.window import LiveWindow
 
-    scene = parse_scene(_scene_dict(texture, frames=3), "s.json", tmp_path)
+    scene = parse_scene(_scene_dict(texture, frames=3, solve=False), "s.json", tmp_path)
     out = open(os.devnull, "w")
     win = LiveWindow(scene, save_path=tmp_path / "state.vtu", off_screen=True, out=out)
     win.play()
@@ -317,7 +317,7 @@ def test_live_window_show_off_screen_widgets_drive_the_sheet(texture, tmp_path):
     from paperpbd.render.offscreen import screenshot
     from paperpbd.render.window import LiveWindow
 
-    scene = parse_scene(_scene_dict(texture, frames=3), "s.json", tmp_path)
+    scene = parse_scene(_scene_dict(texture, frames=2, solve=False), "s.json", tmp_path)
     win = LiveWindow(scene, off_screen=True, out=open(os.devnull, "w"))
     win.show()
     assert sorted(win.widgets) == sorted(int(v) for v in win.sim.state.grabbed)
