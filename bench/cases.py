@@ -52,10 +52,11 @@ class Problem:
         return self.sheet.n_vertices
 
 
-def drag(size: str, frames: int = DRAG_FRAMES) -> Problem:
+def drag(size: str, frames: int = DRAG_FRAMES, run_frames: int | None = None) -> Problem:
     """A 1 x 0.25 strip held at its x = 0 end; the x = 1 end (all its vertices, kept
     parallel to y) is carried over a half circle in the xz plane, from (1, 0) over
-    (0.6, 0.4) to (0.2, 0), in ``frames`` frames, each warm-started from the last."""
+    (0.6, 0.4) to (0.2, 0), in ``frames`` frames, each warm-started from the last;
+    ``run_frames`` runs only the first that many (same motion per frame)."""
     nx, ny = DRAG_GRIDS[size]
     sheet = SheetModel(rectangle(1.0, 0.25, nx, ny))
     r = sheet.rest
@@ -75,7 +76,8 @@ def drag(size: str, frames: int = DRAG_FRAMES) -> Problem:
         t[is_end, 2] = DRAG_RADIUS * np.sin(th)
         return t
 
-    return Problem("drag", size, sheet, start, grabbed, targets, frames)
+    return Problem("drag", size, sheet, start, grabbed, targets,
+                   frames if run_frames is None else min(run_frames, frames))
 
 
 def relax(size: str) -> Problem:

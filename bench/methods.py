@@ -65,10 +65,10 @@ class PaperpbdMethod(Method):
         self.solver = make_solver(self.name, problem.sheet, problem.bend_stiffness)
         self.solver.set_grabbed(problem.grabbed)
 
-    def frame(self, targets: np.ndarray, budget: int) -> None:
+    def frame(self, targets: np.ndarray, budget: int, tolerance: float = 0.0) -> None:
         self.x[self.p.grabbed] = targets
         self.solver.begin_frame()
-        self.solver.iterate(self.x, budget, 0.0)
+        self.solver.iterate(self.x, budget, tolerance)
 
     def relax(self, budget: int) -> None:
         self.solver.iterate(self.x, budget, 0.0)

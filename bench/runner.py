@@ -25,8 +25,9 @@ LEVELS = (1e-3, 1e-5)
 
 SETTINGS = {
     # sizes, drag budgets per method (how many of each method's list), caps in seconds
-    "quick": {"sizes": ["1k", "10k"], "n_budgets": 2, "drag_cap": 2.0, "relax_cap": 4.0,
-              "drag_frames": cases.DRAG_FRAMES},
+    # quick: the first third of the drag (40 of 120 frames, same per-frame motion)
+    "quick": {"sizes": ["1k", "10k"], "n_budgets": 2, "drag_cap": 1.5, "relax_cap": 3.0,
+              "drag_frames": cases.DRAG_FRAMES, "quick_frames": 40},
     "full": {"sizes": ["1k", "10k", "100k"], "n_budgets": 3, "drag_cap": 6.0,
              "relax_cap": 15.0, "drag_frames": cases.DRAG_FRAMES},
 }
@@ -40,19 +41,24 @@ def strain_of(problem: cases.Problem, x: np.ndarray) -> float:
                                     s.edge_rest_length))
 
 
-def run_drag(method: Method, problem: cases.Problem, budget: int, cap: float) -> dict:
+def run_drag(method: Method, problem: cases.Problem, budget: int, cap: float,
+             tolerance: float = 0.0) -> dict:
     method.prepare(problem)
     times, strains = [], []
     for f in range(1, problem.frames + 1):
         targets = problem.targets(f)
         t0 = time.perf_counter()
-        method.frame(targets, budget)
+        if tolerance > 0:
+            method.frame(targets, budget, tolerance)
+        else:
+            method.frame(targets, budget)
         times.append(time.perf_counter() - t0)
         strains.append(strain_of(problem, method.positions()))
         if not math.isfinite(strains[-1]) or sum(times) > cap:
             break
     finite = all(math.isfinite(s) for s in strains)
-    return {"method": method.name, "budget": budget, "frames_run": len(times),
+    label = f"{budget} @ {tolerance:g}" if tolerance > 0 else budget
+    return {"method": method.name, "budget": label, "frames_run": len(times),
             "frames": problem.frames, "median_frame_s": float(np.median(times)),
             "max_strain": float(max(strains)) if finite else float("nan"),
             "median_strain": float(np.median(strains)) if finite else float("nan"),
@@ -129,22 +135,33 @@ def run_bench(quick: bool = False, methods: list[str] | None = None,
     t_start = time.perf_counter()
     log("warming up the JIT ...")
     warm_up(ms)
+    # scipy's least_squares needs ~6 s a frame at 10k: the quick run keeps it to 1k
+    if quick:
+        for m in ms:
+            if m.name == "scipy-lsq":
+                m.sizes = ("1k",)
     if "shape" in wanted and not cases.shape_available():
         line = "shape: skipped (needs Simulator.cylinder / Simulator.cone from the shaping issue)"
         skipped.append(line)
         log(line)
     for size in cfg["sizes"]:
         if "drag" in wanted:
-            problem = cases.drag(size, cfg["drag_frames"])
+            problem = cases.drag(size, cfg["drag_frames"], cfg.get("quick_frames"))
             for m in ms:
                 if size not in m.sizes:
                     skipped.append(f"drag {size} {m.name}: not run at this size")
                     continue
+                slow = False
                 for budget in m.budgets[: cfg["n_budgets"]]:
+                    if slow:  # a smaller budget already took longer than the cap per frame
+                        skipped.append(f"drag {size} {m.name} budget {budget}: not run (a "
+                                       "smaller budget already exceeded the cap in one frame)")
+                        continue
                     r = run_drag(m, problem, budget, cfg["drag_cap"])
+                    slow = r["median_frame_s"] > cfg["drag_cap"]
                     r.update(size=size, n_vertices=problem.n_vertices)
                     results["drag"].append(r)
-                    log(f"drag  {size:>4} {m.name:>10} budget {budget:>4}: median frame "
+                    log(f"drag  {size:>4} {m.name:>10} budget {r['budget']!s:>10}: median frame "
                         f"{1e3 * r['median_frame_s']:9.2f} ms, max strain {r['max_strain']:.2e}"
                         f" ({r['frames_run']}/{r['frames']} frames)")
         if "relax" in wanted:

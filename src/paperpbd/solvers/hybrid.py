@@ -1,17 +1,22 @@
-"""Projective dynamics with a prefactored Laplacian, then Gauss-Newton.
+"""Anderson-accelerated projective dynamics on a prefactored Laplacian, then Gauss-Newton.
 
 A frame starts with projective-dynamics (local-global) steps: every link is
 projected on its constraint set (local step, numba) and the positions that fit
-the projections best in least squares are found with one back-substitution of
-the weighted graph Laplacian of the links (global step).  The Laplacian depends
-only on the grab set, so it is factored once in ``set_grabbed`` (60 ms at 10k
-vertices in SuperLU) and a step costs ~3 ms at 10k.  These steps move the whole
-sheet at once -- the global error local sweeps cannot remove -- but converge
-only linearly and stall near strain 1e-2..1e-3, so once the strain is below
-``SWITCH_STRAIN`` or stops falling the frame continues with the ``newton``
-solver's Gauss-Newton iterations (same energy, same safeguard), which converge
-fast from there.  The fixed point is therefore newton's: the PD phase only
-supplies the starting point.
+the projections best in least squares come from one back-substitution with the
+weighted graph Laplacian of the links (global step).  The Laplacian depends only
+on the grab set, so it is factored once in ``set_grabbed`` (60 ms at 10k vertices
+in SuperLU) and a step costs a few ms at 10k.  These steps move the whole sheet
+at once -- the global error local sweeps cannot remove -- and follow large
+rotations exactly, but converge only linearly; Anderson acceleration (Peng et al.
+2018, "Anderson acceleration for geometry optimization and physics simulation")
+mixes the last ``anderson_depth`` steps and is kept only when it lowers the PD
+energy, else the plain step is taken (so the PD energy never rises).
+
+The PD energy weights bend links by ``pd_bend_weight`` against stretch links, so
+its minimum is not quite newton's; once the strain is below ``switch_strain`` or
+PD stops making progress, the frame continues with the ``newton`` solver's
+Gauss-Newton iterations (same energy and safeguard as ``newton``), which converge
+fast from a nearly isometric start.  The PD phase only supplies the start.
 """
 
 from __future__ import annotations
@@ -26,24 +31,26 @@ from paperpbd.solvers.newton import GaussNewtonSolver
 
 
 class HybridSolver(GaussNewtonSolver):
-    """PD steps on a prefactored Laplacian, then Gauss-Newton (the ``newton`` solver).
+    """Anderson-accelerated PD steps on a prefactored Laplacian, then Gauss-Newton.
 
     Attributes:
         pd_bend_weight: weight of bend links relative to stretch links in the PD phase.
+        anderson_depth: how many past steps Anderson acceleration mixes (0: plain PD).
         switch_strain: the frame goes over to Gauss-Newton below this max strain.
-        stall_ratio: ... or when PD_CHECK steps reduce max strain by less than this factor.
+        stall_ratio: ... or when PD_CHECK PD steps reduce max strain by less than this.
         pd_steps, gn_steps: counts of each kind of step run (for the benchmark).
     """
 
     name = "hybrid"
-    SWITCH_STRAIN = 5e-3
-    STALL_RATIO = 0.9
+    SWITCH_STRAIN = 1e-4
+    STALL_RATIO = 0.97
     PD_CHECK = 20
     #: at most this many PD steps per frame before Gauss-Newton takes over
-    PD_MAX = 60
+    PD_MAX = 400
 
     def __init__(self, sheet: SheetModel, bend_stiffness: float = 0.05):
-        self.pd_bend_weight = 0.05
+        self.pd_bend_weight = 1e-3
+        self.anderson_depth = 5
         self.switch_strain = self.SWITCH_STRAIN
         self.stall_ratio = self.STALL_RATIO
         self.pd_steps = 0
@@ -74,17 +81,55 @@ class HybridSolver(GaussNewtonSolver):
     def begin_frame(self) -> None:
         self._phase_pd = True
         self._pd_count = 0  # PD steps run in this frame
-        self._pd_last = np.inf  # max strain at the last stall check
+        self._pd_last = np.inf  # lowest max strain up to the last stall check
+        self._pd_best = np.inf  # lowest max strain of the PD steps so far
+        self._history: list[tuple[np.ndarray, np.ndarray]] = []  # Anderson: (G(x), G(x) - x)
+        self._local = None  # (energy, rhs) of the current iterate, when known
+
+    # ------------------------------------------------------------------ PD phase
+
+    def _local_step(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        """PD energy of x and the right-hand side of its global step, (F, 3)."""
+        rhs = np.zeros_like(self._rhs)
+        energy = kernels.accumulate_projections(x, self._links, self._rest, self._is_bend,
+                                                self._pd_weight, self._row, rhs)
+        if self._fixed.size:
+            rhs -= self._lap_fixed @ x[self._fixed]
+        return float(energy), rhs
 
     def pd_step(self, x: np.ndarray) -> None:
-        """One local-global step on x (N, 3), in place."""
-        self._rhs[:] = 0.0
-        kernels.accumulate_projections(x, self._links, self._rest, self._is_bend,
-                                       self._pd_weight, self._row, self._rhs)
-        if self._fixed.size:
-            self._rhs -= self._lap_fixed @ x[self._fixed]
-        x[self._free] = self._lu.solve(self._rhs)
+        """One plain local-global step on x (N, 3), in place."""
+        _, rhs = self._local_step(x)
+        x[self._free] = self._lu.solve(rhs)
         self.pd_steps += 1
+
+    def _anderson_step(self, x: np.ndarray) -> None:
+        """One Anderson-accelerated PD step on x, in place; the PD energy does not rise."""
+        free = self._free
+        if self._local is None:
+            self._local = self._local_step(x)
+        e_x, rhs = self._local
+        g = self._lu.solve(rhs)  # plain step G(x), free rows only
+        f = g - x[free]
+        hist = self._history
+        hist.append((g.ravel(), f.ravel()))
+        if len(hist) > self.anderson_depth + 1:
+            hist.pop(0)
+        self.pd_steps += 1
+        if len(hist) > 1:
+            dg = np.stack([hist[a + 1][0] - hist[a][0] for a in range(len(hist) - 1)], 1)
+            df = np.stack([hist[a + 1][1] - hist[a][1] for a in range(len(hist) - 1)], 1)
+            gamma = np.linalg.lstsq(df, f.ravel(), rcond=None)[0]
+            cand = x.copy()
+            cand[free] = (g.ravel() - dg @ gamma).reshape(-1, 3)
+            local = self._local_step(cand)
+            if np.isfinite(local[0]) and local[0] < e_x:
+                x[:] = cand
+                self._local = local
+                return
+            self._history = [hist[-1]]  # rejected: restart the history from the plain step
+        x[free] = g
+        self._local = self._local_step(x)
 
     def iterate(self, x: np.ndarray, iterations: int, tolerance: float = 0.0) -> int:
         if self.n_dof == 0:
@@ -92,32 +137,29 @@ class HybridSolver(GaussNewtonSolver):
         edges, erest = self.sheet.edges, self.sheet.edge_rest_length
         done, budget = 0, int(iterations)
         strain = kernels.max_strain(x, edges, erest)
-        start, start_strain = (x.copy(), strain) if self._phase_pd else (None, 0.0)
+        if self._phase_pd:
+            start, start_strain = x.copy(), strain
+            self._local = None  # x may have been moved since the last call (targets)
         while self._phase_pd and done < budget:
             if tolerance > 0 and strain < tolerance:
                 return done
             if strain < self.switch_strain:
                 self._phase_pd = False
                 break
-            before = x.copy()
-            self.pd_step(x)
+            self._anderson_step(x)
             done += 1
             self._pd_count += 1
-            previous, strain = strain, kernels.max_strain(x, edges, erest)
-            if not strain <= max(previous, self._pd_last) * 10.0:  # diverging or NaN: undo
-                x[:] = before
+            strain = kernels.max_strain(x, edges, erest)
+            self._pd_best = min(self._pd_best, strain)
+            if not np.isfinite(strain) or self._pd_count >= self.PD_MAX:
                 self._phase_pd = False
-                break
-            if self._pd_count >= self.PD_MAX:
-                self._phase_pd = False
-                break
-            if self._pd_count % self.PD_CHECK == 0:
-                if strain > self.stall_ratio * self._pd_last:
+            elif self._pd_count % self.PD_CHECK == 0:
+                # max strain oscillates under Anderson mixing: judge progress by the best
+                if self._pd_best > self.stall_ratio * self._pd_last:
                     self._phase_pd = False
-                    break
-                self._pd_last = strain
-        if start is not None and not self._phase_pd and not strain < start_strain:
-            x[:] = start  # PD made it worse (e.g. a small correction after a small move)
+                self._pd_last = self._pd_best
+            if not self._phase_pd and not strain < start_strain:
+                x[:] = start  # PD made it worse: hand Gauss-Newton the frame's start
         if done < budget:
             n = super().iterate(x, budget - done, tolerance)
             self.gn_steps += n

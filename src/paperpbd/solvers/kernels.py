@@ -217,7 +217,7 @@ def link_energy(x, links, rest, is_bend, w_stretch, w_bend):
 
 @nb.njit(cache=True, fastmath=FASTMATH)
 def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
-    """Local step of projective dynamics: rhs[row[i]] += w (p_k), rhs[row[j]] -= w p_k.
+    """Local step of projective dynamics: rhs[row[i]] += w p_k, rhs[row[j]] -= w p_k.
 
     p_k is the link vector x_i - x_j projected on its constraint set: rescaled to the
     rest length for stretch links; for bend links (push only) left alone when not
@@ -226,7 +226,9 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
     is_bend: (L,) bool.  row: (N,) int64 row of each free vertex, -1 if grabbed.
     rhs: (F, 3) float64, accumulated into (zero it first).  Sequential: the
     scatter-add into shared vertices is not run in parallel.
+    Returns the PD energy sum 0.5 w |d_k - p_k|^2 of x (its distance to the sets).
     """
+    energy = 0.0
     for k in range(links.shape[0]):
         i = links[k, 0]
         j = links[k, 1]
@@ -236,9 +238,12 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
         length = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         if length <= 0.0:
             continue
+        c = length - rest[k]
         s = rest[k] / length
-        if is_bend[k] and s < 1.0:
+        if is_bend[k] and c >= 0.0:
             s = 1.0
+            c = 0.0
+        energy += 0.5 * weight[k] * c * c
         s *= weight[k]
         ri = row[i]
         rj = row[j]
@@ -250,3 +255,4 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
             rhs[rj, 0] -= s * d0
             rhs[rj, 1] -= s * d1
             rhs[rj, 2] -= s * d2
+    return energy
