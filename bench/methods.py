@@ -201,7 +201,8 @@ class PypbdMethod(Method):
     fraction, ours is unilateral with XPBD compliance 1/k).  Grabbed vertices get mass
     0; gravity cannot be changed from Python, so the time step is 1e-5 s (gravity moves
     a vertex 1e-9 per step).  pypbd keeps velocities, so each frame starts from its own
-    inertial prediction (a warm start like ours)."""
+    inertial prediction (a warm start like ours).  Rest lengths are taken from the flat
+    pattern (the model is built flat, then its particles are moved to the start)."""
 
     name = "pypbd"
     DT = 1e-5
@@ -223,13 +224,19 @@ class PypbdMethod(Method):
         sim.initDefault()
         model = sim.getModel()
         model.cleanup()
-        start = problem.start
-        model.addTriangleModel(list(start), s.triangles.ravel().tolist())
+        # pypbd takes rest lengths from the positions when a constraint is added: build
+        # the model flat (the pattern's rest state), then move it to the start
+        model.addTriangleModel(list(s.flat_positions()), s.triangles.ravel().tolist())
         self.particles = model.getParticles()
         for i, j in s.edges:
             model.addDistanceConstraint(int(i), int(j), 1.0)
         for i, j in s.bend_edges:
             model.addDistanceConstraint(int(i), int(j), float(problem.bend_stiffness))
+        for v, p in enumerate(problem.start):
+            self.particles.setPosition(v, p)
+        # the constraint groups (pypbd's parallel colouring) of an earlier model linger
+        # after cleanup(): rebuild them, or the new constraints are not all projected
+        model.initConstraintGroups()
         for v in problem.grabbed:
             self.particles.setMass(int(v), 0.0)
         ts = sim.getTimeStep()

@@ -13,7 +13,6 @@ from paperpbd.pattern.io import atomic_write
 #: the issue's targets: drag median frame time per size (s) at max strain 1e-3
 DRAG_TARGET_S = {"10k": 0.010, "100k": 0.100}
 TARGET_STRAIN = 1e-3
-PEERS = ("pypbd", "scipy-lsq")
 
 
 def _ms(t: float | None) -> str:
@@ -196,13 +195,17 @@ def markdown(results: dict, ours: str = "hybrid") -> str:
         parts.append(f"- {line}")
     parts += ["", "## drag", "", drag_table(results), "", "## relax", "", relax_table(results),
               "", f"## {ours} against the peers at equal max strain", "",
-              "| case | size | peer | level | peer | ours | ratio |", "|---|---|---|---|---|---|---|"]
+              "| case | size | peer | level | peer | ours | ratio |",
+              "|---|---|---|---|---|---|---|"]
     for q in relax_ratios(results, ours):
-        if q["peer"] in PEERS or q["peer"] in ("gs", "newton", "jacobi"):
-            ratio = "—" if q["ratio"] is None else (
-                f"{'>' if q['lower_bound'] else ''}{q['ratio']:.0f}x")
-            parts.append(f"| relax | {q['size']} | {q['peer']} | {q['level']:.1e} | "
-                         f"{_ms(q['peer_s'])} | {_ms(q['ours_s'])} | {ratio} |")
+        if q["peer_s"] == 0.0:
+            ratio = "— (peer never went below its start)"
+        elif q["ratio"] is None:
+            ratio = "— (ours never as low)"
+        else:
+            ratio = f"{'>' if q['lower_bound'] else ''}{q['ratio']:.0f}x"
+        parts.append(f"| relax | {q['size']} | {q['peer']} | {q['level']:.1e} | "
+                     f"{_ms(q['peer_s'])} | {_ms(q['ours_s'])} | {ratio} |")
     for q in drag_ratios(results, ours):
         ratio = "— (ours never as low)" if q["ratio"] is None else f"{q['ratio']:.1f}x"
         parts.append(f"| drag | {q['size']} | {q['peer']} ({q['peer_budget']} it) | "

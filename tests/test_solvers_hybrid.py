@@ -3,6 +3,7 @@ newton reference and exact answers on small cases."""
 
 import numpy as np
 import pytest
+
 from paperpbd.metrics import edge_strain, grab_residual
 from paperpbd.pattern.generate import rectangle
 from paperpbd.sheet import SheetModel
