@@ -208,6 +208,8 @@ class SheetView:
             self.mesh.GetCellData().GetArray("log10 strain").Modified()
         self.mesh.Modified()
         self.set_handles(positions[np.asarray(grabbed, dtype=np.int64)])
+        # the camera stays fixed, but near/far planes must follow the sheet or it is clipped
+        self.plotter.renderer.ResetCameraClippingRange()
 
     def set_handles(self, centres: np.ndarray) -> None:
         """Draw one sphere at each of ``centres`` (K, 3)."""
