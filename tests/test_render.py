@@ -332,3 +332,30 @@ def test_live_window_show_off_screen_widgets_drive_the_sheet(texture, tmp_path):
     after = screenshot(win.plotter)
     assert np.abs(after.astype(int) - before.astype(int)).max() > 50
     win.plotter.close()
+
+
+def test_live_window_cone_mode_closes_a_sector(tmp_path):
+    """Cone mode: moving one end of a 120-degree sector's arc towards the other closes it
+    into a cone (exact shaping, so the strain stays at round-off)."""
+    from paperpbd.render.window import LiveWindow, shaping_available
+
+    if not shaping_available():
+        pytest.skip("paperpbd.shaping is not importable")
+    d = {"pattern": {"generator": "sector", "radius": 1.0, "angle": 120.0, "n_radial": 8},
+         "solver": {"method": "newton", "iterations": 5}, "steps": [],
+         "view": {"window_size": list(SMALL)}}
+    scene = parse_scene(d, "s.json", tmp_path)
+    win = LiveWindow(scene, off_screen=True, out=open(os.devnull, "w"))
+    a, _ = scene.pattern.nearest_vertex([1.0, 0.0])
+    b, _ = scene.pattern.nearest_vertex([np.cos(np.radians(120)), np.sin(np.radians(120))])
+    win.grab_vertex(a)
+    win.grab_vertex(b)
+    while win.mode != "cone":
+        win.cycle_mode()
+    pa, pb = win.sim.positions[a].copy(), win.sim.positions[b].copy()
+    for t in (0.25, 0.5, 0.8):
+        win.move_handle(b, pb + t * (pa - pb))
+    x = win.sim.positions
+    assert np.linalg.norm(x[a] - x[b]) == pytest.approx(0.2 * np.linalg.norm(pa - pb), rel=1e-6)
+    assert np.ptp(x[:, 2]) > 0.3 and win.sim.max_strain() < 1e-6
+    win.plotter.close()
