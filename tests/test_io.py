@@ -93,3 +93,13 @@ def test_write_is_atomic_and_leaves_no_partial_file(tmp_path, monkeypatch):
         pp.write_mesh(out, src, pp.SheetModel(src).flat_positions())
     assert out.read_text() == "old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.vtu"]
+
+
+def test_outputs_get_ordinary_file_permissions(tmp_path):
+    import os
+
+    src = pp.patterns.rectangle(1, 0.5, 4, 2)
+    out = pp.write_mesh(tmp_path / "out.vtu", src, pp.SheetModel(src).flat_positions())
+    umask = os.umask(0)
+    os.umask(umask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~umask
