@@ -53,6 +53,7 @@ class HybridSolver(GaussNewtonSolver):
         self.anderson_depth = 5
         self.switch_strain = self.SWITCH_STRAIN
         self.stall_ratio = self.STALL_RATIO
+        self.extrapolate = True
         self.pd_steps = 0
         self.gn_steps = 0
         super().__init__(sheet, bend_stiffness)
@@ -73,6 +74,7 @@ class HybridSolver(GaussNewtonSolver):
         self._fixed = np.flatnonzero(~free)
         self._rhs = np.zeros((int(free.sum()), 3))
         self._lu = None
+        self._prev_end = None  # free positions at the end of the previous frame
         if free.any():
             self._lu = splu(lap[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A",
                             diag_pivot_thresh=0.0, options={"SymmetricMode": True})
@@ -85,6 +87,7 @@ class HybridSolver(GaussNewtonSolver):
         self._pd_best = np.inf  # lowest max strain of the PD steps so far
         self._history: list[tuple[np.ndarray, np.ndarray]] = []  # Anderson: (G(x), G(x) - x)
         self._local = None  # (energy, rhs) of the current iterate, when known
+        self._frame_start = True
 
     # ------------------------------------------------------------------ PD phase
 
@@ -131,12 +134,30 @@ class HybridSolver(GaussNewtonSolver):
         x[free] = g
         self._local = self._local_step(x)
 
+    def _warm_start(self, x: np.ndarray, strain: float) -> float:
+        """Move free vertices on by their motion over the last frame (smooth drags),
+        kept only where it lowers the max strain; returns the max strain of x."""
+        free = self._free
+        end = x[free]
+        if self.extrapolate and self._prev_end is not None:
+            moved = x.copy()
+            moved[free] = 2.0 * end - self._prev_end
+            s = kernels.max_strain(moved, self.sheet.edges, self.sheet.edge_rest_length)
+            if s < strain:
+                x[:] = moved
+                strain = s
+        self._prev_end = end
+        return strain
+
     def iterate(self, x: np.ndarray, iterations: int, tolerance: float = 0.0) -> int:
         if self.n_dof == 0:
             return 0
         edges, erest = self.sheet.edges, self.sheet.edge_rest_length
         done, budget = 0, int(iterations)
         strain = kernels.max_strain(x, edges, erest)
+        if self._frame_start:
+            self._frame_start = False
+            strain = self._warm_start(x, strain)
         if self._phase_pd:
             start, start_strain = x.copy(), strain
             self._local = None  # x may have been moved since the last call (targets)
