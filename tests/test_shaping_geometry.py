@@ -226,6 +226,8 @@ def test_a_second_cylinder_on_a_rolled_sheet():
     x = second.positions
     assert metrics.edge_strain(sheet, x).max() < 1e-9
     assert np.linalg.norm(x[a1] - x[b1]) < 1e-9 and np.linalg.norm(x[a2] - x[b2]) < 1e-9
+    # the targets follow A and B where the second roll left them
+    assert np.abs(second.targets - x[[a2, b2]]).max() < 1e-9
     # the first tube is untouched
     before = p.rest[:, 0] < 1.5
     assert np.abs(x[before] - first.positions[before]).max() < 1e-12
@@ -233,3 +235,26 @@ def test_a_second_cylinder_on_a_rolled_sheet():
     other = cylinder(sheet, first.positions, b2, a2, distance=0.0)
     assert other.info["anchor"] == "b"
     assert metrics.edge_strain(sheet, other.positions).max() < 1e-9
+
+
+def test_two_darts_close_one_after_the_other():
+    import json
+    from pathlib import Path
+
+    from paperpbd.scene import parse_scene, run_scene
+
+    path = Path(__file__).resolve().parents[1] / "assets" / "scenes" / "fig14_darts.json"
+    raw = json.loads(path.read_text())
+    raw["steps"] = raw["steps"][:4] + [{"solve": {"tolerance": 1e-6, "max_iterations": 60}}]
+    run = run_scene(parse_scene(raw, source=str(path), scene_dir=path.parent))
+    sim = run.sim
+    g = sim.state.grabbed
+    x = sim.positions
+    assert sim.max_strain() < 1e-3  # measured 1.2e-4: the solver is not done after 60
+    first, second = run.scene.steps[1][1], run.scene.steps[3][1]
+    assert first.infos == [] and second.infos == []  # framed steps record on the run
+    for step in (first, second):
+        assert np.linalg.norm(x[step.a] - x[step.b]) < 2e-2
+    assert len(g) == 4
+    modes = [s["mode"] for s in run.shapings]
+    assert modes == ["placed", "continued"]

@@ -339,7 +339,8 @@ def cone(sheet: SheetModel, positions: np.ndarray, a: int, b: int,
         apex, report = find_apex(sheet, a, b)
     else:
         report = {"rule": "given", **apex_check(sheet, apex, a, b)}
-    if targets is None:
+    given = targets is not None
+    if not given:
         if distance is None:
             raise ValueError("give distance or targets")
         targets = pair_targets(positions, sheet.rest, a, b, float(distance))
@@ -354,7 +355,10 @@ def cone(sheet: SheetModel, positions: np.ndarray, a: int, b: int,
         return Shaping(place(shape, a, b, targets[0], targets[1], ref), targets, info)
     from paperpbd.shaping.multicone import add_cone
 
-    return add_cone(sheet, positions, shape, int(apex), targets, info, correction_iterations)
+    res = add_cone(sheet, positions, shape, int(apex), targets, info, correction_iterations)
+    if not given:  # A and B moved with the sheet: the distance is about where they are now
+        res.targets = pair_targets(res.positions, sheet.rest, a, b, float(distance))
+    return res
 
 
 __all__ = ["apex_check", "cone", "cone_map", "find_apex", "paper_apex"]

@@ -161,13 +161,9 @@ def _paper_curve(length: float, turn: float, sign: float, knots: np.ndarray, at:
     return (along[k] + rem * np.cos(a_next), normal[k] - sign * rem * np.sin(a_next), c * at)
 
 
-def roll_map(sheet: SheetModel, a: int, b: int, distance: float, variant: str = "exact",
-             side: str = "out") -> tuple[np.ndarray, dict]:
-    """The rolled sheet as a flat map (N, 3) in the pattern frame (A stays put, the part
-    before A does not move) and a dict of what was computed.
-
-    ``side`` 'out' rolls with the printed side (+z) outside the cylinder, 'in' inside.
-    """
+def _roll(sheet: SheetModel, a: int, b: int, distance: float, variant: str, side: str):
+    """roll_map, plus the rigid motion (rot, origin) of the part beyond B:
+    X -> origin + rot (X - X_b)."""
     check_choice(variant, VARIANTS, "cylinder variant")
     check_choice(side, SIDES, "cylinder side")
     rest = sheet.rest
@@ -205,12 +201,23 @@ def roll_map(sheet: SheetModel, a: int, b: int, distance: float, variant: str = 
     rot = np.column_stack([tangent, v3, np.cross(tangent, v3)]) @ \
         np.column_stack([np.r_[u, 0.0], v3, [0.0, 0.0, 1.0]]).T
     origin = np.r_[rest[a] + end_along * u, end_normal]
-    info = {"_end_frame": (rot, origin), "shape": "cylinder", "variant": variant, "side": side, "turn": float(turn),
+    info = {"shape": "cylinder", "variant": variant, "side": side, "turn": float(turn),
             "radius": float(radius if variant == "exact" else
                             (length / turn if turn > 0 else np.inf)),
             "rest_distance": length, "requested_distance": float(distance),
             "chord": float(np.linalg.norm(shape[b] - shape[a])),
             "non_rotating": int(cut.sum())}
+    return shape, info, (rot, origin)
+
+
+def roll_map(sheet: SheetModel, a: int, b: int, distance: float, variant: str = "exact",
+             side: str = "out") -> tuple[np.ndarray, dict]:
+    """The rolled sheet as a flat map (N, 3) in the pattern frame (A stays put, the part
+    before A does not move) and a dict of what was computed.
+
+    ``side`` 'out' rolls with the printed side (+z) outside the cylinder, 'in' inside.
+    """
+    shape, info, _ = _roll(sheet, a, b, distance, variant, side)
     return shape, info
 
 
@@ -239,16 +246,16 @@ def cylinder(sheet: SheetModel, positions: np.ndarray, a: int, b: int,
     then the mass-spring correction (eq. 9).
     """
     positions = np.asarray(positions, np.float64)
-    if targets is None:
+    given = targets is not None
+    if not given:
         if distance is None:
             raise ValueError("give distance or targets")
         targets = pair_targets(positions, sheet.rest, a, b, float(distance))
     targets = np.asarray(targets, np.float64).reshape(2, 3)
     if distance is None:
         distance = float(np.linalg.norm(targets[1] - targets[0]))
-    shape, info = roll_map(sheet, a, b, float(distance), variant, side)
+    shape, info, (rot, origin) = _roll(sheet, a, b, float(distance), variant, side)
     if is_flat(sheet, positions):
-        info.pop("_end_frame")
         info["mode"] = "placed"
         ref = positions if reference is None else reference
         return Shaping(place(shape, a, b, targets[0], targets[1], ref), targets, info)
@@ -261,13 +268,13 @@ def cylinder(sheet: SheetModel, positions: np.ndarray, a: int, b: int,
     if rigid_fit_residual(flat[after], positions[after]) > \
             rigid_fit_residual(flat[before], positions[before]):
         # the B side is bent more: keep it where it is and move the A side instead
-        rot, origin = info.pop("_end_frame")
         shape = (shape - origin) @ rot + flat[b]
         info["anchor"] = "b"
     else:
-        info.pop("_end_frame")
         info["anchor"] = "a"
     new = transfer_moves(sheet, positions, shape - flat, np.ones(sheet.n_vertices, bool))
     info["correction_strain"] = spring_correction(sheet, new, np.ones(sheet.n_vertices, bool),
                                                   correction_iterations)
+    if not given:  # A and B moved with the sheet: the distance is about where they are now
+        targets = pair_targets(new, sheet.rest, a, b, float(distance))
     return Shaping(new, targets, info)
