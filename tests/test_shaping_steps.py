@@ -69,3 +69,22 @@ def test_shaped_drag_frames_follow_the_exact_roll():
     strains = []
     run = run_scene(parse_scene(raw), on_frame=lambda sim: strains.append(sim.max_strain()))
     assert len(strains) == 4 and max(strains) < 1e-12
+
+
+def test_the_issue_spellings_run_as_written():
+    cyl = {"cylinder": {"a": {"near": [0, 0.15]}, "b": {"near": [1, 0.15]},
+                        "distance": 0.0, "variant": "exact"}}
+    strip = {"generator": "rectangle", "width": 1, "height": 0.25, "nx": 40, "ny": 10}
+    run = run_scene(parse_scene(scene(cyl, pattern=strip)))
+    info = run.scene.steps[0][1].infos[0]
+    assert info["mode"] == "placed" and info["chord"] < 1e-12
+    assert run.sim.max_strain() < 1e-12
+    corner = [float(np.cos(np.radians(150))), float(np.sin(np.radians(150)))]
+    con = {"cone": {"a": {"near": [1, 0]}, "b": {"near": corner}, "distance": 0.0,
+                    "variant": "exact", "apex": {"near": [0, 0]}}}
+    run = run_scene(parse_scene(scene(con, pattern={"generator": "sector", "radius": 1,
+                                                    "angle": 150, "n_radial": 6})))
+    info = run.scene.steps[0][1].infos[0]
+    assert info["apex_search"]["rule"] == "given" and info["apex_search"]["valid"]
+    assert info["radius"] == pytest.approx(np.radians(150) / (2 * np.pi))
+    assert run.sim.max_strain() < 1e-12
