@@ -192,8 +192,9 @@ def shape_frames(sim, run, kind, a, b, variant, side, apex, frames, iterations,
     on a bent sheet the shape advances by continuation (``multicone.Continuation``).
     """
     sheet = sim.sheet
+    search = None
     if kind == "cone" and apex is None:
-        apex = _or_scene_error(run, kind, lambda: find_apex(sheet, a, b)[0])
+        apex, search = _or_scene_error(run, kind, lambda: find_apex(sheet, a, b))
     cont = None
     base = sim.positions.copy()
     if not is_flat(sheet, base):
@@ -224,6 +225,8 @@ def shape_frames(sim, run, kind, a, b, variant, side, apex, frames, iterations,
         sim.state.positions[:] = new
         sim.step(iterations)
         run.frame_done(sim)
+    if search is not None:  # the frames were given the apex found here
+        info = dict(info, apex_rule=search["rule"], paper_apex=search["paper_apex"])
     _record(run, info)
 
 
