@@ -162,6 +162,10 @@ def timing_rows() -> list[dict]:
     apex = sec.nearest_vertex([0, 0])[0]
     coned = cone(c, c.flat_positions(), ca, cb, distance=0.5, apex=apex).positions
     half = sec.nearest_vertex([0.5, 0])[0]
+    narrow = sector(1.0, 60.0, 100, 99)  # the paper's apex rule fails: fallback search
+    n = SheetModel(narrow)
+    na = narrow.nearest_vertex([1, 0])[0]
+    nb = narrow.nearest_vertex([np.cos(np.radians(60)), np.sin(np.radians(60))])[0]
     cases = [
         ("cylinder exact, flat sheet (placed)", s,
          lambda: cylinder(s, flat, a, b, distance=0.3, variant="exact")),
@@ -173,6 +177,8 @@ def timing_rows() -> list[dict]:
          lambda: nonrotating(s, a, b)),
         ("cone exact, flat sheet, apex search", c,
          lambda: cone(c, c.flat_positions(), ca, cb, distance=0.0, variant="exact")),
+        ("cone exact, flat 60 degree sector, apex fallback search", n,
+         lambda: cone(n, n.flat_positions(), na, nb, distance=0.0, variant="exact")),
         ("cone exact, flat sheet, apex given", c,
          lambda: cone(c, c.flat_positions(), ca, cb, distance=0.0, apex=apex)),
         ("cone paper, flat sheet, apex given", c,
