@@ -383,7 +383,8 @@ class SceneRun:
                                                      sim.state.targets),
                "iterations": sim.total_iterations, "frames": sim.frames,
                "max_frame_strain": max(self.frame_max_strain, default=0.0),
-               "wall_time": self.wall_time, "solves": self.solves}
+               "wall_time": self.wall_time, "solves": self.solves,
+               "shapings": getattr(self, "shapings", [])}
         return out
 
 

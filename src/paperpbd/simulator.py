@@ -181,6 +181,24 @@ class Simulator:
         bump = np.sin(np.pi * u[:, 0]) * np.sin(np.pi * u[:, 1])
         x[free, 2] += FLAT_BUCKLE_BUMP * self.sheet.size * bump[free]
 
+    def cylinder(self, a: int, b: int, distance: float = 0.0, variant: str = "exact",
+                 side: str = "out") -> dict:
+        """Roll the sheet so that A and B are ``distance`` apart (paper 4.1); grabbed A and
+        B are retargeted there.  The solver cleans up on the next step or solve."""
+        from paperpbd.shaping.steps import shape_simulator
+
+        return shape_simulator(self, "cylinder", a, b, distance=distance, variant=variant,
+                               side=side)
+
+    def cone(self, a: int, b: int, distance: float = 0.0, variant: str = "exact",
+             side: str = "out", apex: int | None = None) -> dict:
+        """Close the sheet into a cone joining A and B (paper 4.2); ``apex`` defaults to
+        the boundary vertex the paper's rule (or its fallback) finds."""
+        from paperpbd.shaping.steps import shape_simulator
+
+        return shape_simulator(self, "cone", a, b, distance=distance, variant=variant,
+                               side=side, apex=apex)
+
     def save(self, path) -> None:
         """Save the state (positions, grabs, targets) to an .npz file, atomically."""
         from paperpbd.state import save_state

@@ -18,6 +18,9 @@ __all__ = ["Shaping", "ShapingError", "add_cone", "apex_check", "choose_shape", 
 
 def shape(kind: str, sheet, positions, a: int, b: int, **kw) -> Shaping:
     """Dispatch to ``cylinder`` or ``cone`` (``auto``: ``choose_shape``)."""
+    if sheet.piece[a] != sheet.piece[b]:
+        raise ShapingError(f"constraint points {a} and {b} are on different pieces "
+                           f"({sheet.piece[a]} and {sheet.piece[b]}); a {kind} shapes one piece")
     if kind == "auto":
         kind = choose_shape(sheet, a, b)
     if kind == "cylinder":

@@ -101,17 +101,24 @@ def _parse(kind: str):
 def _run(step: ShapeStep, sim, run) -> None:
     if step.frames:
         return _run_frames(step, sim, run)
-    res = _or_scene_error(run, step.kind, lambda: apply_shape(
-        step.kind, sim.sheet, sim.positions, step.a, step.b, distance=step.distance,
-        variant=step.variant, side=step.side,
-        **({"apex": step.apex} if step.kind == "cone" else {})))
+    info = _or_scene_error(run, step.kind, lambda: shape_simulator(
+        sim, step.kind, step.a, step.b, distance=step.distance, variant=step.variant,
+        side=step.side, **({"apex": step.apex} if step.kind == "cone" else {})))
+    step.infos.append(info)
+    _record(run, info)
+
+
+def shape_simulator(sim, kind: str, a: int, b: int, **kw) -> dict:
+    """Shape a simulator's sheet in place (``Simulator.cylinder`` / ``.cone`` and the
+    scene steps): new positions, grabbed A and B retargeted to where the shape put them,
+    other grabbed vertices carried along on a bent sheet.  Returns the shaping's info."""
+    res = apply_shape(kind, sim.sheet, sim.positions, a, b, **kw)
     if res.info.get("mode") == "composed":
-        carry_targets(sim, res.positions, (step.a, step.b))
+        carry_targets(sim, res.positions, (a, b))
     sim.state.positions[:] = res.positions
-    _retarget(sim, step.a, res.targets[0])
-    _retarget(sim, step.b, res.targets[1])
-    step.infos.append(res.info)
-    _record(run, res.info)
+    _retarget(sim, a, res.targets[0])
+    _retarget(sim, b, res.targets[1])
+    return res.info
 
 
 def _run_frames(step: ShapeStep, sim, run) -> None:
