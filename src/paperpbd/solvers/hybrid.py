@@ -47,6 +47,13 @@ class HybridSolver(GaussNewtonSolver):
     PD_CHECK = 20
     #: at most this many PD steps per frame before Gauss-Newton takes over
     PD_MAX = 400
+    #: on sheets of at most GN_FIRST_MAX_VERTICES vertices (where a Gauss-Newton step
+    #: costs a few ms), a frame whose mean edge strain starts below GN_FIRST_MEAN_STRAIN
+    #: skips the PD phase: a small local error (a grabbed vertex moved a little) is
+    #: then removed in a few Gauss-Newton steps, as newton does, while PD would spend
+    #: the frame's budget before handing over (measured on assets/scenes/strip_drag.json)
+    GN_FIRST_MAX_VERTICES = 1000
+    GN_FIRST_MEAN_STRAIN = 1e-2
 
     def __init__(self, sheet: SheetModel, bend_stiffness: float = 0.05):
         self.pd_bend_weight = 1e-3
@@ -75,13 +82,16 @@ class HybridSolver(GaussNewtonSolver):
         self._rhs = np.zeros((int(free.sum()), 3))
         self._lu = None
         self._prev_end = None  # free positions at the end of the previous frame
+        self._tracking = False  # the last frame ended converged: start with Gauss-Newton
         if free.any():
             self._lu = splu(lap[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A",
                             diag_pivot_thresh=0.0, options={"SymmetricMode": True})
         self.begin_frame()
 
     def begin_frame(self) -> None:
-        self._phase_pd = True
+        # PD first, unless the last frame converged (small moves then take Gauss-Newton
+        # a few steps, as in newton; PD would spend the budget before handing over)
+        self._phase_pd = not getattr(self, "_tracking", False)
         self._pd_count = 0  # PD steps run in this frame
         self._pd_last = np.inf  # lowest max strain up to the last stall check
         self._pd_best = np.inf  # lowest max strain of the PD steps so far
@@ -134,6 +144,12 @@ class HybridSolver(GaussNewtonSolver):
         x[free] = g
         self._local = self._local_step(x)
 
+    def _mean_strain(self, x: np.ndarray) -> float:
+        e = self.sheet.edges
+        length = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1)
+        return float(np.mean(np.abs(length - self.sheet.edge_rest_length)
+                             / self.sheet.edge_rest_length))
+
     def _warm_start(self, x: np.ndarray, strain: float) -> float:
         """Move free vertices on by their motion over the last frame (smooth drags),
         kept only where it lowers the max strain; returns the max strain of x."""
@@ -158,6 +174,9 @@ class HybridSolver(GaussNewtonSolver):
         if self._frame_start:
             self._frame_start = False
             strain = self._warm_start(x, strain)
+            if (self._phase_pd and self.sheet.n_vertices <= self.GN_FIRST_MAX_VERTICES
+                    and self._mean_strain(x) < self.GN_FIRST_MEAN_STRAIN):
+                self._phase_pd = False  # a small, local error on a small sheet: GN first
         if self._phase_pd:
             start, start_strain = x.copy(), strain
             self._local = None  # x may have been moved since the last call (targets)
@@ -185,4 +204,6 @@ class HybridSolver(GaussNewtonSolver):
             n = super().iterate(x, budget - done, tolerance)
             self.gn_steps += n
             done += n
+        strain = kernels.max_strain(x, edges, erest)
+        self._tracking = bool(strain < max(tolerance, self.switch_strain))
         return done
