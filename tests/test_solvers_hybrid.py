@@ -136,3 +136,18 @@ def test_tolerance_stops_early():
     n = solver.iterate(x0, 1000, tolerance=1e-4)
     assert n < 1000
     assert edge_strain(sheet, x0).max() < 1e-4
+
+
+def test_small_sheet_tracks_a_drag_like_newton():
+    """The strip scene's drag (451 vertices, 30 iterations a frame): every frame ends
+    near the tolerance, as with newton (PD first used to spend the budget: 4e-2)."""
+    sheet = SheetModel(rectangle(1.0, 0.25, 40, 10))
+    a = sheet.pattern.nearest_vertex([0, 0.125])[0]
+    b = sheet.pattern.nearest_vertex([1, 0.125])[0]
+    sim = Simulator(sheet, method="hybrid", iterations=30, tolerance=1e-4)
+    sim.grab([a, b])
+    worst = []
+    sim.drag(b, [0.55, 0.125, 0.35], frames=40, on_frame=lambda f: worst.append(sim.max_strain()))
+    assert len(worst) == 40
+    assert max(worst) < 2e-4
+    assert grab_residual(sim.positions, sim.state.grabbed, sim.state.targets) == 0.0
