@@ -26,11 +26,11 @@ import numpy as np
 from paperpbd import metrics
 from paperpbd.pattern.generate import rectangle, sector
 from paperpbd.scene import parse_scene, run_scene
-from paperpbd.sheet import SheetModel
 from paperpbd.shaping import cone, cylinder, exact_turn, influence_range, nonrotating
 from paperpbd.shaping.common import spring_correction
 from paperpbd.shaping.cone import exact_sin_beta
 from paperpbd.shaping.cylinder import roll_map
+from paperpbd.sheet import SheetModel
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "assets" / "scenes"

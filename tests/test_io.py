@@ -1,6 +1,3 @@
-import json
-import subprocess
-import sys
 
 import meshio
 import numpy as np

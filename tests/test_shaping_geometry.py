@@ -7,7 +7,6 @@ import pytest
 from paperpbd import metrics
 from paperpbd.pattern import Pattern
 from paperpbd.pattern.generate import rectangle, sector, slit_rectangle
-from paperpbd.sheet import SheetModel
 from paperpbd.shaping import (
     apex_check,
     choose_shape,
@@ -23,6 +22,7 @@ from paperpbd.shaping import (
 )
 from paperpbd.shaping.common import components
 from paperpbd.shaping.cylinder import exact_circle
+from paperpbd.sheet import SheetModel
 
 
 def near(pattern, p):

@@ -5,8 +5,8 @@ import pytest
 
 from paperpbd.pattern import Pattern
 from paperpbd.pattern.generate import rectangle, sector
-from paperpbd.sheet import SheetModel
 from paperpbd.shaping.common import segments_cross, spring_correction
+from paperpbd.sheet import SheetModel
 
 
 def notched():
@@ -66,7 +66,7 @@ def correct_springs_reference(x, links, rest, is_bend, movable, k, bend_weight, 
     for _ in range(iterations):
         delta = np.zeros_like(x)
         count = np.zeros(len(x))
-        for (i, j), r, bend in zip(links, rest, is_bend):
+        for (i, j), r, bend in zip(links, rest, is_bend, strict=True):
             e = x[j] - x[i]
             length = np.linalg.norm(e)
             d = length - r

@@ -67,7 +67,7 @@ def test_shaped_drag_frames_follow_the_exact_roll():
                 {"drag": {"vertex": B, "to": [0.5, 0.125, 0], "frames": 4,
                           "shape": {"kind": "cylinder", "partner": A}}})
     strains = []
-    run = run_scene(parse_scene(raw), on_frame=lambda sim: strains.append(sim.max_strain()))
+    run_scene(parse_scene(raw), on_frame=lambda sim: strains.append(sim.max_strain()))
     assert len(strains) == 4 and max(strains) < 1e-12
 
 

@@ -402,5 +402,5 @@ def run_scene(scene: Scene, on_frame: Callable[[Simulator], None] | None = None,
     return run
 
 
-import paperpbd.shaping.steps  # noqa: E402,F401 - registers the cylinder and cone steps
 import paperpbd.render.view  # noqa: E402,F401 - registers the "view" section (no pyvista import)
+import paperpbd.shaping.steps  # noqa: E402,F401 - registers the cylinder and cone steps

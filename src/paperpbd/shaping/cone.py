@@ -37,7 +37,6 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from paperpbd.sheet import SheetModel
 from paperpbd.shaping.common import (
     SIDES,
     VARIANTS,
@@ -51,6 +50,7 @@ from paperpbd.shaping.common import (
     place,
     segments_cross,
 )
+from paperpbd.sheet import SheetModel
 
 #: relative tolerance on "equal length" of the two joined boundary paths
 LENGTH_TOLERANCE = 0.01

@@ -28,7 +28,6 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from paperpbd.sheet import SheetModel
 from paperpbd.shaping.common import (
     GEOMETRY_TOLERANCE,
     SIDES,
@@ -46,6 +45,7 @@ from paperpbd.shaping.common import (
     spring_correction,
     transfer_moves,
 )
+from paperpbd.sheet import SheetModel
 
 
 def exact_turn(length: float, chord: float) -> float:

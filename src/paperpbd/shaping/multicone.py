@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from paperpbd.sheet import SheetModel
 from paperpbd.shaping.common import (
     Shaping,
     components,
@@ -27,6 +26,7 @@ from paperpbd.shaping.common import (
     spring_correction,
     transfer_moves,
 )
+from paperpbd.sheet import SheetModel
 
 
 def estimation_model(sheet: SheetModel, apex: int) -> tuple[np.ndarray, np.ndarray]:

@@ -218,14 +218,14 @@ def shape_frames(sim, run, kind, a, b, variant, side, apex, frames, iterations,
         targets = np.stack(targets_at(f))
         if cont is None:
             res = _or_scene_error(run, kind, lambda: apply_shape(
-                kind, sheet, base, a, b, targets=targets, variant=variant,
+                kind, sheet, base, a, b, targets=targets, variant=variant,  # noqa: B023
                 side=side, reference=sim.positions,
                 **({"apex": apex} if kind == "cone" else {})))
             new, info = res.positions, res.info
         else:
             dist = float(np.linalg.norm(targets[1] - targets[0]))
             flat_map, info = _or_scene_error(run, kind, lambda: _flat_map(
-                kind, sheet, a, b, dist, apex, variant, side))
+                kind, sheet, a, b, dist, apex, variant, side))  # noqa: B023 - called at once
             new, worst = cont.advance(sim.positions, flat_map)
             info = dict(info, mode="continued", correction_strain=worst)
             carry_targets(sim, new, (a, b))
