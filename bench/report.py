@@ -60,6 +60,21 @@ def relax_table(results: dict) -> str:
     return "\n".join(lines)
 
 
+def shape_table(results: dict) -> str:
+    rows = results.get("shape", [])
+    if not rows:
+        return "(not run)"
+    lines = ["| shape | size | method | initial shape | time | max strain | shape error rms | "
+             "shape error max | iterations |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['shape']} | {r['size']} | {r['method']} | "
+                     f"{'developable' if r['shaped'] else 'none (B onto A)'} | "
+                     f"{_ms(r['time_s'])} | {_e(r['max_strain'])} | "
+                     f"{_e(r['rms_shape_error'])} | {_e(r['max_shape_error'])} | "
+                     f"{r['iterations']} |")
+    return "\n".join(lines)
+
+
 def _time_to(traj: list, level: float) -> float | None:
     for t, _n, s in traj:
         if math.isfinite(s) and s <= level:
@@ -174,7 +189,8 @@ def plot(results: dict, out: Path) -> list[Path]:
                 any_line = True
     ax.set(xlabel="vertices N", ylabel="relax: time to max strain 1e-3 [s]",
            title="cost growth")
-    ax.legend(fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
     fig.tight_layout()
     p = out / "growth.png"
     fig.savefig(p, dpi=90)
@@ -194,6 +210,8 @@ def markdown(results: dict, ours: str = "hybrid") -> str:
     for line in results["skipped"]:
         parts.append(f"- {line}")
     parts += ["", "## drag", "", drag_table(results), "", "## relax", "", relax_table(results),
+              "", "## shape (closed cylinder, closed cone; shape error relative to the sheet "
+              "size, after the best rigid motion)", "", shape_table(results),
               "", f"## {ours} against the peers at equal max strain", "",
               "| case | size | peer | level | peer | ours | ratio |",
               "|---|---|---|---|---|---|---|"]

@@ -18,7 +18,7 @@ from collections.abc import Callable
 import numpy as np
 
 from bench import cases
-from bench.methods import Method, all_methods
+from bench.methods import Method, PaperpbdMethod, all_methods
 from paperpbd.solvers import kernels
 
 LEVELS = (1e-3, 1e-5)
@@ -27,9 +27,11 @@ SETTINGS = {
     # sizes, drag budgets per method (how many of each method's list), caps in seconds
     # quick: the first third of the drag (40 of 120 frames, same per-frame motion)
     "quick": {"sizes": ["1k", "10k"], "n_budgets": 2, "drag_cap": 1.5, "relax_cap": 3.0,
-              "drag_frames": cases.DRAG_FRAMES, "quick_frames": 40},
+              "drag_frames": cases.DRAG_FRAMES, "quick_frames": 40, "shape_sizes": ["1k"],
+              "shape_cap": 2.0},
     "full": {"sizes": ["1k", "10k", "100k"], "n_budgets": 3, "drag_cap": 6.0,
-             "relax_cap": 15.0, "drag_frames": cases.DRAG_FRAMES},
+             "relax_cap": 15.0, "drag_frames": cases.DRAG_FRAMES, "shape_sizes": ["1k", "10k"],
+             "shape_cap": 5.0},
 }
 #: relax stops once max strain is below this
 RELAX_STOP = 1e-6
@@ -131,7 +133,7 @@ def run_bench(quick: bool = False, methods: list[str] | None = None,
     for line in skipped:
         log(line)
     results = {"settings": cfg, "machine": machine(), "skipped": skipped, "drag": [],
-               "relax": [], "quick": quick}
+               "relax": [], "shape": [], "quick": quick}
     t_start = time.perf_counter()
     log("warming up the JIT ...")
     warm_up(ms)
@@ -176,6 +178,20 @@ def run_bench(quick: bool = False, methods: list[str] | None = None,
                 t3, t5 = r["time_to_0.001"], r["time_to_1e-05"]
                 log(f"relax {size:>4} {m.name:>10}: to 1e-3 {_fmt_s(t3)}, to 1e-5 {_fmt_s(t5)},"
                     f" best {r['best_strain']:.2e} in {r['total_s']:.2f} s")
+    if "shape" in wanted and cases.shape_available():
+        from bench.shape import SHAPES, run_shape
+
+        solvers = [m.name for m in ms if isinstance(m, PaperpbdMethod)]
+        for size in [s for s in cfg["shape_sizes"] if s in cfg["sizes"]]:
+            for kind in SHAPES:
+                for name in solvers:
+                    for shaped in (True, False):
+                        r = run_shape(kind, size, name, shaped, cfg["shape_cap"])
+                        results["shape"].append(r)
+                        log(f"shape {size:>4} {kind:>8} {name:>10} "
+                            f"{'shaped' if shaped else 'unshaped':>8}: {r['time_s']:.3f} s, "
+                            f"max strain {r['max_strain']:.1e}, shape error rms "
+                            f"{r['rms_shape_error']:.1e} max {r['max_shape_error']:.1e}")
     results["wall_s"] = time.perf_counter() - t_start
     return results
 
