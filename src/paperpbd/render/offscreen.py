@@ -11,6 +11,7 @@ flicker.  Works off-screen without a display (pyvista picks EGL / OSMesa itself)
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -125,6 +126,12 @@ def load_texture_image(path: Path) -> np.ndarray:
 def make_plotter(view: View, off_screen: bool = True, window_size=None):
     """A pyvista Plotter with the project's background and lights."""
     pv = _pv()
+    if off_screen and not os.environ.get("DISPLAY"):
+        # VTK tries X before EGL and logs a warning when there is no X server; the
+        # off-screen render works, so the warning only alarms the user
+        import vtk
+
+        vtk.vtkLogger.SetStderrVerbosity(vtk.vtkLogger.VERBOSITY_ERROR)
     plotter = pv.Plotter(off_screen=off_screen, window_size=list(window_size or view.window_size))
     plotter.ren_win.SetMultiSamples(int(view.multi_samples))
     plotter.set_background(BACKGROUND)
