@@ -112,14 +112,19 @@ class SheetModel:
 
     def vertex_normals(self, positions: np.ndarray) -> np.ndarray:
         """(N, 3) unit normals on the printed side: area-weighted average of face normals."""
-        p = positions
-        t = self.triangles
-        fn = np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])
-        vn = np.zeros_like(p)
-        for k in range(3):
-            np.add.at(vn, t[:, k], fn)
-        norm = np.linalg.norm(vn, axis=1, keepdims=True)
-        return vn / np.where(norm > 0, norm, 1.0)
+        return vertex_normals(self.triangles, positions)
+
+
+def vertex_normals(triangles: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    """(N, 3) float64 unit area-weighted vertex normals, on the printed side (the side
+    facing +z in the counter-clockwise pattern)."""
+    p = positions
+    fn = np.cross(p[triangles[:, 1]] - p[triangles[:, 0]], p[triangles[:, 2]] - p[triangles[:, 0]])
+    vn = np.zeros_like(p)
+    for k in range(3):
+        np.add.at(vn, triangles[:, k], fn)
+    norm = np.linalg.norm(vn, axis=1, keepdims=True)
+    return vn / np.where(norm > 0, norm, 1.0)
 
 
 def _loops(bedges: np.ndarray) -> list[np.ndarray]:

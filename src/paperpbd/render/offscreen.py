@@ -22,6 +22,7 @@ import numpy as np
 
 from paperpbd.errors import PaperpbdError
 from paperpbd.render.view import View
+from paperpbd.sheet import vertex_normals
 
 #: plain paper colour of the back side (RGB in [0, 1])
 PAPER_COLOUR = (0.96, 0.94, 0.88)
@@ -63,17 +64,6 @@ def triangle_strain(rest: np.ndarray, triangles: np.ndarray, positions: np.ndarr
         cur = np.linalg.norm(positions[i] - positions[j], axis=1)
         np.maximum(out, np.abs(cur - rest_len) / rest_len, out=out)
     return out
-
-
-def vertex_normals(triangles: np.ndarray, positions: np.ndarray) -> np.ndarray:
-    """(N, 3) float64 unit area-weighted vertex normals, on the printed side."""
-    p = positions
-    fn = np.cross(p[triangles[:, 1]] - p[triangles[:, 0]], p[triangles[:, 2]] - p[triangles[:, 0]])
-    n = np.zeros_like(p)
-    for k in range(3):
-        np.add.at(n, triangles[:, k], fn)
-    length = np.linalg.norm(n, axis=1, keepdims=True)
-    return n / np.where(length > 0, length, 1.0)
 
 
 def auto_camera(points: np.ndarray, view: View, aspect: float) -> tuple:

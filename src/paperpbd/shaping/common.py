@@ -78,6 +78,20 @@ def is_flat(sheet: SheetModel, positions: np.ndarray, tolerance: float = FLAT_TO
     return float(np.linalg.norm(flat - positions, axis=1).max()) < tolerance * sheet.size
 
 
+def resolve_targets(positions: np.ndarray, rest: np.ndarray, a: int, b: int,
+                    distance: float | None, targets) -> tuple[np.ndarray, float]:
+    """(2, 3) targets of A and B and their distance, from whichever of the two is given
+    (``targets`` wins; with only ``distance``, ``pair_targets``)."""
+    if targets is None:
+        if distance is None:
+            raise ValueError("give distance or targets")
+        targets = pair_targets(positions, rest, a, b, float(distance))
+    targets = np.asarray(targets, np.float64).reshape(2, 3)
+    if distance is None:
+        distance = float(np.linalg.norm(targets[1] - targets[0]))
+    return targets, float(distance)
+
+
 def pair_targets(positions: np.ndarray, rest: np.ndarray, a: int, b: int,
                  distance: float) -> np.ndarray:
     """(2, 3) targets for A and B at ``distance``, about their current midpoint and

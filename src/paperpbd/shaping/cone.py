@@ -48,6 +48,7 @@ from paperpbd.shaping.common import (
     is_flat,
     pair_targets,
     place,
+    resolve_targets,
     segments_cross,
 )
 from paperpbd.sheet import SheetModel
@@ -340,13 +341,7 @@ def cone(sheet: SheetModel, positions: np.ndarray, a: int, b: int,
     else:
         report = {"rule": "given", **apex_check(sheet, apex, a, b)}
     given = targets is not None
-    if not given:
-        if distance is None:
-            raise ValueError("give distance or targets")
-        targets = pair_targets(positions, sheet.rest, a, b, float(distance))
-    targets = np.asarray(targets, np.float64).reshape(2, 3)
-    if distance is None:
-        distance = float(np.linalg.norm(targets[1] - targets[0]))
+    targets, distance = resolve_targets(positions, sheet.rest, a, b, distance, targets)
     shape, info = cone_map(sheet, a, b, int(apex), float(distance), variant, side)
     info["apex_search"] = {k: v for k, v in report.items() if k not in ("path_a", "path_b")}
     if is_flat(sheet, positions):

@@ -40,6 +40,7 @@ from paperpbd.shaping.common import (
     lift,
     pair_targets,
     place,
+    resolve_targets,
     rigid_fit_residual,
     segments_cross,
     spring_correction,
@@ -247,13 +248,7 @@ def cylinder(sheet: SheetModel, positions: np.ndarray, a: int, b: int,
     """
     positions = np.asarray(positions, np.float64)
     given = targets is not None
-    if not given:
-        if distance is None:
-            raise ValueError("give distance or targets")
-        targets = pair_targets(positions, sheet.rest, a, b, float(distance))
-    targets = np.asarray(targets, np.float64).reshape(2, 3)
-    if distance is None:
-        distance = float(np.linalg.norm(targets[1] - targets[0]))
+    targets, distance = resolve_targets(positions, sheet.rest, a, b, distance, targets)
     shape, info, (rot, origin) = _roll(sheet, a, b, float(distance), variant, side)
     if is_flat(sheet, positions):
         info["mode"] = "placed"
