@@ -32,7 +32,8 @@ def add_args(p: argparse.ArgumentParser) -> None:
                    help="off-screen: play the scene once first and fix the camera on all its "
                         "frames (unless the scene's view names a camera)")
     p.add_argument("--save", type=Path, metavar="MESH",
-                   help="where the window's s key saves the state (default SCENE_state.vtu)")
+                   help="where the window's s key saves the state (default: SCENE_state.vtu in the "
+                        "current folder, so bundled scenes' folders stay clean)")
     p.add_argument("--method", help="override the scene's solver method")
     p.add_argument("--iterations", type=int, help="override the per-frame iteration budget")
     add_view_args(p)
@@ -66,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
         return _offscreen(scene, view, args)
     from paperpbd.render.window import LiveWindow
 
-    save = args.save or args.scene.with_name(args.scene.stem + "_state.vtu")
+    save = args.save or Path(args.scene.stem + "_state.vtu")
     LiveWindow(scene, view, save_path=save).show()
     return 0
 

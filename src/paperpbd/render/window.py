@@ -221,6 +221,13 @@ class LiveWindow:
         p.show(title=f"paperpbd: {self.scene.source}", interactive_update=True,
                auto_close=False)
         self.play()
+        if self.view.camera is None:
+            # the camera followed the flat pattern while the scene played; the user now
+            # works on the assembled sheet, so frame that
+            from paperpbd.render.offscreen import auto_camera
+
+            w, h = self.view.window_size
+            self.sheet_view.set_camera(auto_camera(self.sim.positions, self.view, w / h))
         for v in self.sim.state.grabbed:
             self._add_widget(int(v))
         self.redraw()
