@@ -29,7 +29,7 @@ def project_links(x, inv_mass, links, rest, is_bend, bend_compliance, iterations
     return x, lam
 
 
-def gauss_newton_energy(x, links, rest, is_bend, w_stretch, w_bend):
+def gauss_newton_energy(x, links, rest, is_bend, weight):
     c = np.linalg.norm(x[links[:, 0]] - x[links[:, 1]], axis=1) - rest
-    return 0.5 * w_stretch * np.sum(c[~is_bend] ** 2) + \
-        0.5 * w_bend * np.sum(np.minimum(c[is_bend], 0) ** 2)
+    c = np.where(is_bend, np.minimum(c, 0), c)
+    return 0.5 * np.sum(weight * c ** 2)

@@ -88,10 +88,10 @@ def test_gauss_newton_ignores_extended_bend_links():
     x[3, 1] -= 0.3
     e = solver.energy(x)
     ref = reference.gauss_newton_energy(x, sheet.links, sheet.link_rest_length,
-                                        sheet.link_is_bend, solver.w_stretch, solver.w_bend)
-    stretch_only = 0.5 * solver.w_stretch * np.sum(
-        (np.linalg.norm(x[sheet.edges[:, 0]] - x[sheet.edges[:, 1]], axis=1)
-         - sheet.edge_rest_length) ** 2)
+                                        sheet.link_is_bend, solver.weight)
+    stretch_only = 0.5 * np.sum(solver.weight[:sheet.n_edges] * (
+        np.linalg.norm(x[sheet.edges[:, 0]] - x[sheet.edges[:, 1]], axis=1)
+        - sheet.edge_rest_length) ** 2)
     assert np.isclose(e, ref) and np.isclose(e, stretch_only)
 
 

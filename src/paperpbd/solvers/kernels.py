@@ -133,9 +133,10 @@ def max_strain(x, edges, rest):
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def assemble_gauss_newton(x, links, rest, is_bend, w_stretch, w_bend, dof, slots,
-                          data, grad):
-    """Gauss-Newton system of E = sum 0.5 w C^2 over stretch and active bend links.
+def assemble_gauss_newton(x, links, rest, is_bend, weight, dof, slots, data, grad):
+    """Gauss-Newton system of E = sum 0.5 w_k C_k^2 over stretch and active bend links.
+
+    weight: (L,) float64 w_k of each link.
 
     dof: (N,) int64 first dof of each free vertex, -1 if grabbed.
     slots: (L, 4, 3, 3) int64 index in ``data`` of each Hessian entry of a link's
@@ -154,12 +155,9 @@ def assemble_gauss_newton(x, links, rest, is_bend, w_stretch, w_bend, dof, slots
         d2 = x[i, 2] - x[j, 2]
         length = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         c = length - rest[k]
-        if is_bend[k]:
-            if c >= 0.0:
-                continue
-            w = w_bend
-        else:
-            w = w_stretch
+        if is_bend[k] and c >= 0.0:
+            continue
+        w = weight[k]
         energy += 0.5 * w * c * c
         if length <= 0.0:
             continue
@@ -197,8 +195,8 @@ def assemble_gauss_newton(x, links, rest, is_bend, w_stretch, w_bend, dof, slots
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def link_energy(x, links, rest, is_bend, w_stretch, w_bend):
-    """E = sum 0.5 w C^2 over stretch links and compressed bend links."""
+def link_energy(x, links, rest, is_bend, weight):
+    """E = sum 0.5 w_k C_k^2 over stretch links and compressed bend links."""
     energy = 0.0
     for k in range(links.shape[0]):
         i = links[k, 0]
@@ -207,11 +205,8 @@ def link_energy(x, links, rest, is_bend, w_stretch, w_bend):
         d1 = x[i, 1] - x[j, 1]
         d2 = x[i, 2] - x[j, 2]
         c = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - rest[k]
-        if is_bend[k]:
-            if c < 0.0:
-                energy += 0.5 * w_bend * c * c
-        else:
-            energy += 0.5 * w_stretch * c * c
+        if c < 0.0 or not is_bend[k]:
+            energy += 0.5 * weight[k] * c * c
     return energy
 
 

@@ -33,6 +33,9 @@ class GaussNewtonSolver(Solver):
         super().__init__(sheet, bend_stiffness)
         self.w_bend = max(self.bend_stiffness, 0.0)
         self.w_stretch = STRETCH_PENALTY * max(1.0, self.w_bend)
+        # uniform weights on absolute length errors: weighting by strain, (mean edge /
+        # L_e)^2, was tried for sliver meshes and made their drags worse (its conditioning)
+        self.weight = np.where(sheet.link_is_bend, self.w_bend, self.w_stretch)
         self._links = sheet.links
         self._rest = sheet.link_rest_length
         self._is_bend = sheet.link_is_bend
@@ -86,8 +89,7 @@ class GaussNewtonSolver(Solver):
         self._grad = np.zeros(self.n_dof)
 
     def energy(self, x: np.ndarray) -> float:
-        return kernels.link_energy(x, self._links, self._rest, self._is_bend,
-                                   self.w_stretch, self.w_bend)
+        return kernels.link_energy(x, self._links, self._rest, self._is_bend, self.weight)
 
     def iterate(self, x: np.ndarray, iterations: int, tolerance: float = 0.0) -> int:
         if self.n_dof == 0:
@@ -99,8 +101,8 @@ class GaussNewtonSolver(Solver):
             if tolerance > 0 and kernels.max_strain(x, edges, erest) < tolerance:
                 break
             e0 = kernels.assemble_gauss_newton(x, self._links, self._rest, self._is_bend,
-                                               self.w_stretch, self.w_bend, self.dof,
-                                               self._slots, self._data, self._grad)
+                                               self.weight, self.dof, self._slots,
+                                               self._data, self._grad)
             diag = self._data[self._diag_slot].copy()
             scale = float(diag.mean()) if diag.size else 1.0
             accepted = False
