@@ -20,7 +20,7 @@ FLAT_BUCKLE_BUMP = 1e-4
 #: carries its piece rigidly first (the solver then only has to bend it, not drag it)
 JUMP_FRACTION = 0.25
 #: grabbed moves shorter than this many mean edge lengths per frame get no warm start
-JUMP_EDGES = 2.0
+JUMP_EDGES = 0.5
 
 
 class Simulator:
