@@ -46,7 +46,10 @@ class Method:
 
 
 class PaperpbdMethod(Method):
-    """A paperpbd solver, driven exactly as Simulator._relax drives it."""
+    """A paperpbd solver on its own: grabbed vertices jump to their targets, then the
+    solver's iterations.  Simulator._relax adds its warm start (the piece follows
+    grabbed moves longer than half an edge) on top; every method here gets the same
+    bare start, so the comparison is solver against solver."""
 
     def __init__(self, method: str):
         self.name = method
