@@ -296,3 +296,11 @@ def rigid_fit_residual(rest3: np.ndarray, x: np.ndarray) -> float:
     if x.shape[0] < 3:
         return 0.0
     return float(np.sqrt(np.mean(np.sum((rigid_align(rest3, x) - x) ** 2, axis=1))))
+
+
+def outer_ring(sheet, members: np.ndarray, excluded: np.ndarray) -> np.ndarray:
+    """(K,) int64 vertices adjacent to ``members`` that are not ``excluded`` (N,) bool:
+    where a cut-off or hidden group hangs from the rest of the sheet."""
+    ptr, nbr = sheet.neighbors_ptr, sheet.neighbors
+    ring = np.unique(np.concatenate([nbr[ptr[v]:ptr[v + 1]] for v in members]))
+    return ring[~excluded[ring]]

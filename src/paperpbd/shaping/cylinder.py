@@ -38,6 +38,7 @@ from paperpbd.shaping.common import (
     components,
     is_flat,
     lift,
+    outer_ring,
     pair_targets,
     place,
     resolve_targets,
@@ -86,11 +87,9 @@ def _ruling_refs(sheet: SheetModel, s: np.ndarray, length: float,
     it rolls, the ruling its non-rotating region hangs from otherwise."""
     ref = np.clip(s, 0.0, length)
     n_groups, label = components(sheet, cut)
-    ptr, nbr = sheet.neighbors_ptr, sheet.neighbors
     for g in range(n_groups):
         members = np.flatnonzero(label == g)
-        touching = np.unique(np.concatenate([nbr[ptr[v]:ptr[v + 1]] for v in members]))
-        touching = touching[~cut[touching]]
+        touching = outer_ring(sheet, members, cut)
         if touching.size:
             vals = np.sort(ref[touching])
             ref[members] = vals[(vals.size - 1) // 2]  # lower median: a real ruling

@@ -23,6 +23,7 @@ from paperpbd.shaping.common import (
     components,
     influence_range,
     lift,
+    outer_ring,
     spring_correction,
     transfer_moves,
 )
@@ -133,11 +134,9 @@ def follow_rigidly(sheet: SheetModel, before: np.ndarray, after: np.ndarray,
     it whole and keeps its own shape.
     """
     count, label = components(sheet, hidden)
-    ptr, nbr = sheet.neighbors_ptr, sheet.neighbors
     for g in range(count):
         members = np.flatnonzero(label == g)
-        ring = np.unique(np.concatenate([nbr[ptr[v]:ptr[v + 1]] for v in members]))
-        ring = ring[~hidden[ring]]
+        ring = outer_ring(sheet, members, hidden)
         if ring.size == 0:
             continue
         src, dst = before[ring], after[ring]
