@@ -21,6 +21,7 @@ FLAT_BUCKLE_BUMP = 1e-4
 JUMP_FRACTION = 0.25
 #: grabbed moves shorter than this many mean edge lengths per frame get no warm start
 JUMP_EDGES = 0.5
+SHEPARD_CHUNK = 4096
 
 
 class Simulator:
@@ -127,7 +128,7 @@ class Simulator:
         x = self.state.positions
         before = x.copy()
         held = self.held_targets()
-        self._follow_jumps(x, held)
+        follow_grabbed_moves(self.sheet, x, self.state.grabbed, held)
         x[self.state.grabbed] = held
         self._buckle_if_flat(x)
         self.solver.begin_frame()
@@ -140,35 +141,6 @@ class Simulator:
         self.frames += 1
         self.solve_time += time.perf_counter() - t0
         return done
-
-    def _follow_jumps(self, x: np.ndarray, held: np.ndarray) -> None:
-        """Warm start for grabbed points that move more than JUMP_EDGES edge lengths in a
-        frame: the piece follows them rigidly (translation, or the best rigid motion for a
-        jump beyond JUMP_FRACTION of the sheet), and what the rigid motion leaves of their
-        moves is spread over the piece by inverse-square rest distance (Shepard).  Without
-        it, a big jump tangles the triangles next to the grabbed vertex before the solver
-        runs, and no local or Gauss-Newton step untangles that quickly."""
-        g = self.state.grabbed
-        if len(g) == 0:
-            return
-        move = held - x[g]
-        piece = self.sheet.piece
-        h = JUMP_EDGES * float(np.mean(self.sheet.edge_rest_length))
-        for pc in np.unique(piece[g]):
-            sel = piece[g] == pc
-            m = move[sel]
-            if not np.linalg.norm(m, axis=1).max() > h:
-                continue
-            verts = np.flatnonzero(piece == pc)
-            if np.abs(m - m[0]).max() <= 1e-12 * self.sheet.size:
-                x[verts] += m[0]
-                continue
-            if np.linalg.norm(m, axis=1).max() > JUMP_FRACTION * self.sheet.size:
-                x[verts] = _rigid_fit(x[g[sel]], held[sel], x[verts])
-            left = held[sel] - x[g[sel]]
-            d2 = ((self.sheet.rest[verts, None] - self.sheet.rest[g[sel]][None]) ** 2).sum(2)
-            w = 1.0 / (d2 + (0.5 * h) ** 2)
-            x[verts] += (w @ left) / w.sum(1, keepdims=True)
 
     def _buckle_if_flat(self, x: np.ndarray) -> None:
         z = x[:, 2]
@@ -216,6 +188,41 @@ class Simulator:
         return float(kernels.max_strain(self.state.positions, self.sheet.edges,
                                         self.sheet.edge_rest_length))
 
+
+
+def follow_grabbed_moves(sheet: SheetModel, x: np.ndarray, grabbed: np.ndarray,
+                         held: np.ndarray) -> None:
+    """Warm start for grabbed points that move more than JUMP_EDGES mean edge lengths in
+    a frame, in place on ``x`` (N, 3): the piece follows them rigidly (translation, or
+    the best rigid motion for a jump beyond JUMP_FRACTION of the sheet), and what the
+    rigid motion leaves of their moves is spread over the piece by inverse-square rest
+    distance (Shepard).  Without it, a big move tangles the triangles next to the
+    grabbed vertex before the solver runs, and no local or Gauss-Newton step untangles
+    that quickly.  ``held``: (G, 3) where the ``grabbed`` (G,) vertices go this frame."""
+    g = grabbed
+    if len(g) == 0:
+        return
+    move = held - x[g]
+    piece = sheet.piece
+    h = JUMP_EDGES * float(np.mean(sheet.edge_rest_length))
+    for pc in np.unique(piece[g]):
+        sel = piece[g] == pc
+        m = move[sel]
+        if not np.linalg.norm(m, axis=1).max() > h:
+            continue
+        verts = np.flatnonzero(piece == pc)
+        if np.abs(m - m[0]).max() <= 1e-12 * sheet.size:
+            x[verts] += m[0]
+            continue
+        if np.linalg.norm(m, axis=1).max() > JUMP_FRACTION * sheet.size:
+            x[verts] = _rigid_fit(x[g[sel]], held[sel], x[verts])
+        left = held[sel] - x[g[sel]]
+        src = sheet.rest[g[sel]]
+        for lo in range(0, len(verts), SHEPARD_CHUNK):  # bounded memory: chunk x G
+            v = verts[lo:lo + SHEPARD_CHUNK]
+            d2 = ((sheet.rest[v, None] - src[None]) ** 2).sum(2)
+            w = 1.0 / (d2 + (0.5 * h) ** 2)
+            x[v] += (w @ left) / w.sum(1, keepdims=True)
 
 def _rigid_fit(src: np.ndarray, dst: np.ndarray, points: np.ndarray) -> np.ndarray:
     """``points`` moved by the proper rigid motion that best maps ``src`` onto ``dst``
