@@ -46,10 +46,11 @@ class Method:
 
 
 class PaperpbdMethod(Method):
-    """A paperpbd solver on its own: grabbed vertices jump to their targets, then the
-    solver's iterations.  Simulator._relax adds its warm start (the piece follows
-    grabbed moves longer than half an edge) on top; every method here gets the same
-    bare start, so the comparison is solver against solver."""
+    """A paperpbd solver as the Simulator runs a frame: the engine's warm start
+    (``follow_grabbed_moves``: grabbed moves longer than half an edge are spread over
+    the piece by Shepard weights), grabbed vertices set to their targets, then the
+    solver's iterations -- all of it timed.  pypbd gets its own warm start (its
+    inertial prediction), scipy and Jacobi start from the last frame."""
 
     def __init__(self, method: str):
         self.name = method
@@ -69,6 +70,9 @@ class PaperpbdMethod(Method):
         self.solver.set_grabbed(problem.grabbed)
 
     def frame(self, targets: np.ndarray, budget: int, tolerance: float = 0.0) -> None:
+        from paperpbd.simulator import follow_grabbed_moves
+
+        follow_grabbed_moves(self.p.sheet, self.x, self.p.grabbed, targets)
         self.x[self.p.grabbed] = targets
         self.solver.begin_frame()
         self.solver.iterate(self.x, budget, tolerance)

@@ -56,13 +56,15 @@ def test_saved_state_reloads_to_identical_arrays(tmp_path):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
 def test_interrupted_run_leaves_the_old_output(tmp_path, sig):
-    scene = _scene(tmp_path, frames=4000, nx=40)
+    # far more frames than run in the few seconds before the signal (a 40 x 10 strip
+    # does a few thousand frames a second)
+    scene = _scene(tmp_path, frames=1_000_000, nx=40)
     out = tmp_path / "out.vtu"
     out.write_text("old result")
     proc = subprocess.Popen([sys.executable, "-m", "paperpbd", "run", str(scene), "-o", str(out),
                              "--metrics", str(tmp_path / "m.json")], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(4.0)  # well inside the 4000-frame drag
+    time.sleep(4.0)  # well inside the drag
     assert proc.poll() is None, proc.communicate()
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)

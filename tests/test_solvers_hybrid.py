@@ -41,7 +41,8 @@ def test_accumulate_projections_matches_numpy():
     d = x[links[:, 0]] - x[links[:, 1]]
     length = np.linalg.norm(d, axis=1)
     s = rest / length
-    s = np.where(is_bend, np.maximum(s, 1.0), s) * weight
+    # bend links: the correction p - d (zero unless compressed); stretch links: p
+    s = np.where(is_bend, np.maximum(s, 1.0) - 1.0, s) * weight
     p = d * s[:, None]
     full = np.zeros((sheet.n_vertices, 3))
     np.add.at(full, links[:, 0], p)

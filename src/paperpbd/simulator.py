@@ -21,7 +21,6 @@ FLAT_BUCKLE_BUMP = 1e-4
 JUMP_FRACTION = 0.25
 #: grabbed moves shorter than this many mean edge lengths per frame get no warm start
 JUMP_EDGES = 0.5
-SHEPARD_CHUNK = 4096
 
 
 class Simulator:
@@ -216,13 +215,9 @@ def follow_grabbed_moves(sheet: SheetModel, x: np.ndarray, grabbed: np.ndarray,
             continue
         if np.linalg.norm(m, axis=1).max() > JUMP_FRACTION * sheet.size:
             x[verts] = _rigid_fit(x[g[sel]], held[sel], x[verts])
-        left = held[sel] - x[g[sel]]
-        src = sheet.rest[g[sel]]
-        for lo in range(0, len(verts), SHEPARD_CHUNK):  # bounded memory: chunk x G
-            v = verts[lo:lo + SHEPARD_CHUNK]
-            d2 = ((sheet.rest[v, None] - src[None]) ** 2).sum(2)
-            w = 1.0 / (d2 + (0.5 * h) ** 2)
-            x[v] += (w @ left) / w.sum(1, keepdims=True)
+        left = np.ascontiguousarray(held[sel] - x[g[sel]])
+        kernels.shepard_spread(x, verts, sheet.rest, np.ascontiguousarray(sheet.rest[g[sel]]),
+                               left, (0.5 * h) ** 2)
 
 def _rigid_fit(src: np.ndarray, dst: np.ndarray, points: np.ndarray) -> np.ndarray:
     """``points`` moved by the proper rigid motion that best maps ``src`` onto ``dst``

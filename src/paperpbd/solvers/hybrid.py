@@ -3,9 +3,10 @@
 A frame starts with projective-dynamics (local-global) steps: every link is
 projected on its constraint set (local step, numba) and the positions that fit
 the projections best in least squares come from one back-substitution with the
-weighted graph Laplacian of the links (global step).  The Laplacian depends only
-on the grab set, so it is factored once in ``set_grabbed`` (60 ms at 10k vertices
-in SuperLU) and a step costs a few ms at 10k.  These steps move the whole sheet
+graph Laplacian of the stretch links (global step; the soft bend links enter its
+right-hand side).  The Laplacian depends only on the grab set, so it is factored
+once in ``set_grabbed`` (16 ms at 10k vertices in SuperLU) and a step costs about
+2 ms at 10k.  These steps move the whole sheet
 at once -- the global error local sweeps cannot remove -- and follow large
 rotations exactly, but converge only linearly; Anderson acceleration (Peng et al.
 2018, "Anderson acceleration for geometry optimization and physics simulation")
@@ -16,7 +17,8 @@ The PD energy weights bend links by ``pd_bend_weight`` against stretch links, so
 its minimum is not quite newton's; once the strain is below ``switch_strain`` or
 PD stops making progress, the frame continues with the ``newton`` solver's
 Gauss-Newton iterations (same energy and safeguard as ``newton``), which converge
-fast from a nearly isometric start.  The PD phase only supplies the start.
+fast from a nearly isometric start -- on sheets of at most GN_MAX_VERTICES
+vertices; larger sheets stay with PD, where a factorisation costs too much.
 """
 
 from __future__ import annotations
@@ -47,20 +49,25 @@ class HybridSolver(GaussNewtonSolver):
     PD_CHECK = 20
     #: at most this many PD steps per frame before Gauss-Newton takes over
     PD_MAX = 400
-    #: on sheets of at most GN_FIRST_MAX_VERTICES vertices (where a Gauss-Newton step
-    #: costs a few ms), a frame whose mean edge strain starts below GN_FIRST_MEAN_STRAIN
-    #: skips the PD phase: a small local error (a grabbed vertex moved a little) is
-    #: then removed in a few Gauss-Newton steps, as newton does, while PD would spend
-    #: the frame's budget before handing over (measured on assets/scenes/strip_drag.json)
-    GN_FIRST_MAX_VERTICES = 1000
+    #: on sheets where Gauss-Newton runs, a frame whose mean edge strain starts below
+    #: GN_FIRST_MEAN_STRAIN skips the PD phase: a small local error (a grabbed vertex
+    #: moved a little) is removed in a few Gauss-Newton steps, while PD would spend the
+    #: frame's budget before handing over (measured on assets/scenes/strip_drag.json;
+    #: on the benchmark's 1k drag, Gauss-Newton first keeps every frame under 1e-4 at
+    #: 10 steps a frame, PD first ends at 9e-3)
     GN_FIRST_MEAN_STRAIN = 1e-2
+    #: Gauss-Newton runs only on sheets of at most this many vertices.  Above, one
+    #: factorisation costs more than a hundred PD steps (0.3 s at 10k vertices against
+    #: 2-3 ms) and from PD's hand-over point it did not lower the strain (relax case at
+    #: 10k: 2.0e-3 before, 2.2e-3 after five Gauss-Newton steps and 4 s), so larger
+    #: sheets stay with PD, which keeps lowering the strain linearly.
+    GN_MAX_VERTICES = 3000
 
     def __init__(self, sheet: SheetModel, bend_stiffness: float = 0.05):
         self.pd_bend_weight = 1e-3
         self.anderson_depth = 5
         self.switch_strain = self.SWITCH_STRAIN
         self.stall_ratio = self.STALL_RATIO
-        self.extrapolate = True
         self.pd_steps = 0
         self.gn_steps = 0
         super().__init__(sheet, bend_stiffness)
@@ -69,37 +76,54 @@ class HybridSolver(GaussNewtonSolver):
         super().set_grabbed(grabbed)
         n = self.sheet.n_vertices
         free = self.dof >= 0
-        self._free = free
+        self._free_index = np.flatnonzero(free)
         self._row = -np.ones(n, np.int64)
         self._row[free] = np.arange(int(free.sum()))
         w = np.where(self._is_bend, self.pd_bend_weight, 1.0)
         self._pd_weight = np.ascontiguousarray(w)
-        i, j = self._links[:, 0], self._links[:, 1]
-        lap = sp.coo_matrix((np.r_[w, w, -w, -w], (np.r_[i, j, i, j], np.r_[i, j, j, i])),
-                            shape=(n, n)).tocsr()
+        # the global matrix M is the Laplacian of the stretch links alone; the bend links'
+        # part L_b of the PD Laplacian L = M + L_b moves to the right-hand side (the local
+        # step adds w (p_k - d_k) for them), so a step is x <- x - M^-1 grad E_PD, which
+        # lowers E_PD while M >= L / 2 (w_bend = 1e-3 << 1) and costs half of a solve
+        # with L (0.85 against 1.8 ms at 10k vertices)
+        e = self.sheet.edges
+        i, j = e[:, 0], e[:, 1]
+        one = np.ones(len(e))
+        lap = sp.coo_matrix((np.r_[one, one, -one, -one],
+                             (np.r_[i, j, i, j], np.r_[i, j, j, i])), shape=(n, n)).tocsr()
         self._lap_fixed = lap[free][:, ~free].tocsr()
         self._fixed = np.flatnonzero(~free)
         self._rhs = np.zeros((int(free.sum()), 3))
         self._lu = None
-        self._prev_end = None  # free positions at the end of the previous frame
-        self._tracking = False  # the last frame ended converged: start with Gauss-Newton
         if free.any():
             self._lu = splu(lap[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A",
                             diag_pivot_thresh=0.0, options={"SymmetricMode": True})
         self.begin_frame()
 
     def begin_frame(self) -> None:
-        # PD first, unless the last frame converged (small moves then take Gauss-Newton
-        # a few steps, as in newton; PD would spend the budget before handing over)
-        self._phase_pd = not getattr(self, "_tracking", False)
+        self._phase_pd = True
         self._pd_count = 0  # PD steps run in this frame
         self._pd_last = np.inf  # lowest max strain up to the last stall check
         self._pd_best = np.inf  # lowest max strain of the PD steps so far
-        self._history: list[tuple[np.ndarray, np.ndarray]] = []  # Anderson: (G(x), G(x) - x)
+        self._reset_anderson()
         self._local = None  # (energy, rhs) of the current iterate, when known
         self._frame_start = True
 
+    def _gn_allowed(self) -> bool:
+        return self.sheet.n_vertices <= self.GN_MAX_VERTICES
+
     # ------------------------------------------------------------------ PD phase
+
+    def _reset_anderson(self) -> None:
+        """Empty history; the work arrays are (re)made when the depth or size changed."""
+        n, m = 3 * self.sheet.n_vertices, max(int(self.anderson_depth), 0)
+        if getattr(self, "_d_g", None) is None or self._d_g.shape != (m, n):
+            self._d_g, self._d_f = np.zeros((m, n)), np.zeros((m, n))
+            self._gram = np.zeros((m, m))
+            self._last = np.zeros((2, n))
+            self._g = np.zeros((self.sheet.n_vertices, 3))
+            self._cand = np.zeros((self.sheet.n_vertices, 3))
+        self._anderson_state = np.zeros(3, np.int64)  # count, head, have_last
 
     def _local_step(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         """PD energy of x and the right-hand side of its global step, (F, 3)."""
@@ -113,35 +137,31 @@ class HybridSolver(GaussNewtonSolver):
     def pd_step(self, x: np.ndarray) -> None:
         """One plain local-global step on x (N, 3), in place."""
         _, rhs = self._local_step(x)
-        x[self._free] = self._lu.solve(rhs)
+        x[self._free_index] = self._lu.solve(rhs)
         self.pd_steps += 1
 
     def _anderson_step(self, x: np.ndarray) -> None:
-        """One Anderson-accelerated PD step on x, in place; the PD energy does not rise."""
-        free = self._free
+        """One Anderson-accelerated PD step on x, in place; the PD energy does not rise.
+
+        The mixing runs in numba on flattened (N, 3) arrays (grabbed rows are fixed
+        points of G, so they mix to themselves); at 10k vertices numpy's temporaries
+        cost as much as the back-substitution."""
         if self._local is None:
             self._local = self._local_step(x)
         e_x, rhs = self._local
-        g = self._lu.solve(rhs)  # plain step G(x), free rows only
-        f = g - x[free]
-        hist = self._history
-        hist.append((g.ravel(), f.ravel()))
-        if len(hist) > self.anderson_depth + 1:
-            hist.pop(0)
+        g, cand = self._g, self._cand
+        kernels.scatter_free_rows(x, self._lu.solve(rhs), self._free_index, g)
         self.pd_steps += 1
-        if len(hist) > 1:
-            dg = np.stack([hist[a + 1][0] - hist[a][0] for a in range(len(hist) - 1)], 1)
-            df = np.stack([hist[a + 1][1] - hist[a][1] for a in range(len(hist) - 1)], 1)
-            gamma = np.linalg.lstsq(df, f.ravel(), rcond=None)[0]
-            cand = x.copy()
-            cand[free] = (g.ravel() - dg @ gamma).reshape(-1, 3)
+        if kernels.anderson_mix(x.reshape(-1), g.reshape(-1), self._last, self._d_g,
+                                self._d_f, self._gram, self._anderson_state,
+                                cand.reshape(-1)):
             local = self._local_step(cand)
             if np.isfinite(local[0]) and local[0] < e_x:
                 x[:] = cand
                 self._local = local
                 return
-            self._history = [hist[-1]]  # rejected: restart the history from the plain step
-        x[free] = g
+            self._anderson_state[:2] = 0  # rejected: restart the history from the plain step
+        x[:] = g
         self._local = self._local_step(x)
 
     def _mean_strain(self, x: np.ndarray) -> float:
@@ -149,21 +169,6 @@ class HybridSolver(GaussNewtonSolver):
         length = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1)
         return float(np.mean(np.abs(length - self.sheet.edge_rest_length)
                              / self.sheet.edge_rest_length))
-
-    def _warm_start(self, x: np.ndarray, strain: float) -> float:
-        """Move free vertices on by their motion over the last frame (smooth drags),
-        kept only where it lowers the max strain; returns the max strain of x."""
-        free = self._free
-        end = x[free]
-        if self.extrapolate and self._prev_end is not None:
-            moved = x.copy()
-            moved[free] = 2.0 * end - self._prev_end
-            s = kernels.max_strain(moved, self.sheet.edges, self.sheet.edge_rest_length)
-            if s < strain:
-                x[:] = moved
-                strain = s
-        self._prev_end = end
-        return strain
 
     def iterate(self, x: np.ndarray, iterations: int, tolerance: float = 0.0) -> int:
         if self.n_dof == 0:
@@ -173,9 +178,7 @@ class HybridSolver(GaussNewtonSolver):
         strain = kernels.max_strain(x, edges, erest)
         if self._frame_start:
             self._frame_start = False
-            strain = self._warm_start(x, strain)
-            if (self._phase_pd and self.sheet.n_vertices <= self.GN_FIRST_MAX_VERTICES
-                    and self._mean_strain(x) < self.GN_FIRST_MEAN_STRAIN):
+            if self._gn_allowed() and self._mean_strain(x) < self.GN_FIRST_MEAN_STRAIN:
                 self._phase_pd = False  # a small, local error on a small sheet: GN first
         if self._phase_pd:
             start, start_strain = x.copy(), strain
@@ -183,7 +186,7 @@ class HybridSolver(GaussNewtonSolver):
         while self._phase_pd and done < budget:
             if tolerance > 0 and strain < tolerance:
                 return done
-            if strain < self.switch_strain:
+            if strain < self.switch_strain and self._gn_allowed():
                 self._phase_pd = False
                 break
             self._anderson_step(x)
@@ -191,7 +194,11 @@ class HybridSolver(GaussNewtonSolver):
             self._pd_count += 1
             strain = kernels.max_strain(x, edges, erest)
             self._pd_best = min(self._pd_best, strain)
-            if not np.isfinite(strain) or self._pd_count >= self.PD_MAX:
+            if not np.isfinite(strain):
+                self._phase_pd = False
+            elif not self._gn_allowed():
+                pass  # nothing better to hand over to
+            elif self._pd_count >= self.PD_MAX:
                 self._phase_pd = False
             elif self._pd_count % self.PD_CHECK == 0:
                 # max strain oscillates under Anderson mixing: judge progress by the best
@@ -204,6 +211,4 @@ class HybridSolver(GaussNewtonSolver):
             n = super().iterate(x, budget - done, tolerance)
             self.gn_steps += n
             done += n
-        strain = kernels.max_strain(x, edges, erest)
-        self._tracking = bool(strain < max(tolerance, self.switch_strain))
         return done

@@ -15,6 +15,14 @@ import numpy as np
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
+#: a colour with fewer links than this is swept on one thread: waking the threads for
+#: a parallel loop costs ~80 us here (OMP_WAIT_POLICY=PASSIVE), more than sweeping
+#: 30,000 links (measured on the 2-core machine: 1k-vertex strip, 16 colours, 1.34 ms
+#: a sweep in parallel against 0.09 ms on one thread; even at 100k vertices, 37,000
+#: links a colour, the two were equal)
+PARALLEL_MIN_LINKS = 65536
+
+
 @nb.njit(cache=True, fastmath=FASTMATH)
 def _project_link(x, inv_mass, i, j, rest, is_bend, compliance, lam, k):
     dx = x[i, 0] - x[j, 0]
@@ -63,10 +71,16 @@ def project_links_coloured(x, inv_mass, links, rest, is_bend, bend_compliance,
         for c in range(n_colours):
             lo = colour_ptr[c]
             hi = colour_ptr[c + 1]
-            for t in nb.prange(hi - lo):
-                k = order[lo + t]
-                _project_link(x, inv_mass, links[k, 0], links[k, 1], rest[k], is_bend[k],
-                              bend_compliance, lam, k)
+            if hi - lo < PARALLEL_MIN_LINKS:
+                for t in range(hi - lo):
+                    k = order[lo + t]
+                    _project_link(x, inv_mass, links[k, 0], links[k, 1], rest[k],
+                                  is_bend[k], bend_compliance, lam, k)
+            else:
+                for t in nb.prange(hi - lo):
+                    k = order[lo + t]
+                    _project_link(x, inv_mass, links[k, 0], links[k, 1], rest[k],
+                                  is_bend[k], bend_compliance, lam, k)
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
@@ -212,11 +226,14 @@ def link_energy(x, links, rest, is_bend, weight):
 
 @nb.njit(cache=True, fastmath=FASTMATH)
 def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
-    """Local step of projective dynamics: rhs[row[i]] += w p_k, rhs[row[j]] -= w p_k.
+    """Local step of projective dynamics: rhs[row[i]] += w q_k, rhs[row[j]] -= w q_k.
 
-    p_k is the link vector x_i - x_j projected on its constraint set: rescaled to the
-    rest length for stretch links; for bend links (push only) left alone when not
-    shorter than the rest length, else rescaled to it.
+    p_k is the link vector d_k = x_i - x_j projected on its constraint set: rescaled to
+    the rest length for stretch links; for bend links (push only) left alone when not
+    shorter than the rest length, else rescaled to it.  q_k = p_k for stretch links
+    and q_k = p_k - d_k for bend links: the global matrix holds the stretch links only
+    (half the fill of the full one), so bend links enter as the gradient term
+    w (p_k - d_k) of a preconditioned step (see solvers/hybrid.py).
     x: (N, 3) float64.  links: (L, 2) int64.  rest, weight: (L,) float64.
     is_bend: (L,) bool.  row: (N,) int64 row of each free vertex, -1 if grabbed.
     rhs: (F, 3) float64, accumulated into (zero it first).  Sequential: the
@@ -235,9 +252,10 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
             continue
         c = length - rest[k]
         s = rest[k] / length
-        if is_bend[k] and c >= 0.0:
-            s = 1.0
-            c = 0.0
+        if is_bend[k]:
+            if c >= 0.0:
+                continue
+            s -= 1.0
         energy += 0.5 * weight[k] * c * c
         s *= weight[k]
         ri = row[i]
@@ -251,3 +269,136 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
             rhs[rj, 1] -= s * d1
             rhs[rj, 2] -= s * d2
     return energy
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def shepard_spread(x, verts, rest, src_rest, moves, eps2):
+    """x[v] += sum_g w_vg moves[g] / sum_g w_vg for v in verts, w_vg = 1 / (d_vg^2 + eps2)
+    with d_vg the rest distance from v to source g (inverse-square Shepard weights).
+
+    x: (N, 3) float64, in place.  verts: (V,) int64.  rest: (N, 2) float64.
+    src_rest: (G, 2) float64 rest coordinates of the sources.  moves: (G, 3) float64.
+    """
+    for t in nb.prange(verts.shape[0]):
+        v = verts[t]
+        wsum = 0.0
+        m0 = 0.0
+        m1 = 0.0
+        m2 = 0.0
+        for g in range(src_rest.shape[0]):
+            a = rest[v, 0] - src_rest[g, 0]
+            b = rest[v, 1] - src_rest[g, 1]
+            w = 1.0 / (a * a + b * b + eps2)
+            wsum += w
+            m0 += w * moves[g, 0]
+            m1 += w * moves[g, 1]
+            m2 += w * moves[g, 2]
+        x[v, 0] += m0 / wsum
+        x[v, 1] += m1 / wsum
+        x[v, 2] += m2 / wsum
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def scatter_free_rows(x, solved, free_index, out):
+    """out = x with rows free_index replaced by solved: out[free_index[r]] = solved[r].
+
+    x, out: (N, 3) float64.  solved: (F, 3) float64.  free_index: (F,) int64."""
+    out[:] = x
+    for r in range(free_index.shape[0]):
+        v = free_index[r]
+        out[v, 0] = solved[r, 0]
+        out[v, 1] = solved[r, 1]
+        out[v, 2] = solved[r, 2]
+
+
+@nb.njit(cache=True)
+def _solve_small(a, b):
+    """Solve a y = b for a small dense a (Gaussian elimination, partial pivoting), in
+    place on copies; NaNs where a is singular (numba's np.linalg.solve would raise)."""
+    a = a.copy()
+    y = b.copy()
+    m = y.shape[0]
+    for c in range(m):
+        p = c
+        for r in range(c + 1, m):
+            if abs(a[r, c]) > abs(a[p, c]):
+                p = r
+        if not abs(a[p, c]) > 0.0:
+            y[:] = np.nan
+            return y
+        if p != c:
+            for k in range(m):
+                a[c, k], a[p, k] = a[p, k], a[c, k]
+            y[c], y[p] = y[p], y[c]
+        for r in range(c + 1, m):
+            t = a[r, c] / a[c, c]
+            for k in range(c, m):
+                a[r, k] -= t * a[c, k]
+            y[r] -= t * y[c]
+    for c in range(m - 1, -1, -1):
+        acc = y[c]
+        for k in range(c + 1, m):
+            acc -= a[c, k] * y[k]
+        y[c] = acc / a[c, c]
+    return y
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def anderson_mix(x, g, last, d_g, d_f, gram, state, cand):
+    """One Anderson (type II) mixing of the fixed-point map G on flattened positions.
+
+    x: (n,) the iterate; g: (n,) G(x); f = g - x is its residual.  last: (2, n) G and
+    f of the previous iterate.  d_g, d_f: (m, n) ring of the last m differences of
+    consecutive G and f; gram: (m, m) their f-Gram matrix, kept up to date here.
+    state: (3,) int64 [count, head, have_last].  cand: (n,) out, the mixed iterate
+    g - sum_k gamma_k d_g[k] with gamma = argmin |f - sum_k gamma_k d_f[k]| (normal
+    equations, m x m).  Returns False when there is no history to mix yet.
+    """
+    n = x.shape[0]
+    m = d_g.shape[0]
+    count, head, have_last = state[0], state[1], state[2]
+    f = np.empty(n)
+    for i in range(n):
+        f[i] = g[i] - x[i]
+    if have_last and m > 0:
+        s = head
+        for i in range(n):
+            d_g[s, i] = g[i] - last[0, i]
+            d_f[s, i] = f[i] - last[1, i]
+        head = (head + 1) % m
+        count = min(count + 1, m)
+        for k in range(count):
+            acc = 0.0
+            for i in range(n):
+                acc += d_f[s, i] * d_f[k, i]
+            gram[s, k] = acc
+            gram[k, s] = acc
+    for i in range(n):
+        last[0, i] = g[i]
+        last[1, i] = f[i]
+    state[0], state[1], state[2] = count, head, 1
+    if count == 0:
+        return False
+    a = gram[:count, :count].copy()
+    trace = 0.0
+    for k in range(count):
+        trace += a[k, k]
+    for k in range(count):
+        a[k, k] += 1e-12 * trace + 1e-300
+    b = np.zeros(count)
+    for k in range(count):
+        acc = 0.0
+        for i in range(n):
+            acc += d_f[k, i] * f[i]
+        b[k] = acc
+    gamma = _solve_small(a, b)
+    for k in range(count):
+        if not np.isfinite(gamma[k]):
+            return False
+    for i in range(n):
+        cand[i] = g[i]
+    for k in range(count):
+        gk = gamma[k]
+        for i in range(n):
+            cand[i] -= gk * d_g[k, i]
+    return True
