@@ -31,6 +31,9 @@ class Method:
     relax_growth: float = 1.5
     #: sizes this method is run on (the scipy baseline cannot run 100k)
     sizes: tuple[str, ...] = ("1k", "10k", "100k")
+    #: drag runs (iteration cap, tolerance) that stop each frame once max strain is
+    #: below the tolerance: the time a method needs for the issue's 1e-3 every frame
+    tolerance_runs: tuple[tuple[int, float], ...] = ()
 
     def prepare(self, problem: Problem) -> None:
         raise NotImplementedError
@@ -60,6 +63,7 @@ class PaperpbdMethod(Method):
         elif method == "hybrid":  # a budget counts PD steps and Gauss-Newton steps alike
             self.budgets = (3, 10, 30)
             self.relax_chunk, self.relax_growth = 1, 1.0
+            self.tolerance_runs = ((100, 1e-3),)
 
     def prepare(self, problem: Problem) -> None:
         from paperpbd.solvers import make_solver

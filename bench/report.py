@@ -199,6 +199,45 @@ def plot(results: dict, out: Path) -> list[Path]:
     return paths
 
 
+def targets(results: dict, ours: str = "hybrid") -> list[str]:
+    """The issue's targets, each met or missed with the measured figure (markdown rows)."""
+    rows = ["| target | measured | |", "|---|---|---|"]
+    for size, limit in DRAG_TARGET_S.items():
+        pts = [r for r in results["drag"] if r["method"] == ours and r["size"] == size
+               and math.isfinite(r["max_strain"]) and r["frames_run"] == r["frames"]]
+        if not pts:
+            continue
+        ok = [r for r in pts if r["max_strain"] <= TARGET_STRAIN]
+        if ok:
+            best = min(ok, key=lambda r: r["median_frame_s"])
+            text = (f"{_ms(best['median_frame_s'])} median frame at worst {_e(best['max_strain'])}"
+                    f" ({best['budget']} it)")
+            met = best["median_frame_s"] < limit
+        else:
+            best = min(pts, key=lambda r: r["max_strain"])
+            text = (f"never under 1e-3 every frame; lowest worst {_e(best['max_strain'])} at "
+                    f"{_ms(best['median_frame_s'])} ({best['budget']} it)")
+            met = False
+        rows.append(f"| drag {size}: median frame < {_ms(limit)}, max strain < 1e-3 every "
+                    f"frame | {text} | {'met' if met else 'missed'} |")
+    for r in results["relax"]:
+        if r["method"] != ours or r["size"] != "10k":
+            continue
+        for level, limit in ((1e-3, 0.5), (1e-5, 2.0)):
+            t = r[f"time_to_{level:g}"]
+            text = _ms(t) if t is not None else (f"never; lowest {_e(r['best_strain'])} in "
+                                                  f"{_ms(r['total_s'])}")
+            rows.append(f"| relax 10k: max strain < {level:g} within {limit:g} s | {text} | "
+                        f"{'met' if t is not None and t < limit else 'missed'} |")
+    times = sorted((r["n_vertices"], r["time_to_0.001"]) for r in results["relax"]
+                   if r["method"] == ours and r["time_to_0.001"])
+    for (n0, t0), (n1, t1) in zip(times, times[1:], strict=False):
+        k = math.log(t1 / t0) / math.log(n1 / n0)
+        rows.append(f"| growth <= N^1.2 (relax, time to 1e-3), {n0} -> {n1} vertices | "
+                    f"N^{k:.2f} | {'met' if k <= 1.2 else 'missed'} |")
+    return rows
+
+
 def markdown(results: dict, ours: str = "hybrid") -> str:
     cfg, mach = results["settings"], results["machine"]
     parts = [f"# paperpbd benchmark ({'quick' if results['quick'] else 'full'} run)", "",
@@ -209,7 +248,8 @@ def markdown(results: dict, ours: str = "hybrid") -> str:
              f"are shown); a relax run after {cfg['relax_cap']} s.", ""]
     for line in results["skipped"]:
         parts.append(f"- {line}")
-    parts += ["", "## drag", "", drag_table(results), "", "## relax", "", relax_table(results),
+    parts += ["", f"## targets ({ours})", "", *targets(results, ours),
+              "", "## drag", "", drag_table(results), "", "## relax", "", relax_table(results),
               "", "## shape (closed cylinder, closed cone; shape error relative to the sheet "
               "size, after the best rigid motion)", "", shape_table(results),
               "", f"## {ours} against the peers at equal max strain", "",

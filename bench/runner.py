@@ -154,12 +154,13 @@ def run_bench(quick: bool = False, methods: list[str] | None = None,
                     skipped.append(f"drag {size} {m.name}: not run at this size")
                     continue
                 slow = False
-                for budget in m.budgets[: cfg["n_budgets"]]:
-                    if slow:  # a smaller budget already took longer than the cap per frame
+                runs = [(b, 0.0) for b in m.budgets[: cfg["n_budgets"]]] + list(m.tolerance_runs)
+                for budget, tolerance in runs:
+                    if slow and not tolerance:  # a smaller budget already exceeded the cap
                         skipped.append(f"drag {size} {m.name} budget {budget}: not run (a "
                                        "smaller budget already exceeded the cap in one frame)")
                         continue
-                    r = run_drag(m, problem, budget, cfg["drag_cap"])
+                    r = run_drag(m, problem, budget, cfg["drag_cap"], tolerance)
                     slow = r["median_frame_s"] > cfg["drag_cap"]
                     r.update(size=size, n_vertices=problem.n_vertices)
                     results["drag"].append(r)

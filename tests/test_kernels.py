@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 import paperpbd as pp
 from paperpbd.solvers import kernels
@@ -27,7 +28,9 @@ def test_sequential_kernel_matches_numpy_reference(rng):
     assert np.abs(got_x - x).max() > 1e-3  # the sweep did something
 
 
-def test_coloured_kernel_matches_reference_in_colour_order(rng):
+@pytest.mark.parametrize("min_parallel", [0, kernels.PARALLEL_MIN_LINKS])
+def test_coloured_kernel_matches_reference_in_colour_order(rng, min_parallel):
+    """Both branches: every colour in parallel (0) and the one-thread default."""
     sheet = pp.SheetModel(pp.patterns.rectangle(1, 0.5, 8, 4))
     x, w = _random_state(sheet, rng)
     lam = np.zeros(len(sheet.links))
@@ -36,7 +39,7 @@ def test_coloured_kernel_matches_reference_in_colour_order(rng):
     got = x.copy()
     kernels.project_links_coloured(got, w, sheet.links, sheet.link_rest_length,
                                    sheet.link_is_bend, 20.0, sheet.link_colour_ptr,
-                                   sheet.link_order, 3, lam.copy())
+                                   sheet.link_order, 3, lam.copy(), min_parallel)
     assert np.abs(got - ref_x).max() < 1e-12
 
 
@@ -101,3 +104,19 @@ def test_max_strain_kernel(rng):
     assert np.isclose(kernels.max_strain(x, sheet.edges, sheet.edge_rest_length), 0.01)
     x[3, 0] = np.nan
     assert np.isnan(kernels.max_strain(x, sheet.edges, sheet.edge_rest_length))
+
+
+def test_shepard_spread_matches_numpy(rng):
+    sheet = pp.SheetModel(pp.patterns.rectangle(1, 0.5, 8, 4))
+    x = sheet.flat_positions()
+    src = np.array([0, 5, 17])
+    moves = rng.standard_normal((3, 3))
+    verts = np.arange(0, sheet.n_vertices, 2)
+    got = x.copy()
+    kernels.shepard_spread(got, verts, sheet.rest, np.ascontiguousarray(sheet.rest[src]), moves,
+                           0.01)
+    d2 = ((sheet.rest[verts, None] - sheet.rest[src][None]) ** 2).sum(2)
+    w = 1.0 / (d2 + 0.01)
+    want = x.copy()
+    want[verts] += (w @ moves) / w.sum(1, keepdims=True)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-13)

@@ -152,3 +152,53 @@ def test_small_sheet_tracks_a_drag_like_newton():
     assert len(worst) == 40
     assert max(worst) < 2e-4
     assert grab_residual(sim.positions, sim.state.grabbed, sim.state.targets) == 0.0
+
+
+def test_anderson_mix_matches_least_squares(rng):
+    """The numba mixing against the textbook formula: with secant pairs from four
+    iterates of a linear map, gamma = lstsq(dF, f) and x+ = g - dG gamma."""
+    n, m = 12, 3
+    a = 0.3 * rng.standard_normal((n, n))
+    b = rng.standard_normal(n)
+    xs = [rng.standard_normal(n)]
+    last = np.zeros((2, n))
+    d_g, d_f, gram = np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, m))
+    state = np.zeros(3, np.int64)
+    gs, fs = [], []
+    for _ in range(5):
+        x = xs[-1]
+        g = a @ x + b
+        cand = np.zeros(n)
+        mixed = kernels.anderson_mix(x, g, last, d_g, d_f, gram, state, cand)
+        gs.append(g)
+        fs.append(g - x)
+        assert mixed == (len(gs) > 1)
+        if mixed:
+            k = min(len(gs) - 1, m)
+            dg = np.column_stack([gs[i + 1] - gs[i] for i in range(len(gs) - 1 - k, len(gs) - 1)])
+            df = np.column_stack([fs[i + 1] - fs[i] for i in range(len(fs) - 1 - k, len(fs) - 1)])
+            gamma = np.linalg.lstsq(df, fs[-1], rcond=None)[0]
+            np.testing.assert_allclose(cand, g - dg @ gamma, rtol=1e-8, atol=1e-10)
+            xs.append(cand)
+        else:
+            xs.append(g)
+    # and it does better than the plain iteration from the same start
+    y = xs[0]
+    for _ in range(len(fs) - 1):
+        y = a @ y + b
+    assert np.linalg.norm(fs[-1]) < 0.5 * np.linalg.norm(a @ y + b - y)
+
+
+def test_pd_steps_never_raise_the_pd_energy():
+    """The stretch-only global matrix with bend links on the right-hand side is a
+    preconditioned gradient step: the PD energy must not rise, step after step."""
+    sheet, x0, pinned = relax_problem(10)
+    solver = HybridSolver(sheet)
+    solver.set_grabbed(pinned)
+    x = x0.copy()
+    energies = [solver._local_step(x)[0]]
+    for _ in range(30):
+        solver.pd_step(x)
+        energies.append(solver._local_step(x)[0])
+    assert all(b <= a * (1 + 1e-12) for a, b in zip(energies, energies[1:], strict=False))
+    assert energies[-1] < 0.1 * energies[0]

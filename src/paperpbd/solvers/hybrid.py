@@ -37,6 +37,7 @@ class HybridSolver(GaussNewtonSolver):
 
     Attributes:
         pd_bend_weight: weight of bend links relative to stretch links in the PD phase.
+        pd_boundary_weight: weight of boundary stretch links in the PD phase.
         anderson_depth: how many past steps Anderson acceleration mixes (0: plain PD).
         switch_strain: the frame goes over to Gauss-Newton below this max strain.
         stall_ratio: ... or when PD_CHECK PD steps reduce max strain by less than this.
@@ -62,9 +63,17 @@ class HybridSolver(GaussNewtonSolver):
     #: 10k: 2.0e-3 before, 2.2e-3 after five Gauss-Newton steps and 4 s), so larger
     #: sheets stay with PD, which keeps lowering the strain linearly.
     GN_MAX_VERTICES = 3000
+    #: PD weight of boundary edges against interior ones.  A boundary edge has one
+    #: triangle to hold it, and the PD steps leave it the most stretched (the max
+    #: strain sat on the strip's long edges); weight 3 evens that out (measured, 10k
+    #: vertices: drag at 10 steps a frame, median frame strain 2.0e-3 -> 1.25e-3;
+    #: relax to 1e-4 in 0.72 s instead of 1.31 s; weight 10 helped the drag more and
+    #: slowed the relax)
+    PD_BOUNDARY_WEIGHT = 3.0
 
     def __init__(self, sheet: SheetModel, bend_stiffness: float = 0.05):
         self.pd_bend_weight = 1e-3
+        self.pd_boundary_weight = self.PD_BOUNDARY_WEIGHT
         self.anderson_depth = 5
         self.switch_strain = self.SWITCH_STRAIN
         self.stall_ratio = self.STALL_RATIO
@@ -80,6 +89,7 @@ class HybridSolver(GaussNewtonSolver):
         self._row = -np.ones(n, np.int64)
         self._row[free] = np.arange(int(free.sum()))
         w = np.where(self._is_bend, self.pd_bend_weight, 1.0)
+        w[: self.sheet.n_edges][self._boundary_edge_mask()] = self.pd_boundary_weight
         self._pd_weight = np.ascontiguousarray(w)
         # the global matrix M is the Laplacian of the stretch links alone; the bend links'
         # part L_b of the PD Laplacian L = M + L_b moves to the right-hand side (the local
@@ -88,7 +98,7 @@ class HybridSolver(GaussNewtonSolver):
         # with L (0.85 against 1.8 ms at 10k vertices)
         e = self.sheet.edges
         i, j = e[:, 0], e[:, 1]
-        one = np.ones(len(e))
+        one = w[: len(e)]
         lap = sp.coo_matrix((np.r_[one, one, -one, -one],
                              (np.r_[i, j, i, j], np.r_[i, j, j, i])), shape=(n, n)).tocsr()
         self._lap_fixed = lap[free][:, ~free].tocsr()
@@ -108,6 +118,13 @@ class HybridSolver(GaussNewtonSolver):
         self._reset_anderson()
         self._local = None  # (energy, rhs) of the current iterate, when known
         self._frame_start = True
+
+    def _boundary_edge_mask(self) -> np.ndarray:
+        """(E,) bool: the mesh edges on the sheet's boundary (one triangle only)."""
+        n = self.sheet.n_vertices
+        b = np.sort(self.sheet.boundary_edges, axis=1)
+        e = np.sort(self.sheet.edges, axis=1)
+        return np.isin(e[:, 0] * n + e[:, 1], b[:, 0] * n + b[:, 1])
 
     def _gn_allowed(self) -> bool:
         return self.sheet.n_vertices <= self.GN_MAX_VERTICES

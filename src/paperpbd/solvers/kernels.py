@@ -58,20 +58,21 @@ def _project_link(x, inv_mass, i, j, rest, is_bend, compliance, lam, k):
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def project_links_coloured(x, inv_mass, links, rest, is_bend, bend_compliance,
-                           colour_ptr, order, iterations, lam):
+                           colour_ptr, order, iterations, lam, min_parallel=PARALLEL_MIN_LINKS):
     """Gauss-Seidel sweeps, colour by colour; links of one colour run in parallel.
 
     x: (N, 3) float64 positions, updated in place.  inv_mass: (N,) float64, 0 = pinned.
     links: (L, 2) int64.  rest: (L,) float64.  is_bend: (L,) bool.
     colour_ptr, order: colour c is order[colour_ptr[c]:colour_ptr[c+1]].
     lam: (L,) float64 accumulated XPBD multipliers (zero them to start a frame).
+    min_parallel: colours with fewer links run on one thread (same result).
     """
     n_colours = colour_ptr.shape[0] - 1
     for _ in range(iterations):
         for c in range(n_colours):
             lo = colour_ptr[c]
             hi = colour_ptr[c + 1]
-            if hi - lo < PARALLEL_MIN_LINKS:
+            if hi - lo < min_parallel:
                 for t in range(hi - lo):
                     k = order[lo + t]
                     _project_link(x, inv_mass, links[k, 0], links[k, 1], rest[k],

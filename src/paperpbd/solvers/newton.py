@@ -54,7 +54,8 @@ class GaussNewtonSolver(Solver):
         self.dof = -np.ones(n, np.int64)
         self.dof[free] = 3 * np.arange(int(free.sum()))
         self.n_dof = 3 * int(free.sum())
-        self._build_pattern()
+        self._slots = None  # the sparsity pattern, built at the first iteration that needs it
+
 
     def _build_pattern(self) -> None:
         links, dof = self._links, self.dof
@@ -97,6 +98,8 @@ class GaussNewtonSolver(Solver):
         free = self.dof >= 0
         done = 0
         edges, erest = self.sheet.edges, self.sheet.edge_rest_length
+        if self._slots is None:
+            self._build_pattern()
         for _ in range(int(iterations)):
             if tolerance > 0 and kernels.max_strain(x, edges, erest) < tolerance:
                 break
