@@ -50,9 +50,10 @@ class Method:
 
 class PaperpbdMethod(Method):
     """A paperpbd solver as the Simulator runs a frame: the engine's warm start
-    (``follow_grabbed_moves``: grabbed moves longer than half an edge are spread over
-    the piece by Shepard weights), grabbed vertices set to their targets, then the
-    solver's iterations -- all of it timed.  pypbd gets its own warm start (its
+    (``start_frame``: the solver's own prediction -- hybrid continues each link's
+    last turn -- or else grabbed moves longer than half an edge spread over the piece
+    by Shepard weights), grabbed vertices set to their targets, then the solver's
+    iterations -- all of it timed.  pypbd gets its own warm start (its
     inertial prediction), scipy and Jacobi start from the last frame."""
 
     def __init__(self, method: str):
@@ -74,10 +75,9 @@ class PaperpbdMethod(Method):
         self.solver.set_grabbed(problem.grabbed)
 
     def frame(self, targets: np.ndarray, budget: int, tolerance: float = 0.0) -> None:
-        from paperpbd.simulator import follow_grabbed_moves
+        from paperpbd.simulator import start_frame
 
-        follow_grabbed_moves(self.p.sheet, self.x, self.p.grabbed, targets)
-        self.x[self.p.grabbed] = targets
+        start_frame(self.p.sheet, self.solver, self.x, self.p.grabbed, targets)
         self.solver.begin_frame()
         self.solver.iterate(self.x, budget, tolerance)
 

@@ -202,3 +202,78 @@ def test_pd_steps_never_raise_the_pd_energy():
         energies.append(solver._local_step(x)[0])
     assert all(b <= a * (1 + 1e-12) for a, b in zip(energies, energies[1:], strict=False))
     assert energies[-1] < 0.1 * energies[0]
+
+
+def _turned(sheet, angle):
+    c, s = np.cos(angle), np.sin(angle)
+    return sheet.flat_positions() @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]).T
+
+
+def test_predict_continues_a_steady_turn_exactly():
+    """A flat sheet turning in its own plane by 0.1 rad a frame: every link turned by
+    the same rotation, so the prediction of the third frame is that turn again."""
+    sheet = SheetModel(rectangle(1.0, 0.5, 6, 3))
+    g = np.array([0, 7])
+    solver = HybridSolver(sheet)
+    solver.set_grabbed(g)
+    x = _turned(sheet, 0.0)
+    assert not solver.predict(x, _turned(sheet, 0.1)[g])  # no history yet
+    x[:] = _turned(sheet, 0.1)
+    solver.begin_frame()
+    solver.iterate(x, 1)
+    assert solver.predict(x, _turned(sheet, 0.2)[g])
+    np.testing.assert_allclose(x, _turned(sheet, 0.2), atol=1e-12)
+
+
+def test_predict_declines_when_it_cannot_know_the_motion():
+    sheet = SheetModel(rectangle(1.0, 0.5, 6, 3))
+    g = np.array([0, 7])
+    solver = HybridSolver(sheet)
+    solver.set_grabbed(g)
+
+    def two_frames(a, b):
+        x = _turned(sheet, a)
+        solver.predict(x, _turned(sheet, b)[g])
+        x[:] = _turned(sheet, b)
+        solver.begin_frame()
+        solver.iterate(x, 1)
+        return x
+
+    x = two_frames(0.0, 0.1)
+    held = x[g].copy()
+    assert not solver.predict(x, held)  # no grabbed move: a solve, not a drag frame
+    x = two_frames(0.0, 0.1)
+    assert not solver.predict(x, _turned(sheet, 0.0)[g])  # the drag reversed
+    x = two_frames(0.0, 0.1)
+    x[3] += 0.01  # something moved the sheet after the solver (a shaping step)
+    assert not solver.predict(x, _turned(sheet, 0.2)[g])
+    x = two_frames(0.0, 0.1)
+    solver.set_grabbed(g)  # a new grab set
+    assert not solver.predict(x, _turned(sheet, 0.2)[g])
+
+
+def test_predict_beats_the_generic_warm_start_on_a_drag():
+    """The benchmark's drag on its smallest strip: after a few PD-solved frames the
+    prediction starts each frame at a lower max strain than follow_grabbed_moves."""
+    from bench.cases import drag
+
+    from paperpbd.simulator import follow_grabbed_moves
+
+    p = drag("warmup")
+    solver = HybridSolver(p.sheet, p.bend_stiffness)
+    solver.set_grabbed(p.grabbed)
+    x = p.start.copy()
+    e, r = p.sheet.edges, p.sheet.edge_rest_length
+    better = []
+    for f in range(1, 16):
+        held = p.targets(f)
+        y = x.copy()
+        follow_grabbed_moves(p.sheet, y, p.grabbed, held)
+        y[p.grabbed] = held
+        if solver.predict(x, held):
+            better.append(kernels.max_strain(x, e, r) < kernels.max_strain(y, e, r))
+        else:
+            x[:] = y
+        solver.begin_frame()
+        solver.iterate(x, 30)
+    assert len(better) >= 10 and all(better)

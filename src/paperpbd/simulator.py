@@ -129,8 +129,7 @@ class Simulator:
         x = self.state.positions
         before = x.copy()
         held = self.held_targets()
-        follow_grabbed_moves(self.sheet, x, self.state.grabbed, held)
-        x[self.state.grabbed] = held
+        start_frame(self.sheet, self.solver, x, self.state.grabbed, held)
         self._buckle_if_flat(x)
         self.solver.begin_frame()
         done = self.solver.iterate(x, budget, tolerance)
@@ -189,6 +188,15 @@ class Simulator:
         return float(kernels.max_strain(self.state.positions, self.sheet.edges,
                                         self.sheet.edge_rest_length))
 
+
+
+def start_frame(sheet: SheetModel, solver, x: np.ndarray, grabbed: np.ndarray,
+                held: np.ndarray) -> None:
+    """Warm start of a frame, in place on ``x`` (N, 3): the solver's own prediction
+    where it has one, else ``follow_grabbed_moves``; grabbed vertices end at ``held``."""
+    if not solver.predict(x, held):
+        follow_grabbed_moves(sheet, x, grabbed, held)
+    x[grabbed] = held
 
 
 def follow_grabbed_moves(sheet: SheetModel, x: np.ndarray, grabbed: np.ndarray,

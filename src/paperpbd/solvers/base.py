@@ -27,6 +27,13 @@ class Solver:
         self.inv_mass = np.ones(self.sheet.n_vertices)
         self.inv_mass[grabbed] = 0.0
 
+    def predict(self, x: np.ndarray, held: np.ndarray) -> bool:
+        """Warm start of a frame whose grabbed vertices go to ``held`` (G, 3): move ``x``
+        (N, 3, the last frame's end) in place, grabbed rows included, and return True;
+        or return False and leave ``x`` alone (the Simulator then uses its generic
+        warm start, ``follow_grabbed_moves``)."""
+        return False
+
     def begin_frame(self) -> None:
         """Called once before the iterations of a frame."""
 

@@ -53,16 +53,16 @@ class HybridSolver(GaussNewtonSolver):
     #: on sheets where Gauss-Newton runs, a frame whose mean edge strain starts below
     #: GN_FIRST_MEAN_STRAIN skips the PD phase: a small local error (a grabbed vertex
     #: moved a little) is removed in a few Gauss-Newton steps, while PD would spend the
-    #: frame's budget before handing over (measured on assets/scenes/strip_drag.json;
-    #: on the benchmark's 1k drag, Gauss-Newton first keeps every frame under 1e-4 at
-    #: 10 steps a frame, PD first ends at 9e-3)
+    #: frame's budget before handing over (assets/scenes/strip_drag.json, 451 vertices:
+    #: worst frame 9.2e-5 against 1.5e-1 with PD first)
     GN_FIRST_MEAN_STRAIN = 1e-2
     #: Gauss-Newton runs only on sheets of at most this many vertices.  Above, one
     #: factorisation costs more than a hundred PD steps (0.3 s at 10k vertices against
     #: 2-3 ms) and from PD's hand-over point it did not lower the strain (relax case at
-    #: 10k: 2.0e-3 before, 2.2e-3 after five Gauss-Newton steps and 4 s), so larger
-    #: sheets stay with PD, which keeps lowering the strain linearly.
-    GN_MAX_VERTICES = 3000
+    #: 10k: 2.0e-3 before, 2.2e-3 after five Gauss-Newton steps and 4 s).  At 1105
+    #: vertices (the benchmark's 1k drag) a step costs 17 ms against 0.2 ms for PD,
+    #: and PD with predict() keeps every frame at 30 steps under 1.5e-3 (median 2e-5).
+    GN_MAX_VERTICES = 1000
     #: PD weight of boundary edges against interior ones.  A boundary edge has one
     #: triangle to hold it, and the PD steps leave it the most stretched (the max
     #: strain sat on the strip's long edges); weight 3 evens that out (measured, 10k
@@ -70,6 +70,9 @@ class HybridSolver(GaussNewtonSolver):
     #: relax to 1e-4 in 0.72 s instead of 1.31 s; weight 10 helped the drag more and
     #: slowed the relax)
     PD_BOUNDARY_WEIGHT = 3.0
+    #: predict() extrapolates only frames in which no link turned more than this (rad)
+    PREDICT_MAX_TURN = 0.5
+    PREDICT_MIN_COSINE = 0.5
 
     def __init__(self, sheet: SheetModel, bend_stiffness: float = 0.05):
         self.pd_bend_weight = 1e-3
@@ -86,6 +89,12 @@ class HybridSolver(GaussNewtonSolver):
         n = self.sheet.n_vertices
         free = self.dof >= 0
         self._free_index = np.flatnonzero(free)
+        self._grabbed = np.asarray(grabbed, dtype=np.int64)
+        self._prev_end = self._end = None  # frame ends, for predict()
+        # whether Gauss-Newton ran in the frame before the last and in the last (None:
+        # no frame solved since the grab)
+        self._last_kind = None
+        self._frame_used_gn = None
         self._row = -np.ones(n, np.int64)
         self._row[free] = np.arange(int(free.sum()))
         w = np.where(self._is_bend, self.pd_bend_weight, 1.0)
@@ -187,7 +196,65 @@ class HybridSolver(GaussNewtonSolver):
         return float(np.mean(np.abs(length - self.sheet.edge_rest_length)
                              / self.sheet.edge_rest_length))
 
+    # ------------------------------------------------------------------ warm start
+
+    def predict(self, x: np.ndarray, held: np.ndarray) -> bool:
+        """Continue the last frame's motion: every stretch link keeps turning as it
+        turned over the last frame, and one global step (the PD matrix, grabbed vertices
+        at ``held``) finds the positions that fit those turned links best.  Linear
+        extrapolation of positions stretches links by the square of their turn angle
+        (an edge turning 0.2 rad a frame: 2e-2); turned links keep their length, so the
+        prediction carries the last frame's strain over, not more (measured on the
+        benchmark's 10k drag: max strain 1e-3 after the prediction, against 6e-3 after
+        ``follow_grabbed_moves``; median PD steps to 1e-3 a frame 1 against 11).
+
+        The links continue ``alpha`` of their last turn, alpha = the length of this
+        frame's grabbed move over the last frame's (1 for a steady drag); a frame with
+        no move (a ``solve``) or one whose move turned away from the last by more than
+        60 degrees gets no prediction.  Only when ``x`` is
+        exactly where this solver left the last frame (nothing moved the sheet in
+        between, e.g. a shaping step), the grab set is unchanged, and the last two
+        frames were finished by the same method (PD and Gauss-Newton weight bending
+        differently: the jump between their equilibria is no motion to carry on)."""
+        prev, self._prev_end = self._prev_end, x.copy()
+        kind, self._last_kind = self._last_kind, self._frame_used_gn
+        used_gn, self._frame_used_gn = self._frame_used_gn, False  # a new frame starts
+        if (prev is None or self._end is None or self._lu is None
+                or not np.array_equal(x, self._end)
+                or (kind is not None and kind != used_gn)):
+            return False
+        g = self._grabbed
+        last = (x[g] - prev[g]).ravel()
+        now = (held - x[g]).ravel()
+        n_last, n_now = float(np.linalg.norm(last)), float(np.linalg.norm(now))
+        if not (n_last > 1e-12 * self.sheet.size and n_now > 1e-12 * self.sheet.size):
+            return False
+        if not float(now @ last) > self.PREDICT_MIN_COSINE * n_last * n_now:
+            return False  # the drag turned or reversed: the last motion says nothing
+        alpha = min(n_now / n_last, 2.0)
+        rhs = np.zeros_like(self._rhs)
+        n_e = self.sheet.n_edges
+        turn = kernels.extrapolated_projections(prev, x, self.sheet.edges,
+                                                self.sheet.edge_rest_length,
+                                                self._pd_weight[:n_e], self._row, alpha, rhs)
+        if not turn <= self.PREDICT_MAX_TURN:
+            return False
+        y = x.copy()
+        y[self._grabbed] = held
+        if self._fixed.size:
+            rhs -= self._lap_fixed @ y[self._fixed]
+        y[self._free_index] = self._lu.solve(rhs)
+        if not np.isfinite(y).all():
+            return False
+        x[:] = y
+        return True
+
     def iterate(self, x: np.ndarray, iterations: int, tolerance: float = 0.0) -> int:
+        done = self._iterate(x, iterations, tolerance)
+        self._end = x.copy()  # predict() extrapolates only from a state it left itself
+        return done
+
+    def _iterate(self, x: np.ndarray, iterations: int, tolerance: float) -> int:
         if self.n_dof == 0:
             return 0
         edges, erest = self.sheet.edges, self.sheet.edge_rest_length
@@ -227,5 +294,6 @@ class HybridSolver(GaussNewtonSolver):
         if done < budget:
             n = super().iterate(x, budget - done, tolerance)
             self.gn_steps += n
+            self._frame_used_gn = bool(self._frame_used_gn) or n > 0
             done += n
         return done

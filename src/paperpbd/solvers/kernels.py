@@ -403,3 +403,64 @@ def anderson_mix(x, g, last, d_g, d_f, gram, state, cand):
         for i in range(n):
             cand[i] -= gk * d_g[k, i]
     return True
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def extrapolated_projections(x_prev, x, links, rest, weight, row, alpha, rhs):
+    """Right-hand side of a PD global step whose link targets continue each link's
+    last rotation: p_k = L_k R_k^alpha v_k, where v_k is the unit link vector in ``x``
+    and R_k the smallest rotation that took it there from ``x_prev`` (angle theta
+    about the unit axis a = u x v / |u x v|): R^alpha v = cos(alpha theta) v +
+    sin(alpha theta) a x v.  Returns the largest theta (rad), or inf where a link has
+    zero length.
+
+    x_prev, x: (N, 3) float64.  links: (L, 2) int64.  rest, weight: (L,) float64.
+    row: (N,) int64 row of each free vertex, -1 if grabbed.  alpha: float64, how much
+    of the last rotation to continue.  rhs: (F, 3) float64, accumulated.
+    """
+    worst = 0.0
+    for k in range(links.shape[0]):
+        i = links[k, 0]
+        j = links[k, 1]
+        u0 = x_prev[i, 0] - x_prev[j, 0]
+        u1 = x_prev[i, 1] - x_prev[j, 1]
+        u2 = x_prev[i, 2] - x_prev[j, 2]
+        v0 = x[i, 0] - x[j, 0]
+        v1 = x[i, 1] - x[j, 1]
+        v2 = x[i, 2] - x[j, 2]
+        nu = np.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+        nv = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        if not (nu > 0.0 and nv > 0.0):
+            return np.inf
+        u0 /= nu
+        u1 /= nu
+        u2 /= nu
+        v0 /= nv
+        v1 /= nv
+        v2 /= nv
+        k0 = u1 * v2 - u2 * v1
+        k1 = u2 * v0 - u0 * v2
+        k2 = u0 * v1 - u1 * v0
+        sn = np.sqrt(k0 * k0 + k1 * k1 + k2 * k2)
+        theta = np.arctan2(sn, u0 * v0 + u1 * v1 + u2 * v2)
+        worst = max(worst, theta)
+        p0, p1, p2 = v0, v1, v2
+        if sn > 0.0:
+            phi = alpha * theta
+            cp = np.cos(phi)
+            sp = np.sin(phi) / sn  # a x v = (k x v) / |k|
+            p0 = cp * v0 + sp * (k1 * v2 - k2 * v1)
+            p1 = cp * v1 + sp * (k2 * v0 - k0 * v2)
+            p2 = cp * v2 + sp * (k0 * v1 - k1 * v0)
+        s = weight[k] * rest[k] / np.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+        ri = row[i]
+        rj = row[j]
+        if ri >= 0:
+            rhs[ri, 0] += s * p0
+            rhs[ri, 1] += s * p1
+            rhs[ri, 2] += s * p2
+        if rj >= 0:
+            rhs[rj, 0] -= s * p0
+            rhs[rj, 1] -= s * p1
+            rhs[rj, 2] -= s * p2
+    return worst
