@@ -64,7 +64,7 @@ class PaperpbdMethod(Method):
         elif method == "hybrid":  # a budget counts PD steps and Gauss-Newton steps alike
             self.budgets = (3, 10, 30)
             self.relax_chunk, self.relax_growth = 1, 1.0
-            self.tolerance_runs = ((100, 1e-3),)
+            self.tolerance_runs = ((1000, 1e-3),)
 
     def prepare(self, problem: Problem) -> None:
         from paperpbd.solvers import make_solver

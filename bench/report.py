@@ -244,7 +244,8 @@ def markdown(results: dict, ours: str = "hybrid") -> str:
              f"{mach['date']}, Python {mach['python']}, numpy {mach['numpy']}, scipy "
              f"{mach['scipy']}, numba {mach['numba']} ({mach['numba_threads']} threads); "
              f"run took {results['wall_s']:.0f} s.", "", "```", mach["lscpu"], "```", "",
-             f"Caps: a drag run stops after {cfg['drag_cap']} s of solver time (frames run "
+             f"Caps: a drag run stops after {cfg['drag_cap']} s of solver time "
+             f"({cfg.get('tolerance_cap', cfg['drag_cap'])} s for a run to a tolerance; frames run "
              f"are shown); a relax run after {cfg['relax_cap']} s.", ""]
     for line in results["skipped"]:
         parts.append(f"- {line}")

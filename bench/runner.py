@@ -26,10 +26,14 @@ LEVELS = (1e-3, 1e-5)
 SETTINGS = {
     # sizes, drag budgets per method (how many of each method's list), caps in seconds
     # quick: the first third of the drag (40 of 120 frames, same per-frame motion)
+    # tolerance_cap: solver seconds for a drag run to a tolerance (one slow frame, where
+    # the flat strip first buckles, takes seconds at 100k)
     "quick": {"sizes": ["1k", "10k"], "n_budgets": 2, "drag_cap": 1.5, "relax_cap": 3.0,
+              "tolerance_cap": 10.0,
               "drag_frames": cases.DRAG_FRAMES, "quick_frames": 40, "shape_sizes": ["1k"],
               "shape_cap": 2.0},
     "full": {"sizes": ["1k", "10k", "100k"], "n_budgets": 3, "drag_cap": 6.0,
+             "tolerance_cap": 60.0,
              "relax_cap": 15.0, "drag_frames": cases.DRAG_FRAMES, "shape_sizes": ["1k", "10k"],
              "shape_cap": 5.0},
 }
@@ -160,7 +164,8 @@ def run_bench(quick: bool = False, methods: list[str] | None = None,
                         skipped.append(f"drag {size} {m.name} budget {budget}: not run (a "
                                        "smaller budget already exceeded the cap in one frame)")
                         continue
-                    r = run_drag(m, problem, budget, cfg["drag_cap"], tolerance)
+                    cap = cfg["tolerance_cap"] if tolerance else cfg["drag_cap"]
+                    r = run_drag(m, problem, budget, cap, tolerance)
                     slow = r["median_frame_s"] > cfg["drag_cap"]
                     r.update(size=size, n_vertices=problem.n_vertices)
                     results["drag"].append(r)
