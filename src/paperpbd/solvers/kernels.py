@@ -225,6 +225,19 @@ def link_energy(x, links, rest, is_bend, weight):
     return energy
 
 
+@nb.njit(cache=True, inline="always")
+def _scatter_link(rhs, ri, rj, s, p0, p1, p2):
+    """rhs[ri] += s p and rhs[rj] -= s p, for the rows that exist (>= 0)."""
+    if ri >= 0:
+        rhs[ri, 0] += s * p0
+        rhs[ri, 1] += s * p1
+        rhs[ri, 2] += s * p2
+    if rj >= 0:
+        rhs[rj, 0] -= s * p0
+        rhs[rj, 1] -= s * p1
+        rhs[rj, 2] -= s * p2
+
+
 @nb.njit(cache=True, fastmath=FASTMATH)
 def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
     """Local step of projective dynamics: rhs[row[i]] += w q_k, rhs[row[j]] -= w q_k.
@@ -258,17 +271,7 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
                 continue
             s -= 1.0
         energy += 0.5 * weight[k] * c * c
-        s *= weight[k]
-        ri = row[i]
-        rj = row[j]
-        if ri >= 0:
-            rhs[ri, 0] += s * d0
-            rhs[ri, 1] += s * d1
-            rhs[ri, 2] += s * d2
-        if rj >= 0:
-            rhs[rj, 0] -= s * d0
-            rhs[rj, 1] -= s * d1
-            rhs[rj, 2] -= s * d2
+        _scatter_link(rhs, row[i], row[j], weight[k] * s, d0, d1, d2)
     return energy
 
 
@@ -453,14 +456,5 @@ def extrapolated_projections(x_prev, x, links, rest, weight, row, alpha, rhs):
             p1 = cp * v1 + sp * (k2 * v0 - k0 * v2)
             p2 = cp * v2 + sp * (k0 * v1 - k1 * v0)
         s = weight[k] * rest[k] / np.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
-        ri = row[i]
-        rj = row[j]
-        if ri >= 0:
-            rhs[ri, 0] += s * p0
-            rhs[ri, 1] += s * p1
-            rhs[ri, 2] += s * p2
-        if rj >= 0:
-            rhs[rj, 0] -= s * p0
-            rhs[rj, 1] -= s * p1
-            rhs[rj, 2] -= s * p2
+        _scatter_link(rhs, row[i], row[j], s, p0, p1, p2)
     return worst
