@@ -53,7 +53,7 @@ def _err(raw, match):
     ({"pattern": GEN, "steps": [], "colour": 1}, r"s.json: unknown key 'colour'"),
     ({"steps": []}, r"s.json: missing key 'pattern'"),
     ({"pattern": GEN, "steps": [], "solver": {"method": "magic"}},
-     r"solver.method: 'magic' is not one of gs, "),
+     r"solver.method: 'magic' is not one of auto, gs, "),
     ({"pattern": GEN, "steps": [], "solver": {"iterations": "30"}},
      r"solver.iterations: expected an integer >= 1, got \"30\""),
     ({"pattern": GEN, "steps": [], "material": {"bend_stiffness": -1}},

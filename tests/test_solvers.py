@@ -80,3 +80,16 @@ def test_unknown_and_known_methods(strip_sheet, method):
     assert pp.Simulator(strip_sheet, method=method).method == method
     with pytest.raises(pp.SceneError, match="unknown solver method 'cg'"):
         pp.Simulator(strip_sheet, method="cg")
+
+
+def test_auto_picks_newton_on_small_sheets_and_hybrid_on_large_ones():
+    from paperpbd.solvers import HybridSolver, make_solver, resolve_method
+
+    small = pp.SheetModel(pp.patterns.rectangle(1.0, 0.25, 40, 10))  # 451 vertices
+    large = pp.SheetModel(pp.patterns.rectangle(1.0, 1.0, 40, 40))  # 1681 vertices
+    assert small.n_vertices <= HybridSolver.GN_MAX_VERTICES < large.n_vertices
+    assert resolve_method("auto", small) == "newton"
+    assert resolve_method("auto", large) == "hybrid"
+    assert resolve_method("gs", large) == "gs"
+    assert make_solver("auto", large).name == "hybrid"
+    assert pp.Simulator(small).method == "newton"  # the Python default is auto too

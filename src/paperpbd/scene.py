@@ -27,7 +27,7 @@ from paperpbd.pattern import GENERATORS, Pattern, load_pattern
 from paperpbd.pattern.io import check_texture
 from paperpbd.sheet import SheetModel
 from paperpbd.simulator import Simulator
-from paperpbd.solvers import METHODS
+from paperpbd.solvers import METHOD_NAMES
 
 #: a `near` point farther than this fraction of the sheet size from every vertex is an error
 NEAR_LIMIT = 0.05
@@ -303,7 +303,7 @@ def parse_scene(raw: Any, source: str = "<scene>", scene_dir: Path | str = ".") 
     mat = c.keys(raw.get("material", {}), "material", optional=("bend_stiffness",))
     bend = c.number(mat.get("bend_stiffness", 0.05), "material.bend_stiffness", 0)
     sol = c.keys(raw.get("solver", {}), "solver", optional=("method", "iterations", "tolerance"))
-    method = c.string(sol.get("method", "newton"), "solver.method", sorted(METHODS))
+    method = c.string(sol.get("method", "auto"), "solver.method", list(METHOD_NAMES))
     iterations = c.integer(sol.get("iterations", 30), "solver.iterations", 1)
     tolerance = c.number(sol.get("tolerance", 1e-4), "solver.tolerance", 0)
     if "description" in raw:

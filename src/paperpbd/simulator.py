@@ -30,13 +30,14 @@ class Simulator:
 
     Args:
         sheet: the static sheet model.
-        method: solver name (``gs`` or ``newton``).
+        method: solver name: ``auto`` (newton on small sheets, hybrid on large ones;
+            solvers.resolve_method), ``gs``, ``hybrid`` or ``newton``.
         bend_stiffness: weight k of the bend links (energy 0.5 k C^2; stretch is hard).
         iterations: per-frame iteration budget of ``step``.
         tolerance: a frame stops early once max edge strain is below this (0: never).
     """
 
-    def __init__(self, sheet: SheetModel, method: str = "gs", bend_stiffness: float = 0.05,
+    def __init__(self, sheet: SheetModel, method: str = "auto", bend_stiffness: float = 0.05,
                  iterations: int = 30, tolerance: float = 1e-4, positions=None):
         self.sheet = sheet
         self.solver = make_solver(method, sheet, bend_stiffness)

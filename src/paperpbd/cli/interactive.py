@@ -42,14 +42,14 @@ def add_args(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from paperpbd.scene import load_scene
-    from paperpbd.solvers import METHODS
+    from paperpbd.solvers import METHOD_NAMES
 
     if args.every < 1:
         raise PaperpbdError(f"--every must be >= 1, got {args.every}")
     if args.gif is not None and args.gif.suffix.lower() != ".gif":
         raise PaperpbdError(f"{args.gif}: --gif needs a .gif file name")
-    if args.method is not None and args.method not in METHODS:
-        raise PaperpbdError(f"--method {args.method!r} is not one of {', '.join(sorted(METHODS))}")
+    if args.method is not None and args.method not in METHOD_NAMES:
+        raise PaperpbdError(f"--method {args.method!r} is not one of {', '.join(METHOD_NAMES)}")
     scene = load_scene(args.scene)
     if args.method:
         scene.method = args.method

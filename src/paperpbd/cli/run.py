@@ -10,7 +10,7 @@ from pathlib import Path
 from paperpbd.errors import PaperpbdError
 from paperpbd.pattern.io import MESH_OUTPUT_EXTENSIONS, atomic_write, write_mesh
 from paperpbd.scene import load_scene, run_scene
-from paperpbd.solvers import METHODS
+from paperpbd.solvers import METHOD_NAMES
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
@@ -20,7 +20,7 @@ def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--metrics", type=Path, help="metrics JSON file")
     p.add_argument("--state", type=Path,
                    help="save the final state (positions, grabs, targets) to this .npz file")
-    p.add_argument("--method", choices=sorted(METHODS), help="override the scene's solver method")
+    p.add_argument("--method", choices=METHOD_NAMES, help="override the scene's solver method")
     p.add_argument("--iterations", type=int, help="override the per-frame iteration budget")
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
 

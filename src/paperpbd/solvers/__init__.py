@@ -13,15 +13,30 @@ METHODS: dict[str, type[Solver]] = {
 }
 
 
+#: every name a scene or the CLI accepts: the methods, and ``auto``
+METHOD_NAMES = ("auto", *sorted(METHODS))
+
+
+def resolve_method(method: str, sheet) -> str:
+    """``auto``: newton on sheets where its Gauss-Newton steps are cheap (at most
+    HybridSolver.GN_MAX_VERTICES vertices: the figure scenes settle lowest with it),
+    hybrid above (a 10k-vertex drag keeps every frame under strain 1e-3 at ~3 ms a
+    frame where newton takes 0.7 s an iteration).  Other names are returned as given."""
+    if method != "auto":
+        return method
+    return "newton" if sheet.n_vertices <= HybridSolver.GN_MAX_VERTICES else "hybrid"
+
+
 def make_solver(method: str, sheet, bend_stiffness: float = 0.05) -> Solver:
     from paperpbd.errors import SceneError
 
     try:
-        cls = METHODS[method]
+        cls = METHODS[resolve_method(method, sheet)]
     except KeyError:
         raise SceneError(f"unknown solver method '{method}'; valid methods: "
-                         f"{', '.join(sorted(METHODS))}") from None
+                         f"{', '.join(METHOD_NAMES)}") from None
     return cls(sheet, bend_stiffness)
 
 
-__all__ = ["METHODS", "GaussNewtonSolver", "GaussSeidelSolver", "Solver", "make_solver"]
+__all__ = ["METHODS", "METHOD_NAMES", "GaussNewtonSolver", "GaussSeidelSolver", "HybridSolver",
+           "Solver", "make_solver", "resolve_method"]
