@@ -37,7 +37,9 @@ def test_accumulate_projections_matches_numpy():
     free = row >= 0
     row[free] = np.arange(int(free.sum()))
     got = np.zeros((int(free.sum()), 3))
-    kernels.accumulate_projections(x, links, rest, is_bend, weight, row, got)
+    _, strain = kernels.accumulate_projections(x, links, rest, is_bend, weight, row, got)
+    assert strain == pytest.approx(kernels.max_strain(x, sheet.edges, sheet.edge_rest_length),
+                                   rel=1e-12)
     d = x[links[:, 0]] - x[links[:, 1]]
     length = np.linalg.norm(d, axis=1)
     s = rest / length

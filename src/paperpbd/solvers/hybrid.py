@@ -151,18 +151,20 @@ class HybridSolver(GaussNewtonSolver):
             self._cand = np.zeros((self.sheet.n_vertices, 3))
         self._anderson_state = np.zeros(3, np.int64)  # count, head, have_last
 
-    def _local_step(self, x: np.ndarray) -> tuple[float, np.ndarray]:
-        """PD energy of x and the right-hand side of its global step, (F, 3)."""
+    def _local_step(self, x: np.ndarray) -> tuple[float, np.ndarray, float]:
+        """PD energy of x, the right-hand side of its global step (F, 3), and the max
+        edge strain of x."""
         rhs = np.zeros_like(self._rhs)
-        energy = kernels.accumulate_projections(x, self._links, self._rest, self._is_bend,
-                                                self._pd_weight, self._row, rhs)
+        energy, strain = kernels.accumulate_projections(x, self._links, self._rest,
+                                                        self._is_bend, self._pd_weight,
+                                                        self._row, rhs)
         if self._fixed.size:
             rhs -= self._lap_fixed @ x[self._fixed]
-        return float(energy), rhs
+        return float(energy), rhs, float(strain)
 
     def pd_step(self, x: np.ndarray) -> None:
         """One plain local-global step on x (N, 3), in place."""
-        _, rhs = self._local_step(x)
+        rhs = self._local_step(x)[1]
         x[self._free_index] = self._lu.solve(rhs)
         self.pd_steps += 1
 
@@ -174,7 +176,7 @@ class HybridSolver(GaussNewtonSolver):
         cost as much as the back-substitution."""
         if self._local is None:
             self._local = self._local_step(x)
-        e_x, rhs = self._local
+        e_x, rhs, _ = self._local
         g, cand = self._g, self._cand
         kernels.scatter_free_rows(x, self._lu.solve(rhs), self._free_index, g)
         self.pd_steps += 1
@@ -276,7 +278,7 @@ class HybridSolver(GaussNewtonSolver):
             self._anderson_step(x)
             done += 1
             self._pd_count += 1
-            strain = kernels.max_strain(x, edges, erest)
+            strain = self._local[2]  # the local step of the new x measured it
             self._pd_best = min(self._pd_best, strain)
             if not np.isfinite(strain):
                 self._phase_pd = False

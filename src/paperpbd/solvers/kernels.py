@@ -252,9 +252,13 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
     is_bend: (L,) bool.  row: (N,) int64 row of each free vertex, -1 if grabbed.
     rhs: (F, 3) float64, accumulated into (zero it first).  Sequential: the
     scatter-add into shared vertices is not run in parallel.
-    Returns the PD energy sum 0.5 w |d_k - p_k|^2 of x (its distance to the sets).
+    Returns the PD energy sum 0.5 w |d_k - p_k|^2 of x (its distance to the sets)
+    and the max strain |C_k| / L_k over the stretch links (NaN if a length is NaN),
+    which the solver would otherwise compute in a second pass.
     """
     energy = 0.0
+    worst = 0.0
+    nan = False
     for k in range(links.shape[0]):
         i = links[k, 0]
         j = links[k, 1]
@@ -262,9 +266,15 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
         d1 = x[i, 1] - x[j, 1]
         d2 = x[i, 2] - x[j, 2]
         length = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        c = length - rest[k]
+        if not is_bend[k]:
+            strain = abs(c) / rest[k]
+            if strain > worst:
+                worst = strain
+            elif np.isnan(strain):
+                nan = True
         if length <= 0.0:
             continue
-        c = length - rest[k]
         s = rest[k] / length
         if is_bend[k]:
             if c >= 0.0:
@@ -272,7 +282,7 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
             s -= 1.0
         energy += 0.5 * weight[k] * c * c
         _scatter_link(rhs, row[i], row[j], weight[k] * s, d0, d1, d2)
-    return energy
+    return energy, (np.nan if nan else worst)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -361,25 +371,34 @@ def anderson_mix(x, g, last, d_g, d_f, gram, state, cand):
     n = x.shape[0]
     m = d_g.shape[0]
     count, head, have_last = state[0], state[1], state[2]
-    f = np.empty(n)
-    for i in range(n):
-        f[i] = g[i] - x[i]
-    if have_last and m > 0:
-        s = head
-        for i in range(n):
-            d_g[s, i] = g[i] - last[0, i]
-            d_f[s, i] = f[i] - last[1, i]
+    new = have_last and m > 0
+    s = head
+    if new:
         head = (head + 1) % m
         count = min(count + 1, m)
-        for k in range(count):
-            acc = 0.0
-            for i in range(n):
-                acc += d_f[s, i] * d_f[k, i]
-            gram[s, k] = acc
-            gram[k, s] = acc
+    # one pass: residual, the new difference pair, its Gram row and the right-hand
+    # side (the mixing is memory-bound: 300k doubles a row at 100k vertices)
+    row = np.zeros(m)
+    b = np.zeros(m)
     for i in range(n):
+        fi = g[i] - x[i]
+        if new:
+            d_g[s, i] = g[i] - last[0, i]
+            dfs = fi - last[1, i]
+            d_f[s, i] = dfs
+            for k in range(count):
+                dfk = d_f[k, i]
+                row[k] += dfs * dfk
+                b[k] += dfk * fi
+        else:
+            for k in range(count):
+                b[k] += d_f[k, i] * fi
         last[0, i] = g[i]
-        last[1, i] = f[i]
+        last[1, i] = fi
+    if new:
+        for k in range(count):
+            gram[s, k] = row[k]
+            gram[k, s] = row[k]
     state[0], state[1], state[2] = count, head, 1
     if count == 0:
         return False
@@ -389,22 +408,15 @@ def anderson_mix(x, g, last, d_g, d_f, gram, state, cand):
         trace += a[k, k]
     for k in range(count):
         a[k, k] += 1e-12 * trace + 1e-300
-    b = np.zeros(count)
-    for k in range(count):
-        acc = 0.0
-        for i in range(n):
-            acc += d_f[k, i] * f[i]
-        b[k] = acc
-    gamma = _solve_small(a, b)
+    gamma = _solve_small(a, b[:count].copy())
     for k in range(count):
         if not np.isfinite(gamma[k]):
             return False
     for i in range(n):
-        cand[i] = g[i]
-    for k in range(count):
-        gk = gamma[k]
-        for i in range(n):
-            cand[i] -= gk * d_g[k, i]
+        acc = g[i]
+        for k in range(count):
+            acc -= gamma[k] * d_g[k, i]
+        cand[i] = acc
     return True
 
 
