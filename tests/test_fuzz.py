@@ -35,7 +35,7 @@ def test_random_patterns_validate_or_fail_cleanly(seed):
     assert sum(len(loop) for loop in sheet.boundary_loops) == len(sheet.boundary_edges)
 
 
-def _random_drag_run(seed):
+def _random_drag_run(seed, method="newton", recovers_below=1e-3):
     rng = np.random.default_rng(1000 + seed)
     for _attempt in range(50):  # draw until the random pattern is a valid one
         rest, tri = _random_pattern(rng)
@@ -48,7 +48,7 @@ def _random_drag_run(seed):
     big = np.argmax(np.bincount(sheet.piece))
     candidates = np.flatnonzero(sheet.piece == big)
     grabbed = rng.choice(candidates, size=2, replace=False)
-    sim = pp.Simulator(sheet, method="newton")
+    sim = pp.Simulator(sheet, method=method)
     sim.grab(grabbed)
     v = grabbed[1]
     for _ in range(3):
@@ -64,7 +64,7 @@ def _random_drag_run(seed):
     loaded = sim.max_strain()
     sim.release()
     sim.solve(1e-6, 300)
-    assert np.isfinite(sim.positions).all() and sim.max_strain() < 1e-3  # recovers
+    assert np.isfinite(sim.positions).all() and sim.max_strain() < recovers_below
     return loaded
 
 
@@ -74,3 +74,17 @@ def test_random_drags_keep_the_invariants():
     inextensible under load in all but a few of the runs."""
     loaded = np.array([_random_drag_run(seed) for seed in SEEDS])
     assert (loaded < 1e-3).sum() >= len(SEEDS) - 2, loaded
+
+
+def test_random_drags_keep_the_invariants_in_pd_with_prediction(monkeypatch):
+    """The same runs through hybrid's PD phase and its prediction alone (Gauss-Newton
+    switched off, as on sheets above 1000 vertices): finite, pinned exactly, and free
+    sheets (all released: the proximal term keeps the global step regular) relax."""
+    from paperpbd.solvers.hybrid import HybridSolver
+
+    monkeypatch.setattr(HybridSolver, "GN_MAX_VERTICES", 0)
+    # PD converges slowly on these near-rigid random triangulations (after release,
+    # 300 steps leave up to 1.1e-2 where newton reaches 6e-7): a looser recovery bound
+    loaded = np.array([_random_drag_run(seed, "hybrid", recovers_below=5e-2)
+                       for seed in SEEDS])
+    assert np.isfinite(loaded).all()

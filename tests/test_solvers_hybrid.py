@@ -224,7 +224,9 @@ def test_predict_continues_a_steady_turn_exactly():
     solver.begin_frame()
     solver.iterate(x, 1)
     assert solver.predict(x, _turned(sheet, 0.2)[g])
-    np.testing.assert_allclose(x, _turned(sheet, 0.2), atol=1e-12)
+    # exact but for the global step's proximal pull towards the last frame (weight 1e-8
+    # of the mean degree; the turn moves vertices by up to 0.1)
+    np.testing.assert_allclose(x, _turned(sheet, 0.2), atol=1e-6)
 
 
 def test_predict_declines_when_it_cannot_know_the_motion():
@@ -279,3 +281,21 @@ def test_predict_beats_the_generic_warm_start_on_a_drag():
         solver.begin_frame()
         solver.iterate(x, 30)
     assert len(better) >= 10 and all(better)
+
+
+def test_pd_on_a_sheet_with_no_grab_stays_put_and_relaxes(monkeypatch):
+    """No grabbed vertex: the Laplacian alone is singular (the sheet may translate);
+    the proximal term keeps the step regular and the sheet where it was."""
+    monkeypatch.setattr(HybridSolver, "GN_MAX_VERTICES", 0)
+    sheet = SheetModel(rectangle(1.0, 0.5, 12, 6))
+    rng = np.random.default_rng(7)
+    x = sheet.flat_positions() + 0.01 * rng.standard_normal((sheet.n_vertices, 3))
+    solver = HybridSolver(sheet)
+    solver.set_grabbed(np.zeros(0, np.int64))
+    before = kernels.max_strain(x, sheet.edges, sheet.edge_rest_length)
+    centre = x.mean(0)
+    solver.begin_frame()
+    solver.iterate(x, 200)
+    assert np.isfinite(x).all()
+    assert kernels.max_strain(x, sheet.edges, sheet.edge_rest_length) < 0.1 * before
+    assert np.abs(x.mean(0) - centre).max() < 1e-3

@@ -73,6 +73,8 @@ class HybridSolver(GaussNewtonSolver):
     #: predict() extrapolates only frames in which no link turned more than this (rad)
     PREDICT_MAX_TURN = 0.5
     PREDICT_MIN_COSINE = 0.5
+    #: weight of the proximal term of the global step, relative to the mean degree
+    PROXIMAL = 1e-8
 
     def __init__(self, sheet: SheetModel, bend_stiffness: float = 0.05):
         self.pd_bend_weight = 1e-3
@@ -115,8 +117,14 @@ class HybridSolver(GaussNewtonSolver):
         self._rhs = np.zeros((int(free.sum()), 3))
         self._lu = None
         if free.any():
-            self._lu = splu(lap[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A",
-                            diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+            # a piece with no grabbed vertex leaves the Laplacian singular (it may
+            # translate freely): a proximal term eps |x - x_k|^2 pins that mode to the
+            # current position without moving the fixed points of the step
+            a = lap[free][:, free].tocsc()
+            self._prox = self.PROXIMAL * float(a.diagonal().mean())
+            a = (a + self._prox * sp.identity(a.shape[0], format="csc")).tocsc()
+            self._lu = splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                            options={"SymmetricMode": True})
         self.begin_frame()
 
     def begin_frame(self) -> None:
@@ -160,6 +168,7 @@ class HybridSolver(GaussNewtonSolver):
                                                         self._row, rhs)
         if self._fixed.size:
             rhs -= self._lap_fixed @ x[self._fixed]
+        rhs += self._prox * x[self._free_index]
         return float(energy), rhs, float(strain)
 
     def pd_step(self, x: np.ndarray) -> None:
@@ -245,6 +254,7 @@ class HybridSolver(GaussNewtonSolver):
         y[self._grabbed] = held
         if self._fixed.size:
             rhs -= self._lap_fixed @ y[self._fixed]
+        rhs += self._prox * x[self._free_index]
         y[self._free_index] = self._lu.solve(rhs)
         if not np.isfinite(y).all():
             return False
