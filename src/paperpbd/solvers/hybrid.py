@@ -72,6 +72,7 @@ class HybridSolver(GaussNewtonSolver):
     PD_BOUNDARY_WEIGHT = 3.0
     #: predict() extrapolates only frames in which no link turned more than this (rad)
     PREDICT_MAX_TURN = 0.5
+    #: ... and whose grabbed move is within 60 degrees of the last frame's
     PREDICT_MIN_COSINE = 0.5
     #: weight of the proximal term of the global step, relative to the mean degree
     PROXIMAL = 1e-8
@@ -116,6 +117,7 @@ class HybridSolver(GaussNewtonSolver):
         self._fixed = np.flatnonzero(~free)
         self._rhs = np.zeros((int(free.sum()), 3))
         self._lu = None
+        self._prox = 0.0
         if free.any():
             # a piece with no grabbed vertex leaves the Laplacian singular (it may
             # translate freely): a proximal term eps |x - x_k|^2 pins that mode to the
@@ -133,7 +135,7 @@ class HybridSolver(GaussNewtonSolver):
         self._pd_last = np.inf  # lowest max strain up to the last stall check
         self._pd_best = np.inf  # lowest max strain of the PD steps so far
         self._reset_anderson()
-        self._local = None  # (energy, rhs) of the current iterate, when known
+        self._local = None  # (energy, rhs, max strain) of the current iterate, when known
         self._frame_start = True
 
     def _boundary_edge_mask(self) -> np.ndarray:
@@ -222,11 +224,11 @@ class HybridSolver(GaussNewtonSolver):
         The links continue ``alpha`` of their last turn, alpha = the length of this
         frame's grabbed move over the last frame's (1 for a steady drag); a frame with
         no move (a ``solve``) or one whose move turned away from the last by more than
-        60 degrees gets no prediction.  Only when ``x`` is
-        exactly where this solver left the last frame (nothing moved the sheet in
-        between, e.g. a shaping step), the grab set is unchanged, and the last two
-        frames were finished by the same method (PD and Gauss-Newton weight bending
-        differently: the jump between their equilibria is no motion to carry on)."""
+        60 degrees gets no prediction.  Only when ``x`` is exactly where this solver
+        left the last frame (nothing moved the sheet in between, e.g. a shaping step),
+        the grab set is unchanged, and the last two frames were finished by the same
+        method (PD and Gauss-Newton weight bending differently: the jump between their
+        equilibria is no motion to carry on)."""
         prev, self._prev_end = self._prev_end, x.copy()
         kind, self._last_kind = self._last_kind, self._frame_used_gn
         used_gn, self._frame_used_gn = self._frame_used_gn, False  # a new frame starts
