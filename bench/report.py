@@ -273,6 +273,36 @@ def markdown(results: dict, ours: str = "hybrid") -> str:
     return "\n".join(parts) + "\n"
 
 
+#: relax trajectories in results.json keep at most this many (log-spaced) points: a PD
+#: method checked every step writes thousands in its cap (5 MB of JSON a full run)
+JSON_TRAJECTORY_POINTS = 300
+
+
+def compact(results: dict) -> dict:
+    """A copy for results.json: relax trajectories thinned to JSON_TRAJECTORY_POINTS
+    log-spaced points (first and last kept; the times to each level are fields of
+    their own), floats to 6 significant digits."""
+    def thin(traj: list) -> list:
+        if len(traj) <= JSON_TRAJECTORY_POINTS:
+            return traj
+        keep = np.unique(np.r_[0, np.geomspace(1, len(traj) - 1, JSON_TRAJECTORY_POINTS - 1)
+                               .astype(int)])
+        return [traj[k] for k in keep]
+
+    def rounded(v):
+        if isinstance(v, float):
+            return float(f"{v:.6g}")
+        if isinstance(v, dict):
+            return {k: rounded(w) for k, w in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [rounded(w) for w in v]
+        return v
+
+    out = dict(results)
+    out["relax"] = [dict(r, trajectory=thin(r["trajectory"])) for r in results["relax"]]
+    return rounded(out)
+
+
 def write(results: dict, out: Path, ours: str = "hybrid") -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = plot(results, out)
@@ -282,5 +312,5 @@ def write(results: dict, out: Path, ours: str = "hybrid") -> list[Path]:
         atomic_write(path, lambda tmp: Path(tmp).write_text(text))
 
     dump(out / "results.md", md)
-    dump(out / "results.json", json.dumps(results, indent=1, default=float))
+    dump(out / "results.json", json.dumps(compact(results), indent=1, default=float))
     return [out / "results.md", out / "results.json", *paths]

@@ -49,3 +49,15 @@ def test_targets_say_met_and_missed_from_the_figures():
     assert "never; lowest 3.0e-05" in text
     growth = next(r for r in rows if r.startswith("| growth"))
     assert f"N^{np.log(10) / np.log(10):.2f}" in growth and growth.endswith("met |")
+
+
+def test_results_json_is_compacted():
+    traj = [(0.001 * k, k, 1.0 / (k + 1)) for k in range(5000)]
+    results = {"drag": [], "relax": [{"method": "hybrid", "trajectory": traj,
+                                      "best_strain": 1.0 / 5000}], "x": 1.23456789}
+    c = report.compact(results)
+    got = c["relax"][0]["trajectory"]
+    assert len(got) <= report.JSON_TRAJECTORY_POINTS
+    assert list(got[0]) == [0.0, 0, 1.0] and got[-1][1] == 4999
+    assert c["x"] == 1.23457
+    assert len(results["relax"][0]["trajectory"]) == 5000  # the results are not changed
