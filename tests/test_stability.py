@@ -182,3 +182,22 @@ def test_solver_failure_keeps_the_previous_frame(strip_sheet, monkeypatch):
     with pytest.raises(SolverError, match="non-finite positions; the previous frame was kept"):
         sim.step()
     assert np.array_equal(sim.positions, before)
+
+
+def test_warm_start_spreads_the_one_dragged_point_among_many_held():
+    """A hundred held points and one jumped: the jump is spread over the sheet (the
+    dragged point is a Shepard source even when sources are capped)."""
+    from paperpbd.simulator import SPREAD_SOURCES, follow_grabbed_moves
+
+    sheet = pp.SheetModel(pp.patterns.rectangle(1.0, 0.25, 120, 10))
+    dragged = sheet.pattern.nearest_vertex([0.504, 0.0])[0]  # between two FPS picks
+    held = np.setdiff1d(np.unique(sheet.boundary_edges), [dragged])
+    grabbed = np.r_[held, dragged]
+    assert len(grabbed) > SPREAD_SOURCES
+    x = sheet.flat_positions()
+    targets = x[grabbed].copy()
+    targets[-1] += [0.0, 0.0, 0.3]
+    y = x.copy()
+    follow_grabbed_moves(sheet, y, grabbed, targets)
+    near = sheet.pattern.nearest_vertex([0.504, 0.03])[0]
+    assert y[near, 2] > 0.05  # its neighbourhood followed the jump

@@ -226,28 +226,35 @@ def follow_grabbed_moves(sheet: SheetModel, x: np.ndarray, grabbed: np.ndarray,
             continue
         if np.linalg.norm(m, axis=1).max() > JUMP_FRACTION * sheet.size:
             x[verts] = _rigid_fit(x[g[sel]], held[sel], x[verts])
-        src = _spread_sources(sheet.rest[g[sel]])
-        left = np.ascontiguousarray((held[sel] - x[g[sel]])[src])
+        left = held[sel] - x[g[sel]]
+        src = _spread_sources(sheet.rest[g[sel]], left)
+        left = np.ascontiguousarray(left[src])
         kernels.shepard_spread(x, verts, sheet.rest,
                                np.ascontiguousarray(sheet.rest[g[sel]][src]), left,
                                (0.5 * h) ** 2)
 
 
-def _spread_sources(points: np.ndarray) -> np.ndarray:
-    """Indices of at most SPREAD_SOURCES of ``points`` (G, 2), spread out over them
-    (farthest-point sampling from the first): the Shepard spread costs N x sources, and
-    a long grabbed edge (318 vertices at 100k) carries no more shape than a few dozen
-    of its points; the grabbed vertices themselves are set exactly afterwards."""
+def _spread_sources(points: np.ndarray, moves: np.ndarray) -> np.ndarray:
+    """Indices of at most SPREAD_SOURCES of the grabbed ``points`` (G, 2) with their
+    ``moves`` (G, 3): farthest-point sampling in (rest position, move) space, from the
+    largest move, so that points spread over the sheet and every distinct move are
+    kept (one point dragged among a hundred held ones is always a source).  The
+    Shepard spread costs N x sources, and a long grabbed edge (318 vertices at 100k)
+    carries no more shape than a few dozen of its points; the grabbed vertices
+    themselves are set exactly afterwards."""
     g = len(points)
     if g <= SPREAD_SOURCES:
         return np.arange(g)
-    chosen = [0]
-    d2 = ((points - points[0]) ** 2).sum(1)
+    feat = np.column_stack([points, moves])
+    first = int(np.argmax((moves ** 2).sum(1)))
+    chosen = [first]
+    d2 = ((feat - feat[first]) ** 2).sum(1)
     for _ in range(SPREAD_SOURCES - 1):
         k = int(np.argmax(d2))
         chosen.append(k)
-        d2 = np.minimum(d2, ((points - points[k]) ** 2).sum(1))
+        d2 = np.minimum(d2, ((feat - feat[k]) ** 2).sum(1))
     return np.sort(np.array(chosen))
+
 
 def _rigid_fit(src: np.ndarray, dst: np.ndarray, points: np.ndarray) -> np.ndarray:
     """``points`` moved by the proper rigid motion that best maps ``src`` onto ``dst``
