@@ -199,7 +199,8 @@ class HybridSolver(GaussNewtonSolver):
                 x[:] = cand
                 self._local = local
                 return
-            self._anderson_state[:2] = 0  # rejected: restart the history from the plain step
+            # rejected: the plain step, history kept (clearing it at each rejection,
+            # the relax case at 10k vertices took 9.5 s to reach 1e-5 instead of 3.8 s)
         x[:] = g
         self._local = self._local_step(x)
 
