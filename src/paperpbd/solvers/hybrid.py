@@ -76,8 +76,6 @@ class HybridSolver(GaussNewtonSolver):
     PREDICT_MIN_COSINE = 0.5
     #: weight of the proximal term of the global step, relative to the mean degree
     PROXIMAL = 1e-8
-    #: the Anderson history is cleared after this many rejected mixed steps in a row
-    ANDERSON_RESTART = 3
 
     def __init__(self, sheet: SheetModel, bend_stiffness: float = 0.05):
         self.pd_bend_weight = 1e-3
@@ -162,7 +160,6 @@ class HybridSolver(GaussNewtonSolver):
             self._g = np.zeros((self.sheet.n_vertices, 3))
             self._cand = np.zeros((self.sheet.n_vertices, 3))
         self._anderson_state = np.zeros(3, np.int64)  # count, head, have_last
-        self._rejections = 0  # mixed steps rejected in a row
 
     def _local_step(self, x: np.ndarray) -> tuple[float, np.ndarray, float]:
         """PD energy of x, the right-hand side of its global step (F, 3), and the max
@@ -201,17 +198,13 @@ class HybridSolver(GaussNewtonSolver):
             if np.isfinite(local[0]) and local[0] < e_x:
                 x[:] = cand
                 self._local = local
-                self._rejections = 0
                 return
-            # rejected: the plain step; the history is cleared only after
-            # ANDERSON_RESTART rejections in a row (relax case, time to 1e-4 at 10k
-            # vertices: 0.93 s clearing at each rejection, 0.62 s never clearing,
-            # 0.53 s after 3; never clearing slowed the 100k relax to 1e-3 from 3.5 to
-            # 4.5-7 s and one buckling drag frame at 100k to 22 s)
-            self._rejections += 1
-            if self._rejections >= self.ANDERSON_RESTART:
-                self._anderson_state[:2] = 0
-                self._rejections = 0
+            # rejected: restart the history from the plain step.  Keeping it lets the
+            # relax case at 10k reach 1e-5 in 3.9 s instead of 9.5 s, but slowed the
+            # 100k relax to 1e-3 from 3.4 to 7.0 s and one buckling drag frame at 100k
+            # to 22 s; clearing after 3 rejections in a row stalled the 10k relax at
+            # 1.3e-5 (full benchmark runs, docs/benchmarks.md)
+            self._anderson_state[:2] = 0
         x[:] = g
         self._local = self._local_step(x)
 
