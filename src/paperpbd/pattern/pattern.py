@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from paperpbd.pattern.marks import Creases, Seam
 from paperpbd.pattern.validate import cross2, validate_arrays
 
 
@@ -28,6 +29,9 @@ class Pattern:
             box when the source has none.
         texture: path of the printed design image, or None.
         source: where the pattern came from (a path or a generator call), used in messages.
+        creases: crease lines (pattern/marks.py); empty when the source has none.
+        seams: glue seams the source names (printed glue numbers, FOLD joins, unfold cuts).
+        units: unit of the rest coordinates ("mm", "px", ...; "" when the source says none).
     """
 
     rest: np.ndarray
@@ -35,7 +39,9 @@ class Pattern:
     uv: np.ndarray
     texture: Path | None = None
     source: str = "<pattern>"
-    meta: dict = field(default_factory=dict)
+    creases: Creases = field(default_factory=Creases)
+    seams: tuple[Seam, ...] = ()
+    units: str = ""
 
     @classmethod
     def from_arrays(

@@ -1,0 +1,77 @@
+"""What a pattern marks beyond its triangles: crease lines and glue seams.
+
+These are plain data delivered by the readers (SVG, FOLD, unfold); the sheet model
+turns them into constraints.  Every array is read-only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: crease assignments: mountain, valley, unassigned (folds either way, to |angle|),
+#: free (no target and no resistance: the paper turns freely about it)
+CREASE_ASSIGNMENTS = ("M", "V", "U", "F")
+
+
+def _frozen(a, dtype) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=dtype)
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Creases:
+    """Crease lines, one row per mesh edge that lies on a drawn crease line.
+
+    Attributes:
+        edges: (C, 2) int64 vertex pairs (i < j), each a mesh edge of the pattern.
+        assignment: (C,) <U1, one of CREASE_ASSIGNMENTS.
+        angle: (C,) float64 target fold angle in degrees with FOLD's sign convention
+            (valley > 0, mountain < 0; 0 flat, +-180 folded flat); for 'U' only its
+            magnitude counts; NaN for 'F'.
+        line: (C,) int64 index of the drawn crease line each edge belongs to.
+        line_names: one name per drawn line (an SVG element id, "FOLD edge 12", ...),
+            for messages.
+    """
+
+    edges: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
+    assignment: np.ndarray = field(default_factory=lambda: np.zeros(0, "<U1"))
+    angle: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    line: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    line_names: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        e = np.sort(np.asarray(self.edges, np.int64).reshape(-1, 2), axis=1)
+        object.__setattr__(self, "edges", _frozen(e, np.int64))
+        object.__setattr__(self, "assignment", _frozen(self.assignment, "<U1"))
+        object.__setattr__(self, "angle", _frozen(self.angle, np.float64))
+        object.__setattr__(self, "line", _frozen(self.line, np.int64))
+        n = len(self.edges)
+        if not (len(self.assignment) == len(self.angle) == len(self.line) == n):
+            raise ValueError("Creases: edges, assignment, angle and line must have one row "
+                             "per crease edge")
+
+    def __len__(self) -> int:
+        return int(self.edges.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class Seam:
+    """Two boundary paths that are glued together.
+
+    Attributes:
+        a: (n,) int64 vertices of one boundary path, in boundary order.
+        b: (m,) int64 vertices of the partner path, ordered so that a[0] meets b[0] and
+            a[-1] meets b[-1] (vertex counts may differ: points meet segments).
+        label: the name the pattern gives the seam (a printed number, "seam 3").
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    label: str = ""
+
+    def __post_init__(self):
+        object.__setattr__(self, "a", _frozen(self.a, np.int64))
+        object.__setattr__(self, "b", _frozen(self.b, np.int64))
