@@ -61,7 +61,7 @@ class RowConstraints:
         return int(self.verts.shape[1])
 
     def compliance(self, weight: np.ndarray | None = None) -> np.ndarray:
-        w = self.weight if weight is None else weight
+        """(K,) XPBD compliance 1 / w: 0 for hard rows (w = inf), inf for w = 0."""
+        w = self.weight if weight is None else np.asarray(weight, np.float64)
         with np.errstate(divide="ignore"):
-            return np.where(np.isinf(w), 0.0, 1.0 / np.where(w > 0, w, 1.0) * (w > 0)
-                            + np.where(w > 0, 0.0, np.inf))
+            return np.where(np.isinf(w), 0.0, 1.0 / w)
