@@ -291,10 +291,8 @@ def test_live_window_logic_off_screen(texture, tmp_path):
 
 
 def test_live_window_cylinder_mode_rolls_the_sheet(texture, tmp_path):
-    from paperpbd.render.window import LiveWindow, shaping_available
+    from paperpbd.render.window import LiveWindow
 
-    if not shaping_available():
-        pytest.skip("paperpbd.shaping is not importable")
     scene = parse_scene(_scene_dict(texture, frames=1), "s.json", tmp_path)
     win = LiveWindow(scene, off_screen=True, out=open(os.devnull, "w"))
     a, _ = scene.pattern.nearest_vertex([0, 0.125])
@@ -337,10 +335,8 @@ def test_live_window_show_off_screen_widgets_drive_the_sheet(texture, tmp_path):
 def test_live_window_cone_mode_closes_a_sector(tmp_path):
     """Cone mode: moving one end of a 120-degree sector's arc towards the other closes it
     into a cone (exact shaping, so the strain stays at round-off)."""
-    from paperpbd.render.window import LiveWindow, shaping_available
+    from paperpbd.render.window import LiveWindow
 
-    if not shaping_available():
-        pytest.skip("paperpbd.shaping is not importable")
     d = {"pattern": {"generator": "sector", "radius": 1.0, "angle": 120.0, "n_radial": 8},
          "solver": {"method": "newton", "iterations": 5}, "steps": [],
          "view": {"window_size": list(SMALL)}}

@@ -1,4 +1,5 @@
-"""Simulator.cylinder / .cone and the hard shaping cases of issue 6."""
+"""shaping.shape_simulator (a cylinder or cone on a Simulator) and the hard shaping cases
+of issue 6."""
 
 import numpy as np
 import pytest
@@ -6,14 +7,15 @@ import pytest
 import paperpbd as pp
 from paperpbd.errors import PaperpbdError
 from paperpbd.scene import parse_scene
+from paperpbd.shaping import shape_simulator
 from tests.conftest import ends
 
 
-def test_simulator_cylinder_rolls_and_retargets(strip_sheet):
+def test_shape_simulator_cylinder_rolls_and_retargets(strip_sheet):
     sim = pp.Simulator(strip_sheet, method="newton")
     a, b = ends(strip_sheet.pattern)
     sim.grab([a, b])
-    info = sim.cylinder(a, b, distance=0.0)
+    info = shape_simulator(sim, "cylinder", a, b, distance=0.0)
     assert info["shape"] == "cylinder"
     assert np.linalg.norm(sim.state.target_of(a) - sim.state.target_of(b)) < 1e-12
     sim.solve(1e-6, 50)
@@ -26,14 +28,14 @@ def test_simulator_cylinder_rolls_and_retargets(strip_sheet):
     assert np.ptp(r) / r.mean() < 0.02
 
 
-def test_simulator_cone_closes_a_sector():
+def test_shape_simulator_cone_closes_a_sector():
     p = pp.patterns.sector(1.0, 120, 8)
     sheet = pp.SheetModel(p)
     a, _ = p.nearest_vertex([1, 0])
     b, _ = p.nearest_vertex([np.cos(np.radians(120)), np.sin(np.radians(120))])
     sim = pp.Simulator(sheet, method="newton")
     sim.grab([a, b])
-    info = sim.cone(a, b, distance=0.0)
+    info = shape_simulator(sim, "cone", a, b, distance=0.0)
     assert info["shape"] == "cone"
     sim.solve(1e-6, 50)
     assert sim.max_strain() < 1e-6
@@ -47,7 +49,7 @@ def test_cone_whose_apex_is_a_constraint_point_is_an_error():
     b, _ = p.nearest_vertex([np.cos(np.radians(120)), np.sin(np.radians(120))])
     sim = pp.Simulator(sheet)
     with pytest.raises(PaperpbdError, match=rf"cone: the apex {a} is a constraint point"):
-        sim.cone(a, b, apex=a)
+        shape_simulator(sim, "cone", a, b, apex=a)
 
 
 def test_cylinder_with_a_equal_b_is_an_error_in_a_scene():
@@ -64,7 +66,7 @@ def test_shaping_across_two_pieces_is_an_error():
     a, _ = p.nearest_vertex([0, 0.5])
     b, _ = p.nearest_vertex([1, 0.5])
     with pytest.raises(PaperpbdError, match=r"are on different pieces \(0 and 1\)"):
-        pp.Simulator(sheet).cylinder(a, b)
+        shape_simulator(pp.Simulator(sheet), "cylinder", a, b)
 
 
 def test_shaping_info_reaches_the_metrics():

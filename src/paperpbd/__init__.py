@@ -1,37 +1,51 @@
 """paperpbd: a papercraft assembly simulator.
 
-Data flows one way: pattern -> SheetModel -> Simulator (State + solver) -> metrics / outputs.
+Data flows one way: pattern -> SheetModel -> Simulator (State + solver) -> shaping ->
+scene -> render / outputs (the layers: docs/architecture.md).
+
+``import paperpbd`` loads only this file: every name below is imported on first use
+(PEP 562), so that a script that only reads patterns never compiles the kernels or
+starts the renderer, and importing sets nothing in the process environment.
 """
 
-import os
+from __future__ import annotations
 
-# numba's OpenMP threads spin-wait between parallel kernels by default; on a loaded
-# machine that makes colour-by-colour sweeps ~20x slower.  Set before any kernel runs.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+import importlib
 
-from paperpbd import metrics, pattern  # noqa: E402
-from paperpbd.errors import PaperpbdError, PatternError, SceneError, SolverError  # noqa: E402
-from paperpbd.pattern import Pattern, load_pattern, write_mesh  # noqa: E402
-from paperpbd.scene import load_scene, run_scene  # noqa: E402
-from paperpbd.sheet import SheetModel  # noqa: E402
-from paperpbd.simulator import Simulator  # noqa: E402
-from paperpbd.state import State  # noqa: E402
+#: public name -> (module, attribute or None for the module itself)
+_LAZY = {
+    "PaperpbdError": ("paperpbd.errors", "PaperpbdError"),
+    "PatternError": ("paperpbd.errors", "PatternError"),
+    "SceneError": ("paperpbd.errors", "SceneError"),
+    "SolverError": ("paperpbd.errors", "SolverError"),
+    "Pattern": ("paperpbd.pattern", "Pattern"),
+    "load_pattern": ("paperpbd.pattern", "load_pattern"),
+    "write_mesh": ("paperpbd.pattern", "write_mesh"),
+    "load_scene": ("paperpbd.scene", "load_scene"),
+    "run_scene": ("paperpbd.scene", "run_scene"),
+    "SheetModel": ("paperpbd.sheet", "SheetModel"),
+    "Simulator": ("paperpbd.simulator", "Simulator"),
+    "State": ("paperpbd.state", "State"),
+    "metrics": ("paperpbd.metrics", None),
+    "pattern": ("paperpbd.pattern", None),
+    "patterns": ("paperpbd.pattern", None),  # the generators: pp.patterns.rectangle(...)
+    "shaping": ("paperpbd.shaping", None),
+}
 
-patterns = pattern  # the generators: pp.patterns.rectangle(...)
+__all__ = sorted(set(_LAZY) - {"pattern"})
 
-__all__ = [
-    "PaperpbdError",
-    "Pattern",
-    "PatternError",
-    "SceneError",
-    "SheetModel",
-    "Simulator",
-    "SolverError",
-    "State",
-    "load_pattern",
-    "load_scene",
-    "metrics",
-    "patterns",
-    "run_scene",
-    "write_mesh",
-]
+
+def __getattr__(name: str):
+    try:
+        module, attr = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module 'paperpbd' has no attribute '{name}'") from None
+    value = importlib.import_module(module)
+    if attr is not None:
+        value = getattr(value, attr)
+    globals()[name] = value  # later lookups skip __getattr__
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

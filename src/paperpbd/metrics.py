@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from paperpbd.core import geometry
+from paperpbd.core.geometry import rigid_align
 from paperpbd.sheet import SheetModel
+
+__all__ = ["dihedral_angles", "edge_strain", "grab_residual", "rigid_align", "shape_error",
+           "strain_summary"]
 
 
 def edge_strain(sheet: SheetModel, positions: np.ndarray) -> np.ndarray:
     """(E,) | |x_i - x_j| - L | / L over mesh edges."""
-    e = sheet.edges
-    length = np.linalg.norm(positions[e[:, 0]] - positions[e[:, 1]], axis=1)
-    return np.abs(length - sheet.edge_rest_length) / sheet.edge_rest_length
+    return geometry.edge_strain(positions, sheet.edges, sheet.edge_rest_length)
 
 
 def strain_summary(sheet: SheetModel, positions: np.ndarray) -> dict[str, float]:
@@ -29,15 +32,7 @@ def grab_residual(positions: np.ndarray, grabbed: np.ndarray, targets: np.ndarra
 def dihedral_angles(sheet: SheetModel, positions: np.ndarray) -> np.ndarray:
     """(E,) unsigned angle in radians between the normals of the two triangles of each
     interior edge (0 = flat); NaN on boundary edges."""
-    t = sheet.triangles
-    p = positions
-    fn = np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])
-    fn /= np.linalg.norm(fn, axis=1, keepdims=True)
-    out = np.full(sheet.n_edges, np.nan)
-    two = sheet.edge_triangles[:, 1] >= 0
-    a, b = fn[sheet.edge_triangles[two, 0]], fn[sheet.edge_triangles[two, 1]]
-    out[two] = np.arccos(np.clip((a * b).sum(1), -1.0, 1.0))
-    return out
+    return geometry.dihedral_angles(sheet.triangles, sheet.edge_triangles, positions)
 
 
 def shape_error(positions: np.ndarray, exact: np.ndarray, size: float) -> dict[str, float]:
@@ -45,14 +40,3 @@ def shape_error(positions: np.ndarray, exact: np.ndarray, size: float) -> dict[s
     d = np.linalg.norm(positions - exact, axis=1)
     return {"rms_shape_error": float(np.sqrt(np.mean(d ** 2)) / size),
             "max_shape_error": float(d.max() / size)}
-
-
-def rigid_align(source: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """``source`` moved by the rotation and translation that best fit it to ``target``
-    (Kabsch, no reflection)."""
-    cs, ct = source.mean(0), target.mean(0)
-    h = (source - cs).T @ (target - ct)
-    u, _, vt = np.linalg.svd(h)
-    d = np.sign(np.linalg.det(vt.T @ u.T))
-    r = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
-    return (source - cs) @ r.T + ct

@@ -25,6 +25,13 @@ import numpy as np
 from paperpbd.errors import PaperpbdError, SceneError
 from paperpbd.pattern import GENERATORS, Pattern, load_pattern
 from paperpbd.pattern.io import check_texture
+from paperpbd.scene_shaping import (
+    parse_drag_shape,
+    parse_shape_step,
+    run_shape_step,
+    run_shaped_drag,
+)
+from paperpbd.scene_view import parse_view
 from paperpbd.sheet import SheetModel
 from paperpbd.simulator import Simulator
 from paperpbd.solvers import METHOD_NAMES
@@ -146,7 +153,7 @@ class Drag:
     to: np.ndarray
     frames: int
     iterations: int | None = None
-    shape: Any = None  # shaping.steps.DragShape: the sheet is re-shaped every frame
+    shape: Any = None  # scene_shaping.DragShape: the sheet is re-shaped every frame
 
 
 @dataclass
@@ -175,8 +182,6 @@ def _parse_drag(spec, ctx: Context, path: str) -> Drag:
     v = ctx.vertex(spec["vertex"], f"{path}.vertex")
     ctx.require_grabbed(v, f"{path}.vertex")
     it = spec.get("iterations")
-    from paperpbd.shaping.steps import parse_drag_shape
-
     return Drag(v, c.vector(spec["to"], f"{path}.to"), c.integer(spec["frames"], f"{path}.frames"),
                 None if it is None else c.integer(it, f"{path}.iterations", 1),
                 parse_drag_shape(spec, ctx, path, v))
@@ -210,8 +215,6 @@ def _run_grab(step: Grab, sim: Simulator, run: SceneRun) -> None:
 
 def _run_drag(step: Drag, sim: Simulator, run: SceneRun) -> None:
     if step.shape is not None:
-        from paperpbd.shaping.steps import run_shaped_drag
-
         return run_shaped_drag(step, sim, run)
     if step.frames == 0:  # a 0-frame drag is a jump: one frame at the target
         sim.set_target(step.vertex, step.to)
@@ -240,11 +243,14 @@ class StepKind:
     run: Callable[[Any, Simulator, SceneRun], None]
 
 
+#: every step a scene may hold, in one table (the shaping steps are scene_shaping's)
 STEP_KINDS: dict[str, StepKind] = {
     "grab": StepKind(_parse_grab, _run_grab),
     "drag": StepKind(_parse_drag, _run_drag),
     "release": StepKind(_parse_release, _run_release),
     "solve": StepKind(_parse_solve, _run_solve),
+    "cylinder": StepKind(parse_shape_step("cylinder"), run_shape_step),
+    "cone": StepKind(parse_shape_step("cone"), run_shape_step),
 }
 
 
@@ -272,7 +278,9 @@ class Scene:
 
 
 #: top-level sections beyond the core ones: name -> validator(value, checker, path) -> value
-EXTRA_SECTIONS: dict[str, Callable[[Any, Checker, str], Any]] = {}
+EXTRA_SECTIONS: dict[str, Callable[[Any, Checker, str], Any]] = {
+    "view": parse_view,  # camera, window size, strain map: scene_view.View (no pyvista)
+}
 
 TOP_KEYS = ("pattern", "texture", "material", "solver", "steps", "description")
 
@@ -401,6 +409,3 @@ def run_scene(scene: Scene, on_frame: Callable[[Simulator], None] | None = None,
     run.wall_time = time.perf_counter() - t0
     return run
 
-
-import paperpbd.render.view  # noqa: E402,F401 - registers the "view" section (no pyvista import)
-import paperpbd.shaping.steps  # noqa: E402,F401 - registers the cylinder and cone steps

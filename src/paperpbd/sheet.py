@@ -3,10 +3,18 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
+from paperpbd.core.geometry import vertex_normals
+from paperpbd.core.topology import (
+    boundary_loops,
+    colour_links,
+    edge_table,
+    vertex_adjacency,
+    vertex_pieces,
+)
 from paperpbd.pattern.pattern import Pattern
+
+__all__ = ["SheetModel", "colour_links", "vertex_normals"]
 
 
 def _frozen(a) -> np.ndarray:
@@ -46,24 +54,9 @@ class SheetModel:
         self.n_vertices = n
         self.size = pattern.size
 
-        m = tri.shape[0]
-        directed = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
-        opposite = np.concatenate([tri[:, 2], tri[:, 0], tri[:, 1]])
-        owner = np.tile(np.arange(m), 3)
-        und = np.sort(directed, axis=1)
-        edges, inv = np.unique(und, axis=0, return_inverse=True)
-        inv = inv.ravel()
-        e = edges.shape[0]
-        order = np.argsort(inv, kind="stable")
-        counts = np.bincount(inv, minlength=e)
-        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-        edge_tri = -np.ones((e, 2), dtype=np.int64)
-        edge_opp = -np.ones((e, 2), dtype=np.int64)
-        edge_tri[:, 0] = owner[order[starts]]
-        edge_opp[:, 0] = opposite[order[starts]]
-        two = counts == 2
-        edge_tri[two, 1] = owner[order[starts[two] + 1]]
-        edge_opp[two, 1] = opposite[order[starts[two] + 1]]
+        table = edge_table(tri)
+        edges, e = table.edges, table.edges.shape[0]
+        edge_tri, edge_opp, two = table.edge_triangles, table.edge_opposite, table.interior
 
         self.edges = _frozen(edges.astype(np.int64))
         self.edge_rest_length = _frozen(
@@ -78,17 +71,15 @@ class SheetModel:
             np.linalg.norm(self.rest[bend[:, 0]] - self.rest[bend[:, 1]], axis=1))
 
         # boundary: directed edges whose reverse is absent, sheet on their left
-        b_occ = np.flatnonzero(~two[inv])
-        self.boundary_edges = _frozen(directed[b_occ])
-        self.boundary_loops = [_frozen(loop) for loop in _loops(directed[b_occ])]
+        bedges = table.boundary_edges()
+        self.boundary_edges = _frozen(bedges)
+        self.boundary_loops = [_frozen(loop) for loop in boundary_loops(bedges)]
 
-        adj = coo_matrix((np.ones(2 * e), (np.r_[edges[:, 0], edges[:, 1]],
-                                           np.r_[edges[:, 1], edges[:, 0]])), shape=(n, n)).tocsr()
-        adj.sort_indices()
+        adj = vertex_adjacency(edges, n)
         self.neighbors_ptr = _frozen(adj.indptr.astype(np.int64))
         self.neighbors = _frozen(adj.indices.astype(np.int64))
-        self.n_pieces, piece = connected_components(adj, directed=False)
-        self.piece = _frozen(piece.astype(np.int64))
+        self.n_pieces, piece = vertex_pieces(adj)
+        self.piece = _frozen(piece)
 
         self.links = _frozen(np.concatenate([self.edges, self.bend_edges]))
         self.link_rest_length = _frozen(np.concatenate([self.edge_rest_length,
@@ -113,45 +104,3 @@ class SheetModel:
     def vertex_normals(self, positions: np.ndarray) -> np.ndarray:
         """(N, 3) unit normals on the printed side: area-weighted average of face normals."""
         return vertex_normals(self.triangles, positions)
-
-
-def vertex_normals(triangles: np.ndarray, positions: np.ndarray) -> np.ndarray:
-    """(N, 3) float64 unit area-weighted vertex normals, on the printed side (the side
-    facing +z in the counter-clockwise pattern)."""
-    p = positions
-    fn = np.cross(p[triangles[:, 1]] - p[triangles[:, 0]], p[triangles[:, 2]] - p[triangles[:, 0]])
-    vn = np.zeros_like(p)
-    for k in range(3):
-        np.add.at(vn, triangles[:, k], fn)
-    norm = np.linalg.norm(vn, axis=1, keepdims=True)
-    return vn / np.where(norm > 0, norm, 1.0)
-
-
-def _loops(bedges: np.ndarray) -> list[np.ndarray]:
-    nxt = {int(a): int(b) for a, b in bedges}
-    loops, seen = [], set()
-    for start in sorted(nxt):
-        if start in seen:
-            continue
-        loop, v = [], start
-        while v not in seen:
-            seen.add(v)
-            loop.append(v)
-            v = nxt[v]
-        loops.append(np.array(loop, dtype=np.int64))
-    return loops
-
-
-def colour_links(links: np.ndarray, n_vertices: int) -> tuple[np.ndarray, np.ndarray]:
-    """Greedy colouring so that links of one colour share no vertex.
-
-    Links are taken in order of their smallest vertex, which keeps each colour's
-    memory accesses roughly sequential.  Returns (colour_ptr, order).
-    """
-    from paperpbd.solvers.kernels import greedy_link_colours
-
-    colour = greedy_link_colours(np.ascontiguousarray(links, dtype=np.int64), n_vertices)
-    order = np.argsort(colour, kind="stable").astype(np.int64)
-    counts = np.bincount(colour)
-    ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    return ptr, order

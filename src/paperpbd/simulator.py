@@ -7,6 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from paperpbd.core.geometry import rigid_align
 from paperpbd.errors import SolverError
 from paperpbd.sheet import SheetModel
 from paperpbd.solvers import kernels, make_solver
@@ -66,6 +67,19 @@ class Simulator:
         """Let go of some grabbed vertices (all when None)."""
         self.state.release(vertices)
         self.solver.set_grabbed(self.state.grabbed)
+
+    def set_positions(self, positions) -> None:
+        """Replace every vertex position (a shaping's initial state, a loaded mesh):
+        positions (N, 3), finite; the solver starts from them on the next step."""
+        x = np.asarray(positions, dtype=np.float64)
+        n = self.sheet.n_vertices
+        if x.shape != (n, 3):
+            raise SolverError(f"positions must be {n} x 3, got shape {x.shape}")
+        bad = np.flatnonzero(~np.isfinite(x).all(axis=1))
+        if bad.size:
+            raise SolverError(f"position of vertex {bad[0]} is not finite "
+                              f"({x[bad[0]].tolist()}; {bad.size} such vertices)")
+        self.state.positions[:] = x
 
     def set_target(self, vertex: int, target) -> None:
         target = np.asarray(target, dtype=np.float64)
@@ -154,24 +168,6 @@ class Simulator:
         bump = np.sin(np.pi * u[:, 0]) * np.sin(np.pi * u[:, 1])
         x[free, 2] += FLAT_BUCKLE_BUMP * self.sheet.size * bump[free]
 
-    def cylinder(self, a: int, b: int, distance: float = 0.0, variant: str = "exact",
-                 side: str = "out") -> dict:
-        """Roll the sheet so that A and B are ``distance`` apart (paper 4.1); grabbed A and
-        B are retargeted there.  The solver cleans up on the next step or solve."""
-        from paperpbd.shaping.steps import shape_simulator
-
-        return shape_simulator(self, "cylinder", a, b, distance=distance, variant=variant,
-                               side=side)
-
-    def cone(self, a: int, b: int, distance: float = 0.0, variant: str = "exact",
-             side: str = "out", apex: int | None = None) -> dict:
-        """Close the sheet into a cone joining A and B (paper 4.2); ``apex`` defaults to
-        the boundary vertex the paper's rule (or its fallback) finds."""
-        from paperpbd.shaping.steps import shape_simulator
-
-        return shape_simulator(self, "cone", a, b, distance=distance, variant=variant,
-                               side=side, apex=apex)
-
     def save(self, path) -> None:
         """Save the state (positions, grabs, targets) to an .npz file, atomically."""
         from paperpbd.state import save_state
@@ -225,7 +221,7 @@ def follow_grabbed_moves(sheet: SheetModel, x: np.ndarray, grabbed: np.ndarray,
             x[verts] += m[0]
             continue
         if np.linalg.norm(m, axis=1).max() > JUMP_FRACTION * sheet.size:
-            x[verts] = _rigid_fit(x[g[sel]], held[sel], x[verts])
+            x[verts] = rigid_align(x[g[sel]], held[sel], x[verts])
         left = held[sel] - x[g[sel]]
         src = _spread_sources(sheet.rest[g[sel]], left)
         left = np.ascontiguousarray(left[src])
@@ -254,35 +250,3 @@ def _spread_sources(points: np.ndarray, moves: np.ndarray) -> np.ndarray:
         chosen.append(k)
         d2 = np.minimum(d2, ((feat - feat[k]) ** 2).sum(1))
     return np.sort(np.array(chosen))
-
-
-def _rigid_fit(src: np.ndarray, dst: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """``points`` moved by the proper rigid motion that best maps ``src`` onto ``dst``
-    (Kabsch; with two points, the smallest rotation aligning the segments)."""
-    cs, cd = src.mean(0), dst.mean(0)
-    a, b = src - cs, dst - cd
-    if len(src) == 2:
-        u, v = a[1] - a[0], b[1] - b[0]
-        nu, nv = np.linalg.norm(u), np.linalg.norm(v)
-        if nu == 0 or nv == 0:
-            return points + (cd - cs)
-        u, v = u / nu, v / nv
-        axis = np.cross(u, v)
-        s, c = np.linalg.norm(axis), float(u @ v)
-        if s < 1e-12:
-            r = np.eye(3) if c > 0 else -np.eye(3) + 2 * np.outer(_perp(u), _perp(u))
-        else:
-            k = axis / s
-            kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-            r = np.eye(3) + s * kx + (1 - c) * kx @ kx
-    else:
-        u, _, vt = np.linalg.svd(a.T @ b)
-        d = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
-        r = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
-    return (points - cs) @ r.T + cd
-
-
-def _perp(u: np.ndarray) -> np.ndarray:
-    w = np.eye(3)[np.argmin(np.abs(u))]
-    p = np.cross(u, w)
-    return p / np.linalg.norm(p)

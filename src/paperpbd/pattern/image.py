@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from paperpbd.core.topology import corner_fans
 from paperpbd.errors import PatternError
 from paperpbd.pattern.pattern import Pattern
 
@@ -322,32 +323,11 @@ def split_bowties(triangles: np.ndarray, n_vertices: int) -> tuple[np.ndarray, n
         triangles (T, 3) int64 renumbered, and (N',) int64 the original vertex of each
         vertex.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    m = len(triangles)
-    # corner (t, k) = 3 t + k; two corners of one vertex are joined when their
-    # triangles share an edge through that vertex
     corners_v = triangles.ravel()
-    rows, cols = [], []
-    edge_owner: dict[tuple[int, int], list[int]] = {}
-    for t in range(m):
-        a, b, c = (int(v) for v in triangles[t])
-        for u, v in ((a, b), (b, c), (c, a)):
-            edge_owner.setdefault((min(u, v), max(u, v)), []).append(t)
-    for (u, v), ts in edge_owner.items():
-        if len(ts) == 2:
-            t1, t2 = ts
-            for x in (u, v):
-                k1 = int(np.flatnonzero(triangles[t1] == x)[0])
-                k2 = int(np.flatnonzero(triangles[t2] == x)[0])
-                rows.append(3 * t1 + k1)
-                cols.append(3 * t2 + k2)
-    g = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * m, 3 * m))
-    _, label = connected_components(g, directed=False)
+    label = corner_fans(triangles)
     # one new vertex per (old vertex, fan label)
     pairs, new = np.unique(np.stack([corners_v, label], axis=1), axis=0, return_inverse=True)
-    return new.reshape(m, 3).astype(np.int64), pairs[:, 0].astype(np.int64)
+    return new.reshape(-1, 3).astype(np.int64), pairs[:, 0].astype(np.int64)
 
 
 def mesh_from_image(image: str | Path, points: np.ndarray | None = None, delete=(),

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from paperpbd.core.files import atomic_write  # noqa: F401 - re-exported: pattern.io.atomic_write
 from paperpbd.errors import PatternError
 from paperpbd.pattern.pattern import Pattern
 
@@ -212,31 +211,6 @@ def _flatten(points: np.ndarray, path: Path) -> np.ndarray:
     e2 = np.cross(normal, e1)
     rel = points - centre
     return np.stack([rel @ e1, rel @ e2], axis=1)
-
-
-def atomic_write(path: str | Path, write) -> Path:
-    """Call ``write(tmp_path)`` then rename the temporary file onto ``path``.
-
-    The temporary file sits in the destination folder with the same extension (so
-    writers that pick the format from the extension still work); an interrupted
-    write leaves the old file, or none.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        # mkstemp makes the file private (0600); give it the mode a plain open() would
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
 
 
 MESH_OUTPUT_EXTENSIONS = (".vtu", ".vtk", ".ply", ".obj", ".stl", ".off", ".xdmf", ".msh")

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from paperpbd.core.topology import edge_table, fans_per_vertex, triangle_pieces
 from paperpbd.errors import PatternError
 
 
@@ -80,11 +81,11 @@ def validate_arrays(rest, triangles, uv, source: str):
         _fail(source, f"vertex {v} is not used by any triangle "
               f"({int((~used).sum())} unused vertices)")
 
-    _check_edges(tri, source)
+    table = _check_edges(tri, source)
 
     # Winding: the directed-edge check above makes orientation consistent per piece;
     # a piece wound clockwise is flipped so that +z is the printed side.
-    tri = _orient_pieces(tri, signed, n, source)
+    tri = _orient_pieces(tri, table, signed, source)
 
     if uv is not None:
         uv = np.asarray(uv, dtype=np.float64)
@@ -97,73 +98,36 @@ def validate_arrays(rest, triangles, uv, source: str):
     return rest, tri, uv
 
 
-def _check_edges(tri: np.ndarray, source: str) -> None:
-    m = tri.shape[0]
-    directed = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
-    owner = np.tile(np.arange(m), 3)
-    und = np.sort(directed, axis=1)
-    uniq, inv, counts = np.unique(und, axis=0, return_inverse=True, return_counts=True)
-    inv = inv.ravel()
-    if (counts > 2).any():
-        k = int(np.flatnonzero(counts > 2)[0])
-        tris = sorted(owner[inv == k].tolist())
-        _fail(source, f"edge ({uniq[k][0]}, {uniq[k][1]}) is non-manifold: shared by "
-              f"{counts[k]} triangles ({', '.join(map(str, tris))})")
+def _check_edges(tri: np.ndarray, source: str):
+    table = edge_table(tri)
+    if (table.counts > 2).any():
+        k = int(np.flatnonzero(table.counts > 2)[0])
+        tris = sorted(table.owner[table.inverse == k].tolist())
+        _fail(source, f"edge ({table.edges[k][0]}, {table.edges[k][1]}) is non-manifold: "
+              f"shared by {table.counts[k]} triangles ({', '.join(map(str, tris))})")
     # consistent orientation: an interior edge must be traversed once each way
-    _, dcounts = np.unique(directed, axis=0, return_counts=True)
-    if (dcounts > 1).any():
-        d_uniq, d_inv, d_counts = np.unique(directed, axis=0, return_inverse=True,
-                                            return_counts=True)
+    d_uniq, d_inv, d_counts = np.unique(table.directed, axis=0, return_inverse=True,
+                                        return_counts=True)
+    if (d_counts > 1).any():
         k = int(np.flatnonzero(d_counts > 1)[0])
-        tris = sorted(owner[d_inv.ravel() == k].tolist())
+        tris = sorted(table.owner[d_inv.ravel() == k].tolist())
         _fail(source, f"triangles {tris[0]} and {tris[1]} have inconsistent orientation "
               f"(both traverse edge {d_uniq[k][0]} -> {d_uniq[k][1]})")
     _check_vertex_fans(tri, source)
+    return table
 
 
 def _check_vertex_fans(tri: np.ndarray, source: str) -> None:
     """A vertex whose triangles form two fans touching only at it (a bow-tie) is non-manifold."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    m = tri.shape[0]
-    t = np.arange(m)
-    u = np.concatenate([tri[:, 0], tri[:, 1], tri[:, 2]])
-    w = np.concatenate([tri[:, 1], tri[:, 2], tri[:, 0]])
-    ca = np.concatenate([3 * t, 3 * t + 1, 3 * t + 2])  # corner of u
-    cb = np.concatenate([3 * t + 1, 3 * t + 2, 3 * t])  # corner of w
-    key = np.minimum(u, w) * (int(tri.max()) + 1) + np.maximum(u, w)
-    order = np.argsort(key, kind="stable")
-    ks = key[order]
-    first = np.flatnonzero(ks[1:] == ks[:-1])  # pairs (order[first], order[first+1])
-    p, q = order[first], order[first + 1]
-    same = u[p] == u[q]
-    a1 = np.where(same, ca[q], cb[q])
-    b1 = np.where(same, cb[q], ca[q])
-    rows = np.concatenate([ca[p], cb[p]])
-    cols = np.concatenate([a1, b1])
-    g = coo_matrix((np.ones(rows.size), (rows, cols)), shape=(3 * m, 3 * m))
-    _, labels = connected_components(g, directed=False)
-    corner_v = tri.ravel()
-    pairs = np.unique(np.stack([corner_v, labels], axis=1), axis=0)
-    fans = np.bincount(pairs[:, 0], minlength=int(tri.max()) + 1)
+    fans = fans_per_vertex(tri, int(tri.max()) + 1)
     bad = np.flatnonzero(fans > 1)
     if bad.size:
         _fail(source, f"vertex {bad[0]} is non-manifold: {fans[bad[0]]} separate fans of "
               "triangles meet only at it (split the vertex or join the fans)")
 
 
-def _orient_pieces(tri: np.ndarray, signed: np.ndarray, n: int, source: str) -> np.ndarray:
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    m = tri.shape[0]
-    rows = np.repeat(np.arange(m), 3)
-    adj = coo_matrix((np.ones(3 * m), (rows, tri.ravel())), shape=(m, n)).tocsr()
-    tt = (adj @ adj.T).tocoo()
-    keep = tt.data >= 2  # triangles sharing an edge
-    g = coo_matrix((np.ones(keep.sum()), (tt.row[keep], tt.col[keep])), shape=(m, m))
-    _, labels = connected_components(g, directed=False)
+def _orient_pieces(tri: np.ndarray, table, signed: np.ndarray, source: str) -> np.ndarray:
+    _, labels = triangle_pieces(table, tri.shape[0])
     tri = tri.copy()
     for piece in np.unique(labels):
         sel = labels == piece

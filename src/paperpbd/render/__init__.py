@@ -1,7 +1,7 @@
 """Pictures and windows: off-screen renders, GIFs, scene playback, the live window.
 
-Importing this package registers the scene's ``"view"`` section; pyvista itself is
-imported only when something is drawn.
+pyvista is imported only when something is drawn (render/offscreen.py, window.py);
+the scene's ``"view"`` section is ``paperpbd.scene_view``, re-exported here.
 """
 
 from paperpbd.render.view import View, parse_view

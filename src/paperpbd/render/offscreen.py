@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
+from paperpbd.core.geometry import edge_lengths, edge_strain, vertex_normals
 from paperpbd.errors import PaperpbdError
 from paperpbd.render.view import View
-from paperpbd.sheet import vertex_normals
 
 #: plain paper colour of the back side (RGB in [0, 1])
 PAPER_COLOUR = (0.96, 0.94, 0.88)
@@ -57,13 +57,8 @@ def triangle_strain(rest: np.ndarray, triangles: np.ndarray, positions: np.ndarr
         triangles: (M, 3) int64.
         positions: (N, 3) float64 deformed coordinates.
     """
-    out = np.zeros(len(triangles))
-    for a, b in ((0, 1), (1, 2), (2, 0)):
-        i, j = triangles[:, a], triangles[:, b]
-        rest_len = np.linalg.norm(rest[i] - rest[j], axis=1)
-        cur = np.linalg.norm(positions[i] - positions[j], axis=1)
-        np.maximum(out, np.abs(cur - rest_len) / rest_len, out=out)
-    return out
+    sides = [triangles[:, [a, b]] for a, b in ((0, 1), (1, 2), (2, 0))]
+    return np.maximum.reduce([edge_strain(positions, e, edge_lengths(rest, e)) for e in sides])
 
 
 def auto_camera(points: np.ndarray, view: View, aspect: float) -> tuple:

@@ -30,15 +30,6 @@ HELP = ("drag the orange handles; p: grab the point under the mouse; m: shaping 
         "r: release the selected handle; s: save the state; q: quit")
 
 
-def shaping_available() -> bool:
-    """Whether ``paperpbd.shaping`` (cylinder and cone initial states) can be imported."""
-    try:
-        from paperpbd.shaping import shape  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
 class LiveWindow:
     """A scene in a (live or off-screen) pyvista window.
 
@@ -61,7 +52,7 @@ class LiveWindow:
         self.sim = scene.simulator()
         self.sheet_view = sheet_view_for(self.plotter, scene.pattern, self.sim.positions,
                                          self.view)
-        self.modes = MODES if shaping_available() else MODES[:1]
+        self.modes = MODES
         self.mode = "free"
         self.selected: int | None = None
         self._base: np.ndarray | None = None  # where the current shaped drag started
@@ -135,7 +126,7 @@ class LiveWindow:
         except PaperpbdError as exc:
             self._say(f"{self.mode}: {exc} (moved freely instead)")
             return
-        self.sim.positions[:] = result.positions
+        self.sim.set_positions(result.positions)
 
     def grab_vertex(self, vertex: int) -> None:
         """Grab a vertex where it is now and give it a handle."""
@@ -178,12 +169,11 @@ class LiveWindow:
         self._say(f"released vertex {v}")
 
     def cycle_mode(self) -> str:
-        """Next shaping mode (free only, when paperpbd.shaping cannot be imported)."""
+        """Next shaping mode: free, cylinder, cone, free, ..."""
         i = self.modes.index(self.mode) if self.mode in self.modes else -1
         self.mode = self.modes[(i + 1) % len(self.modes)]
         self._base = None
-        extra = "" if len(self.modes) > 1 else " (paperpbd.shaping is not available)"
-        self._say(f"shaping mode: {self.mode}{extra}")
+        self._say(f"shaping mode: {self.mode}")
         return self.mode
 
     def save(self) -> Path:

@@ -15,8 +15,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from paperpbd.core.geometry import axis_angle, rigid_align, rigid_fit, rotation_between
 from paperpbd.errors import PaperpbdError
-from paperpbd.metrics import rigid_align
 from paperpbd.shaping import kernels
 from paperpbd.sheet import SheetModel
 
@@ -107,25 +107,6 @@ def pair_targets(positions: np.ndarray, rest: np.ndarray, a: int, b: int,
     return np.stack([mid - 0.5 * distance * u, mid + 0.5 * distance * u])
 
 
-def _rotation_between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Smallest rotation taking unit vector u to unit vector v."""
-    w = np.cross(u, v)
-    c = float(np.dot(u, v))
-    s = float(np.linalg.norm(w))
-    if s < 1e-14:
-        if c > 0:
-            return np.eye(3)
-        # opposite: half turn about any axis perpendicular to u
-        axis = np.cross(u, [1.0, 0.0, 0.0])
-        if np.linalg.norm(axis) < 1e-6:
-            axis = np.cross(u, [0.0, 1.0, 0.0])
-        axis /= np.linalg.norm(axis)
-        return 2.0 * np.outer(axis, axis) - np.eye(3)
-    k = w / s
-    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + s * kx + (1 - c) * (kx @ kx)
-
-
 def place(shape: np.ndarray, a: int, b: int, pa: np.ndarray, pb: np.ndarray,
           reference: np.ndarray) -> np.ndarray:
     """Move ``shape`` (N, 3) rigidly so that A, B sit on the targets pa, pb.
@@ -144,13 +125,10 @@ def place(shape: np.ndarray, a: int, b: int, pa: np.ndarray, pb: np.ndarray,
     dst = reference - reference.mean(0)
     if ny < 1e-9 * scale or nt < 1e-9 * scale:
         # closed shape (or target): fit the full rotation about A's spot
-        h = (src - src.mean(0)).T @ dst
-        u, _, vt = np.linalg.svd(h)
-        d = np.sign(np.linalg.det(vt.T @ u.T))
-        rot = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+        rot, _ = rigid_fit(src, dst)
         return src @ rot.T + mid_t
     axis = ct / nt
-    r0 = _rotation_between(cy / ny, axis)
+    r0 = rotation_between(cy / ny, axis)
     s1 = src @ r0.T
     # spin about the axis: maximise sum b . R(phi) a over the parts perpendicular to it
     s1c = s1 - s1.mean(0)
@@ -159,9 +137,7 @@ def place(shape: np.ndarray, a: int, b: int, pa: np.ndarray, pb: np.ndarray,
     cos_term = float((a_perp * b_perp).sum())
     sin_term = float((np.cross(axis, a_perp) * b_perp).sum())
     phi = np.arctan2(sin_term, cos_term) if abs(sin_term) + abs(cos_term) > 0 else 0.0
-    kx = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    spin = np.eye(3) + np.sin(phi) * kx + (1 - np.cos(phi)) * (kx @ kx)
-    return s1 @ spin.T + mid_t
+    return s1 @ axis_angle(axis, phi).T + mid_t
 
 
 def boundary_corners(sheet: SheetModel) -> np.ndarray:

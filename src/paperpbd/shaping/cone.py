@@ -37,6 +37,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
+from paperpbd.core.geometry import face_normals
 from paperpbd.shaping.common import (
     SIDES,
     VARIANTS,
@@ -51,6 +52,7 @@ from paperpbd.shaping.common import (
     resolve_targets,
     segments_cross,
 )
+from paperpbd.shaping.multicone import add_cone
 from paperpbd.sheet import SheetModel
 
 #: relative tolerance on "equal length" of the two joined boundary paths
@@ -176,8 +178,16 @@ def find_apex(sheet: SheetModel, a: int, b: int) -> tuple[int, dict]:
 # ---------------------------------------------------------------------------- maps
 
 
+def apex_angle(sheet: SheetModel, apex: int, a: int, b: int) -> float:
+    """phi: the sheet's angle (radians) at ``apex`` between the directions to A and B,
+    measured through the sheet (the angle a cone about that apex closes)."""
+    return _polar(sheet, apex, a, b)[2]
+
+
 def _polar(sheet: SheetModel, apex: int, a: int, b: int):
-    """(l, psi, phi, e1, e2) about the apex: psi through the sheet from A's direction."""
+    """(l (N,), psi (N,), phi, e1 (2,), e2 (2,), orient) about the apex: slant distance
+    and angle psi through the sheet from A's direction, the angle phi of B, the
+    pattern-plane axes of the local frame and its orientation (+1 or -1)."""
     rest = sheet.rest
     q = rest[apex]
     rel = rest - q
@@ -213,10 +223,8 @@ def _to_pattern(local: np.ndarray, q: np.ndarray, e1, e2, orient) -> np.ndarray:
 def _side_sign(sheet: SheetModel, shape: np.ndarray, apex_pos: np.ndarray,
                axis: np.ndarray) -> float:
     """+1 when the printed side of ``shape`` faces away from the axis, -1 towards it."""
-    t = sheet.triangles
-    p = shape
-    fn = np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])
-    rel = p[t].mean(1) - apex_pos
+    fn = face_normals(sheet.triangles, shape)
+    rel = shape[sheet.triangles].mean(1) - apex_pos
     radial = rel - np.outer(rel @ axis, axis)
     return float(np.sign((fn * radial).sum()))
 
@@ -348,12 +356,27 @@ def cone(sheet: SheetModel, positions: np.ndarray, a: int, b: int,
         info["mode"] = "placed"
         ref = positions if reference is None else reference
         return Shaping(place(shape, a, b, targets[0], targets[1], ref), targets, info)
-    from paperpbd.shaping.multicone import add_cone
-
     res = add_cone(sheet, positions, shape, int(apex), targets, info, correction_iterations)
     if not given:  # A and B moved with the sheet: the distance is about where they are now
         res.targets = pair_targets(res.positions, sheet.rest, a, b, float(distance))
     return res
 
 
-__all__ = ["apex_check", "cone", "cone_map", "find_apex", "paper_apex"]
+def several_cones(sheet: SheetModel, positions: np.ndarray, joins, variant: str = "exact",
+                  side: str = "out") -> tuple[np.ndarray, list[dict]]:
+    """Apply cones one after another: ``joins`` is a list of (a, b, distance, apex|None).
+
+    The first one on a flat state is placed exactly; the next ones are added (see
+    ``multicone.add_cone``).  Returns (positions (N, 3), the info dict of each cone).
+    """
+    x = np.asarray(positions, np.float64).copy()
+    infos = []
+    for a, b, distance, apex in joins:
+        res = cone(sheet, x, a, b, distance=distance, apex=apex, variant=variant, side=side)
+        x = res.positions
+        infos.append(res.info)
+    return x, infos
+
+
+__all__ = ["apex_angle", "apex_check", "cone", "cone_map", "find_apex", "paper_apex",
+           "several_cones"]

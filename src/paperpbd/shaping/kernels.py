@@ -11,7 +11,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from paperpbd.solvers.kernels import FASTMATH
+from paperpbd.core.jit import FASTMATH
 
 TWO_PI = 2.0 * np.pi
 

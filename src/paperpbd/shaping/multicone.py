@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from paperpbd.core.geometry import dihedral_angles, rigid_align
 from paperpbd.shaping.common import (
     Shaping,
     components,
@@ -40,22 +41,13 @@ def fit_onto(shape: np.ndarray, flat: np.ndarray, mask: np.ndarray,
              weight: np.ndarray | None = None) -> np.ndarray:
     """``shape`` (N, 3) moved by the rigid motion that best fits its ``mask`` part onto
     ``flat`` (weighted Kabsch, no reflection)."""
-    w = np.ones(int(mask.sum())) if weight is None else weight[mask]
-    w = w / w.sum()
-    src, dst = shape[mask], flat[mask]
-    cs, cd = w @ src, w @ dst
-    u, _, vt = np.linalg.svd((w[:, None] * (src - cs)).T @ (dst - cd))
-    d = np.sign(np.linalg.det(vt.T @ u.T))
-    rot = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
-    return (shape - cs) @ rot.T + cd
+    return rigid_align(shape[mask], flat[mask], shape, None if weight is None else weight[mask])
 
 
 def bending_weight(sheet: SheetModel, positions: np.ndarray) -> np.ndarray:
     """(N,) float64 weight of each vertex: 1e-3 plus the squared largest dihedral angle
     (radians) of its edges, normalised to a maximum of 1."""
-    from paperpbd.metrics import dihedral_angles
-
-    ang = np.nan_to_num(dihedral_angles(sheet, positions))
+    ang = np.nan_to_num(dihedral_angles(sheet.triangles, sheet.edge_triangles, positions))
     per = np.zeros(sheet.n_vertices)
     np.maximum.at(per, sheet.edges[:, 0], ang)
     np.maximum.at(per, sheet.edges[:, 1], ang)
@@ -139,29 +131,4 @@ def follow_rigidly(sheet: SheetModel, before: np.ndarray, after: np.ndarray,
         ring = outer_ring(sheet, members, hidden)
         if ring.size == 0:
             continue
-        src, dst = before[ring], after[ring]
-        cs, cd = src.mean(0), dst.mean(0)
-        rot = np.eye(3)
-        if ring.size >= 3 and np.linalg.matrix_rank(src - cs, tol=1e-9 * sheet.size) >= 2:
-            u, _, vt = np.linalg.svd((src - cs).T @ (dst - cd))
-            d = np.sign(np.linalg.det(vt.T @ u.T))
-            rot = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
-        after[members] = (before[members] - cs) @ rot.T + cd
-
-
-def several_cones(sheet: SheetModel, positions: np.ndarray, joins, variant: str = "exact",
-                  side: str = "out") -> tuple[np.ndarray, list[dict]]:
-    """Apply cones one after another: ``joins`` is a list of (a, b, distance, apex|None).
-
-    The first one on a flat state is placed exactly; the next ones are added (see
-    ``add_cone``).  Returns (positions (N, 3), the info dict of each cone).
-    """
-    from paperpbd.shaping.cone import cone
-
-    x = np.asarray(positions, np.float64).copy()
-    infos = []
-    for a, b, distance, apex in joins:
-        res = cone(sheet, x, a, b, distance=distance, apex=apex, variant=variant, side=side)
-        x = res.positions
-        infos.append(res.info)
-    return x, infos
+        after[members] = rigid_align(before[ring], after[ring], before[members])

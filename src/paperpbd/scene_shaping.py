@@ -1,4 +1,6 @@
-"""Scene steps ``cylinder`` and ``cone``, and the ``shape`` option of ``drag``.
+"""Scene steps ``cylinder`` and ``cone``, and the ``shape`` option of ``drag``: their
+parsers and runners, which ``scene.STEP_KINDS`` names (the shaping itself is
+``paperpbd.shaping``; this module only reads the scene's JSON and calls it).
 
     {"cylinder": {"a": {"near": [0, 0.125]}, "b": {"near": [1, 0.125]},
                   "distance": 0.0, "variant": "exact", "side": "out"}}
@@ -22,14 +24,15 @@ from typing import Any
 
 import numpy as np
 
-from paperpbd import scene as _scene
 from paperpbd.errors import PaperpbdError, SceneError
-from paperpbd.shaping import shape as apply_shape
-from paperpbd.shaping.auto import choose_shape
-from paperpbd.shaping.common import SIDES, VARIANTS, influence_range, is_flat, lift
-from paperpbd.shaping.cone import cone_map, find_apex
-from paperpbd.shaping.cylinder import roll_map
-from paperpbd.shaping.multicone import Continuation
+from paperpbd.shaping import (
+    SIDES,
+    VARIANTS,
+    ShapingError,
+    choose_shape,
+    shape_frames,
+    shape_simulator,
+)
 
 SHAPE_KINDS = ("cylinder", "cone", "auto")
 
@@ -77,7 +80,8 @@ def _resolve(kind: str, ctx, a: int, b: int, apex: int | None, path: str) -> str
     return "cone" if apex is not None else choose_shape(ctx.sheet, a, b)
 
 
-def _parse(kind: str):
+def parse_shape_step(kind: str):
+    """The parser of the ``cylinder`` (or ``cone``) step."""
     def parse(spec: Any, ctx, path: str) -> ShapeStep:
         c = ctx.check
         c.keys(spec, path, required=("a", "b"),
@@ -98,7 +102,8 @@ def _parse(kind: str):
     return parse
 
 
-def _run(step: ShapeStep, sim, run) -> None:
+def run_shape_step(step: ShapeStep, sim, run) -> None:
+    """Run a ``cylinder`` or ``cone`` step."""
     if step.frames:
         return _run_frames(step, sim, run)
     info = _or_scene_error(run, step.kind, lambda: shape_simulator(
@@ -106,19 +111,6 @@ def _run(step: ShapeStep, sim, run) -> None:
         side=step.side, **({"apex": step.apex} if step.kind == "cone" else {})))
     step.infos.append(info)
     _record(run, info)
-
-
-def shape_simulator(sim, kind: str, a: int, b: int, **kw) -> dict:
-    """Shape a simulator's sheet in place (``Simulator.cylinder`` / ``.cone`` and the
-    scene steps): new positions, grabbed A and B retargeted to where the shape put them,
-    other grabbed vertices carried along on a bent sheet.  Returns the shaping's info."""
-    res = apply_shape(kind, sim.sheet, sim.positions, a, b, **kw)
-    if res.info.get("mode") == "composed":
-        carry_targets(sim, res.positions, (a, b))
-    sim.state.positions[:] = res.positions
-    _retarget(sim, a, res.targets[0])
-    _retarget(sim, b, res.targets[1])
-    return res.info
 
 
 def _run_frames(step: ShapeStep, sim, run) -> None:
@@ -136,13 +128,8 @@ def _run_frames(step: ShapeStep, sim, run) -> None:
         sim.set_target(step.b, tb0 + w * (tb1 - tb0))
         return sim.state.target_of(step.a), sim.state.target_of(step.b)
 
-    shape_frames(sim, run, step.kind, step.a, step.b, step.variant, step.side, step.apex,
-                 step.frames, step.iterations, targets_at)
-
-
-def _retarget(sim, v: int, target: np.ndarray) -> None:
-    if v in sim.state.grabbed:
-        sim.set_target(v, target)
+    _shape_frames(run, step.kind, step.a, step.b, step.variant, step.side, step.apex,
+                  step.frames, step.iterations, targets_at)
 
 
 def _record(run, info: dict) -> None:
@@ -186,87 +173,21 @@ def run_shaped_drag(step, sim, run) -> None:
         sim.set_target(step.vertex, start + (step.to - start) * (f / frames))
         return sim.state.target_of(shape.partner), sim.state.target_of(step.vertex)
 
-    shape_frames(sim, run, shape.kind, shape.partner, step.vertex, shape.variant, shape.side,
-                 shape.apex, frames, step.iterations, targets_at)
+    _shape_frames(run, shape.kind, shape.partner, step.vertex, shape.variant, shape.side,
+                  shape.apex, frames, step.iterations, targets_at)
 
 
-def shape_frames(sim, run, kind, a, b, variant, side, apex, frames, iterations,
-                 targets_at) -> None:
-    """Shape, step the solver and record a frame, ``frames`` times; ``targets_at(f)``
-    sets and returns the targets of A and B at frame f (1..frames).
-
-    On a flat sheet every frame places the shape afresh with A and B on their targets;
-    on a bent sheet the shape advances by continuation (``multicone.Continuation``).
-    """
-    sheet = sim.sheet
-    search = None
-    if kind == "cone" and apex is None:
-        apex, search = _or_scene_error(run, kind, lambda: find_apex(sheet, a, b))
-    cont = None
-    base = sim.positions.copy()
-    if not is_flat(sheet, base):
-        mask = influence_range(sheet, apex) if kind == "cone" else \
-            np.ones(sheet.n_vertices, bool)
-        # the exact map starts from where A and B are now (a bent sheet may have closed
-        # or opened the gap already); the paper's moves are added in full, from flat
-        d0 = float(np.linalg.norm(base[b] - base[a]))
-        start = lift(sheet.rest) if variant == "paper" else _or_scene_error(
-            run, kind, lambda: _flat_map(kind, sheet, a, b, d0, apex, variant, side))[0]
-        cont = Continuation(sheet, mask, start, sim.positions)
-    info = {}
-    for f in range(1, frames + 1):
-        targets = np.stack(targets_at(f))
-        if cont is None:
-            res = _or_scene_error(run, kind, lambda: apply_shape(
-                kind, sheet, base, a, b, targets=targets, variant=variant,  # noqa: B023
-                side=side, reference=sim.positions,
-                **({"apex": apex} if kind == "cone" else {})))
-            new, info = res.positions, res.info
-        else:
-            dist = float(np.linalg.norm(targets[1] - targets[0]))
-            flat_map, info = _or_scene_error(run, kind, lambda: _flat_map(
-                kind, sheet, a, b, dist, apex, variant, side))  # noqa: B023 - called at once
-            new, worst = cont.advance(sim.positions, flat_map)
-            info = dict(info, mode="continued", correction_strain=worst)
-            carry_targets(sim, new, (a, b))
-        sim.state.positions[:] = new
-        sim.step(iterations)
-        run.frame_done(sim)
-    if search is not None:  # the frames were given the apex found here
-        info = dict(info, apex_rule=search["rule"], paper_apex=search["paper_apex"])
+def _shape_frames(run, kind, a, b, variant, side, apex, frames, iterations,
+                  targets_at) -> None:
+    """``shaping.shape_frames`` on the run's simulator, each frame recorded."""
+    info = _or_scene_error(run, kind, lambda: shape_frames(
+        run.sim, kind, a, b, variant, side, apex, frames, iterations, targets_at,
+        on_frame=run.frame_done), ShapingError)
     _record(run, info)
 
 
-def _flat_map(kind, sheet, a, b, distance, apex, variant, side):
-    if kind == "cone":
-        return cone_map(sheet, a, b, apex, distance, variant, side)
-    return roll_map(sheet, a, b, distance, variant, side)
-
-
-def _or_scene_error(run, kind, fn):
+def _or_scene_error(run, kind, fn, errors=PaperpbdError):
     try:
         return fn()
-    except PaperpbdError as exc:
+    except errors as exc:
         raise SceneError(f"{run.scene.source}: {kind}: {exc}") from None
-
-
-def carry_targets(sim, new: np.ndarray, exclude=()) -> None:
-    """Grabbed vertices (other than ``exclude``) that a shaping moved take their new
-    positions as targets; vertices held at one spot (a join) stay together, at the mean
-    of their new positions."""
-    g, t = sim.state.grabbed, sim.state.targets
-    keep = ~np.isin(g, np.asarray(exclude, np.int64))
-    if not keep.any():
-        return
-    scale = 1e-9 * sim.sheet.size
-    key = np.round(t[keep] / scale).astype(np.int64)
-    _, group = np.unique(key, axis=0, return_inverse=True)
-    group = group.ravel()
-    idx = np.flatnonzero(keep)
-    for k in range(group.max() + 1):
-        members = idx[group == k]
-        sim.state.targets[members] = new[g[members]].mean(0)
-
-
-_scene.STEP_KINDS["cylinder"] = _scene.StepKind(_parse("cylinder"), _run)
-_scene.STEP_KINDS["cone"] = _scene.StepKind(_parse("cone"), _run)
