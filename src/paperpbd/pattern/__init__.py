@@ -1,4 +1,5 @@
-"""What comes in: patterns from files, generators, images and FOLD files."""
+"""What comes in: patterns from mesh files (pattern/io.py), generators (generate.py) and
+images (image.py)."""
 
 from paperpbd.pattern.generate import GENERATORS, annulus_sector, rectangle, sector, slit_rectangle
 from paperpbd.pattern.io import load_pattern, write_mesh
