@@ -1,7 +1,6 @@
 """The shaping kernels against plain numpy references on small cases."""
 
 import numpy as np
-import pytest
 
 from paperpbd.pattern import Pattern
 from paperpbd.pattern.generate import rectangle, sector
@@ -61,22 +60,19 @@ def test_segments_along_the_boundary_or_from_it_inward_stay_inside():
     assert got.tolist() == [False, False, True]
 
 
-def correct_springs_reference(x, links, rest, is_bend, movable, k, bend_weight, iterations):
+def correct_springs_reference(x, edges, rest, movable, k, iterations):
     x = x.copy()
     for _ in range(iterations):
         delta = np.zeros_like(x)
         count = np.zeros(len(x))
-        for (i, j), r, bend in zip(links, rest, is_bend, strict=True):
+        for (i, j), r in zip(edges, rest, strict=True):
             e = x[j] - x[i]
             length = np.linalg.norm(e)
             d = length - r
-            if bend and (d >= 0 or bend_weight <= 0):
-                continue
-            lw = bend_weight if bend else 1.0
-            wi, wj = lw * movable[i], lw * movable[j]
+            wi, wj = float(movable[i]), float(movable[j])
             if wi + wj == 0:
                 continue
-            dp = d * e / length * lw / (wi + wj)
+            dp = d * e / length / (wi + wj)
             delta[i] += wi * dp
             delta[j] -= wj * dp
             count[i] += wi
@@ -86,17 +82,14 @@ def correct_springs_reference(x, links, rest, is_bend, movable, k, bend_weight, 
     return x
 
 
-@pytest.mark.parametrize("bend_weight", [0.0, 0.5])
-def test_spring_correction_matches_reference_and_reduces_strain(rng, bend_weight):
+def test_spring_correction_matches_reference_and_reduces_strain(rng):
     p = rectangle(1.0, 0.5, 8, 4)
     sheet = SheetModel(p)
     x0 = sheet.flat_positions() + 0.005 * rng.standard_normal((p.n_vertices, 3))
     movable = rng.random(p.n_vertices) > 0.2
-    want = correct_springs_reference(x0, sheet.links, sheet.link_rest_length,
-                                     sheet.link_is_bend, movable, 0.8, bend_weight, 7)
+    want = correct_springs_reference(x0, sheet.edges, sheet.edge_rest_length, movable, 0.8, 7)
     got = x0.copy()
-    spring_correction(sheet, got, movable, iterations=7, stiffness=0.8,
-                      bend_weight=bend_weight)
+    spring_correction(sheet, got, movable, iterations=7, stiffness=0.8)
     assert np.abs(got - want).max() < 1e-12
     assert np.array_equal(got[~movable], x0[~movable])
 
@@ -108,5 +101,5 @@ def test_spring_correction_matches_reference_and_reduces_strain(rng, bend_weight
         return np.sqrt(np.mean(s[free] ** 2))
 
     more = x0.copy()
-    spring_correction(sheet, more, movable, iterations=200, bend_weight=bend_weight)
+    spring_correction(sheet, more, movable, iterations=200)
     assert strain(more) < 0.5 * strain(x0)

@@ -247,24 +247,20 @@ def transfer_moves(sheet: SheetModel, base: np.ndarray, moves: np.ndarray,
     return out
 
 
-#: weight of the bend links in the spring correction relative to the edges.  A bend
-#: link only pushes where the sheet bends, so at full weight eq. 9 would undo the very
-#: bending the shaping made; the solver weighs them by bend_stiffness / stretch penalty
-#: (about 1e-8), which is nothing at this scale.
-CORRECTION_BEND_WEIGHT = 0.0
-
-
 def spring_correction(sheet: SheetModel, positions: np.ndarray, movable: np.ndarray,
-                      iterations: int = 50, stiffness: float = 1.0,
-                      bend_weight: float = CORRECTION_BEND_WEIGHT) -> float:
-    """Paper eq. 9 over edge (and, with bend_weight > 0, bend) links, in place on the
-    ``movable`` vertices; returns the last max |d| / rest."""
+                      iterations: int = 50, stiffness: float = 1.0) -> float:
+    """Paper eq. 9 over the mesh edges, in place on the ``movable`` (N,) bool vertices
+    of ``positions`` (N, 3); returns the last sweep's max |d| / rest.
+
+    Bend links are left out: a bend link only pushes where the sheet bends, so eq. 9
+    over them would undo the very bending the shaping made (a rolled tube un-rolled to
+    strain 7e-3 at full weight); the solver weighs them by bend_stiffness against the
+    stretch penalty, about 1e-8, which is nothing at this scale."""
     n = sheet.n_vertices
-    return float(kernels.correct_springs(positions, sheet.links, sheet.link_rest_length,
-                                         sheet.link_is_bend,
+    return float(kernels.correct_springs(positions, sheet.edges, sheet.edge_rest_length,
                                          np.ascontiguousarray(movable, dtype=np.bool_),
-                                         float(stiffness), float(bend_weight),
-                                         int(iterations), np.zeros((n, 3)), np.zeros(n)))
+                                         float(stiffness), int(iterations),
+                                         np.zeros((n, 3)), np.zeros(n)))
 
 
 def rigid_fit_residual(rest3: np.ndarray, x: np.ndarray) -> float:

@@ -118,17 +118,14 @@ def segments_cross_boundary(p, q, p_vertex, q_vertex, rest, corners, tol, out):
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def correct_springs(x, links, rest, is_bend, movable, stiffness, bend_weight, iterations,
-                    delta, count):
-    """Mass-spring distortion correction (paper eq. 9): dP = k d e over every link.
+def correct_springs(x, edges, rest, movable, stiffness, iterations, delta, count):
+    """Mass-spring distortion correction (paper eq. 9): dP = k d e over every mesh edge.
 
     x: (N, 3) float64 positions, updated in place.
-    links: (L, 2) int64 edges then bend links.  rest: (L,) float64 rest lengths.
-    is_bend: (L,) bool; bend links only push (act while shorter than rest), as in the solver.
+    edges: (E, 2) int64 mesh edges.  rest: (E,) float64 rest lengths.
     movable: (N,) bool, vertices the correction may move.
-    stiffness: k in (0, 1]; each vertex moves by k times the weighted mean of its links'
-        dP, which keeps the Jacobi update stable whatever the vertex degree.
-    bend_weight: weight of a bend link relative to an edge (0 skips them).
+    stiffness: k in (0, 1]; each vertex moves by k times the mean of its edges' dP,
+        which keeps the Jacobi update stable whatever the vertex degree.
     iterations: number of Jacobi sweeps.
     delta: (N, 3) float64 and count: (N,) float64 work buffers.
     Returns the largest |d| / rest seen in the last sweep.
@@ -142,9 +139,9 @@ def correct_springs(x, links, rest, is_bend, movable, stiffness, bend_weight, it
             delta[i, 2] = 0.0
             count[i] = 0.0
         worst = 0.0
-        for k in range(links.shape[0]):
-            i = links[k, 0]
-            j = links[k, 1]
+        for k in range(edges.shape[0]):
+            i = edges[k, 0]
+            j = edges[k, 1]
             ex = x[j, 0] - x[i, 0]
             ey = x[j, 1] - x[i, 1]
             ez = x[j, 2] - x[i, 2]
@@ -152,18 +149,15 @@ def correct_springs(x, links, rest, is_bend, movable, stiffness, bend_weight, it
             if length <= 0.0:
                 continue
             d = length - rest[k]  # the spring's extension
-            if is_bend[k] and (d >= 0.0 or bend_weight <= 0.0):
-                continue
-            lw = bend_weight if is_bend[k] else 1.0
             if abs(d) / rest[k] > worst:
                 worst = abs(d) / rest[k]
             # share the correction between the ends that may move
-            wi = lw if movable[i] else 0.0
-            wj = lw if movable[j] else 0.0
+            wi = 1.0 if movable[i] else 0.0
+            wj = 1.0 if movable[j] else 0.0
             if wi + wj == 0.0:
                 continue
             # dP = d e, split between the movable ends (all of it to a lone movable end)
-            f = d / length * lw / (wi + wj)
+            f = d / length / (wi + wj)
             delta[i, 0] += wi * f * ex
             delta[i, 1] += wi * f * ey
             delta[i, 2] += wi * f * ez
