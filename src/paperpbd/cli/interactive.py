@@ -11,7 +11,6 @@ import os
 import sys
 from pathlib import Path
 
-import paperpbd.render  # noqa: F401 - registers the scene's "view" section
 from paperpbd.cli.render import add_view_args, view_with_args
 from paperpbd.errors import PaperpbdError
 

@@ -11,7 +11,6 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-import paperpbd.render  # noqa: F401 - registers the scene's "view" section
 from paperpbd.errors import PaperpbdError
 
 
