@@ -23,7 +23,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from paperpbd.solvers.kernels import FASTMATH
+from paperpbd.core.jit import FASTMATH
 
 BILATERAL = 0
 PUSH_ONLY = 1

@@ -1,0 +1,287 @@
+"""Distance links: the stretch edges and the bend links of the paper (eq. 1-4).
+
+A link (i, j) with rest length L has C = |x_i - x_j| - L.  Stretch links are hard
+(kept at their length); bend links are push-only (the paper's buckling strength:
+active only while C < 0) with stiffness k, energy 0.5 k C^2.  Both kinds live in
+one ``Links`` table (edges first, then bend links) because every solver sweeps,
+assembles and projects them in one pass; ``link_is_bend`` tells them apart.
+
+Every kernel reads a link through ``link_vector`` and decides activity with
+``link_active``: the per-link preamble is written once.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from paperpbd.core.jit import FASTMATH
+
+#: a colour with fewer links than this is swept on one thread: waking the threads for
+#: a parallel loop costs ~80 us here (OMP_WAIT_POLICY=PASSIVE), more than sweeping
+#: 30,000 links (measured on the 2-core machine: 1k-vertex strip, 16 colours, 1.34 ms
+#: a sweep in parallel against 0.09 ms on one thread; even at 100k vertices, 37,000
+#: links a colour, the two were equal)
+PARALLEL_MIN_LINKS = 65536
+
+
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def link_vector(x, i, j):
+    """(d0, d1, d2, |d|) of the link vector d = x_i - x_j."""
+    d0 = x[i, 0] - x[j, 0]
+    d1 = x[i, 1] - x[j, 1]
+    d2 = x[i, 2] - x[j, 2]
+    return d0, d1, d2, np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+
+
+@nb.njit(cache=True, inline="always")
+def link_active(is_bend, c):
+    """The one activity rule: stretch links always act, bend links only when compressed."""
+    return (not is_bend) or c < 0.0
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _project_link(x, inv_mass, i, j, rest, is_bend, compliance, lam, k):
+    d0, d1, d2, length = link_vector(x, i, j)
+    wsum = inv_mass[i] + inv_mass[j]
+    if length <= 0.0 or wsum <= 0.0:
+        return
+    c = length - rest
+    # an inactive bend link still relaxes a positive multiplier left from earlier sweeps
+    if not link_active(is_bend, c) and lam[k] <= 0.0:
+        return
+    alpha = compliance if is_bend else 0.0
+    dlam = (-c - alpha * lam[k]) / (wsum + alpha)
+    if is_bend and lam[k] + dlam < 0.0:
+        dlam = -lam[k]  # push only: the accumulated multiplier stays non-negative
+    lam[k] += dlam
+    s = dlam / length
+    wi = inv_mass[i] * s
+    wj = inv_mass[j] * s
+    x[i, 0] += wi * d0
+    x[i, 1] += wi * d1
+    x[i, 2] += wi * d2
+    x[j, 0] -= wj * d0
+    x[j, 1] -= wj * d1
+    x[j, 2] -= wj * d2
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def project_links_coloured(x, inv_mass, links, rest, is_bend, bend_compliance,
+                           colour_ptr, order, iterations, lam, min_parallel=PARALLEL_MIN_LINKS):
+    """Gauss-Seidel (XPBD) sweeps, colour by colour; links of one colour run in parallel.
+
+    x: (N, 3) float64 positions, updated in place.  inv_mass: (N,) float64, 0 = pinned.
+    links: (L, 2) int64.  rest: (L,) float64.  is_bend: (L,) bool.
+    colour_ptr, order: colour c is order[colour_ptr[c]:colour_ptr[c+1]].
+    lam: (L,) float64 accumulated XPBD multipliers (zero them to start a frame).
+    min_parallel: colours with fewer links run on one thread (same result).
+    """
+    n_colours = colour_ptr.shape[0] - 1
+    for _ in range(iterations):
+        for c in range(n_colours):
+            lo = colour_ptr[c]
+            hi = colour_ptr[c + 1]
+            if hi - lo < min_parallel:
+                for t in range(hi - lo):
+                    k = order[lo + t]
+                    _project_link(x, inv_mass, links[k, 0], links[k, 1], rest[k],
+                                  is_bend[k], bend_compliance, lam, k)
+            else:
+                for t in nb.prange(hi - lo):
+                    k = order[lo + t]
+                    _project_link(x, inv_mass, links[k, 0], links[k, 1], rest[k],
+                                  is_bend[k], bend_compliance, lam, k)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def project_links_sequential(x, inv_mass, links, rest, is_bend, bend_compliance,
+                             iterations, lam):
+    """Plain Gauss-Seidel in link order (the reference the coloured kernel is tested against)."""
+    for _ in range(iterations):
+        for k in range(links.shape[0]):
+            _project_link(x, inv_mass, links[k, 0], links[k, 1], rest[k], is_bend[k],
+                          bend_compliance, lam, k)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def max_strain(x, edges, rest):
+    """max_k | |x_i - x_j| - L_k | / L_k over mesh edges; NaN if any position is NaN."""
+    worst = 0.0
+    for k in range(edges.shape[0]):
+        length = link_vector(x, edges[k, 0], edges[k, 1])[3]
+        s = abs(length - rest[k]) / rest[k]
+        if not s <= worst:  # also catches NaN
+            worst = s
+            if np.isnan(s):
+                return s
+    return worst
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def assemble_links(x, links, rest, is_bend, weight, dof, slots, data, grad):
+    """Gauss-Newton terms of E = sum 0.5 w_k C_k^2 over stretch and active bend links:
+    grad += J^T W C, data += J^T W J (both accumulate; zero them first).
+
+    weight: (L,) float64 w_k of each link.
+    dof: (N,) int64 first dof of each free vertex, -1 if grabbed.
+    slots: (L, 4, 3, 3) int64 index in ``data`` of each Hessian entry of a link's
+        blocks (ii, jj, ij, ji); -1 where a block touches a grabbed vertex.
+    data: (nnz,) float64 CSR values.  grad: (n_dof,) float64.
+    Returns the energy.
+    """
+    energy = 0.0
+    for k in range(links.shape[0]):
+        i = links[k, 0]
+        j = links[k, 1]
+        d0, d1, d2, length = link_vector(x, i, j)
+        c = length - rest[k]
+        if not link_active(is_bend[k], c):
+            continue
+        w = weight[k]
+        energy += 0.5 * w * c * c
+        if length <= 0.0:
+            continue
+        n0 = d0 / length
+        n1 = d1 / length
+        n2 = d2 / length
+        n = (n0, n1, n2)
+        di = dof[i]
+        dj = dof[j]
+        wc = w * c
+        if di >= 0:
+            grad[di] += wc * n0
+            grad[di + 1] += wc * n1
+            grad[di + 2] += wc * n2
+        if dj >= 0:
+            grad[dj] -= wc * n0
+            grad[dj + 1] -= wc * n1
+            grad[dj + 2] -= wc * n2
+        for r in range(3):
+            for s in range(3):
+                h = w * n[r] * n[s]
+                a = slots[k, 0, r, s]
+                if a >= 0:
+                    data[a] += h
+                a = slots[k, 1, r, s]
+                if a >= 0:
+                    data[a] += h
+                a = slots[k, 2, r, s]
+                if a >= 0:
+                    data[a] -= h
+                a = slots[k, 3, r, s]
+                if a >= 0:
+                    data[a] -= h
+    return energy
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def links_energy(x, links, rest, is_bend, weight):
+    """E = sum 0.5 w_k C_k^2 over stretch links and compressed bend links."""
+    energy = 0.0
+    for k in range(links.shape[0]):
+        c = link_vector(x, links[k, 0], links[k, 1])[3] - rest[k]
+        if link_active(is_bend[k], c):
+            energy += 0.5 * weight[k] * c * c
+    return energy
+
+
+@nb.njit(cache=True, inline="always")
+def _scatter_link(rhs, ri, rj, s, p0, p1, p2):
+    """rhs[ri] += s p and rhs[rj] -= s p, for the rows that exist (>= 0)."""
+    if ri >= 0:
+        rhs[ri, 0] += s * p0
+        rhs[ri, 1] += s * p1
+        rhs[ri, 2] += s * p2
+    if rj >= 0:
+        rhs[rj, 0] -= s * p0
+        rhs[rj, 1] -= s * p1
+        rhs[rj, 2] -= s * p2
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
+    """Local step of projective dynamics: rhs[row[i]] += w q_k, rhs[row[j]] -= w q_k.
+
+    p_k is the link vector d_k = x_i - x_j projected on its constraint set: rescaled to
+    the rest length for stretch links; for bend links (push only) left alone when not
+    shorter than the rest length, else rescaled to it.  q_k = p_k for stretch links
+    and q_k = p_k - d_k for bend links: the global matrix holds the stretch links only
+    (half the fill of the full one), so bend links enter as the gradient term
+    w (p_k - d_k) of a preconditioned step (see solvers/pd.py).
+    x: (N, 3) float64.  links: (L, 2) int64.  rest, weight: (L,) float64.
+    is_bend: (L,) bool.  row: (N,) int64 row of each free vertex, -1 if grabbed.
+    rhs: (F, 3) float64, accumulated into (zero it first).  Sequential: the
+    scatter-add into shared vertices is not run in parallel.
+    Returns the PD energy sum 0.5 w |d_k - p_k|^2 of x (its distance to the sets)
+    and the max strain |C_k| / L_k over the stretch links (NaN if a length is NaN),
+    which the solver would otherwise compute in a second pass.
+    """
+    energy = 0.0
+    worst = 0.0
+    nan = False
+    for k in range(links.shape[0]):
+        i = links[k, 0]
+        j = links[k, 1]
+        d0, d1, d2, length = link_vector(x, i, j)
+        c = length - rest[k]
+        if not is_bend[k]:
+            strain = abs(c) / rest[k]
+            if strain > worst:
+                worst = strain
+            elif np.isnan(strain):
+                nan = True
+        if length <= 0.0 or not link_active(is_bend[k], c):
+            continue
+        s = rest[k] / length
+        if is_bend[k]:
+            s -= 1.0
+        energy += 0.5 * weight[k] * c * c
+        _scatter_link(rhs, row[i], row[j], weight[k] * s, d0, d1, d2)
+    return energy, (np.nan if nan else worst)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def extrapolated_projections(x_prev, x, links, rest, weight, row, alpha, rhs):
+    """Right-hand side of a PD global step whose link targets continue each link's
+    last rotation: p_k = L_k R_k^alpha v_k, where v_k is the unit link vector in ``x``
+    and R_k the smallest rotation that took it there from ``x_prev`` (angle theta
+    about the unit axis a = u x v / |u x v|): R^alpha v = cos(alpha theta) v +
+    sin(alpha theta) a x v.  Returns the largest theta (rad), or inf where a link has
+    zero length.
+
+    x_prev, x: (N, 3) float64.  links: (L, 2) int64.  rest, weight: (L,) float64.
+    row: (N,) int64 row of each free vertex, -1 if grabbed.  alpha: float64, how much
+    of the last rotation to continue.  rhs: (F, 3) float64, accumulated.
+    """
+    worst = 0.0
+    for k in range(links.shape[0]):
+        i = links[k, 0]
+        j = links[k, 1]
+        u0, u1, u2, nu = link_vector(x_prev, i, j)
+        v0, v1, v2, nv = link_vector(x, i, j)
+        if not (nu > 0.0 and nv > 0.0):
+            return np.inf
+        u0 /= nu
+        u1 /= nu
+        u2 /= nu
+        v0 /= nv
+        v1 /= nv
+        v2 /= nv
+        k0 = u1 * v2 - u2 * v1
+        k1 = u2 * v0 - u0 * v2
+        k2 = u0 * v1 - u1 * v0
+        sn = np.sqrt(k0 * k0 + k1 * k1 + k2 * k2)
+        theta = np.arctan2(sn, u0 * v0 + u1 * v1 + u2 * v2)
+        worst = max(worst, theta)
+        p0, p1, p2 = v0, v1, v2
+        if sn > 0.0:
+            phi = alpha * theta
+            cp = np.cos(phi)
+            sp = np.sin(phi) / sn  # a x v = (k x v) / |k|
+            p0 = cp * v0 + sp * (k1 * v2 - k2 * v1)
+            p1 = cp * v1 + sp * (k2 * v0 - k0 * v2)
+            p2 = cp * v2 + sp * (k0 * v1 - k1 * v0)
+        s = weight[k] * rest[k] / np.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+        _scatter_link(rhs, row[i], row[j], s, p0, p1, p2)
+    return worst
