@@ -27,7 +27,7 @@ def recover(sim, limit=1e-3, max_frames=50):
 
 
 def row(name, sim, recovered="-"):
-    r = pp.metrics.grab_residual(sim.positions, sim.state.grabbed, sim.state.targets)
+    r = pp.metrics.grab_residual(sim.positions, sim.control.grabbed, sim.control.targets)
     return (name, sim.max_strain(), r, bool(np.isfinite(sim.positions).all()), recovered)
 
 

@@ -76,7 +76,7 @@ def run_shape(kind: str, size: str, method: str, shaped: bool, cap: float) -> di
     if shaped:
         getattr(sim, kind)(a, b, distance=0.0)
     else:
-        sim.set_target(b, sim.state.target_of(a).copy())
+        sim.set_target(b, sim.control.target_of(a).copy())
     iterations = 0
     while time.perf_counter() - t0 < cap:
         iterations += sim.solve(tolerance=TOLERANCE, max_iterations=chunk)

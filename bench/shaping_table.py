@@ -109,8 +109,8 @@ def scene_rows() -> list[dict]:
                    "iterations": run.sim.total_iterations,
                    "max_dihedral_deg": float(np.degrees(np.nanmax(
                        metrics.dihedral_angles(sc.sheet, x)))),
-                   "max_residual": metrics.grab_residual(x, run.sim.state.grabbed,
-                                                         run.sim.state.targets),
+                   "max_residual": metrics.grab_residual(x, run.sim.control.grabbed,
+                                                         run.sim.control.targets),
                    "wall_s": wall}
             if path.name in EXACT:
                 what, exact_of = EXACT[path.name]

@@ -123,4 +123,4 @@ def test_run_saves_a_state_that_reloads_exactly(scene_dir):
     sim = scene.simulator()
     sim.load(state)
     assert np.array_equal(sim.positions, meshio.read(out).points)
-    assert len(sim.state.grabbed) == 2
+    assert len(sim.control.grabbed) == 2

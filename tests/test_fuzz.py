@@ -52,15 +52,15 @@ def _random_drag_run(seed, method="newton", recovers_below=1e-3):
     sim.grab(grabbed)
     v = grabbed[1]
     for _ in range(3):
-        to = sim.state.target_of(v) + rng.normal(scale=0.2 * sheet.size, size=3)
+        to = sim.control.target_of(v) + rng.normal(scale=0.2 * sheet.size, size=3)
         sim.drag(v, to, 4)
         assert np.isfinite(sim.positions).all()
     sim.solve(1e-6, 300)
     assert np.isfinite(sim.positions).all()
     held = sim.held_targets()
-    assert np.array_equal(sim.positions[sim.state.grabbed], held)  # pinned exactly
+    assert np.array_equal(sim.positions[sim.control.grabbed], held)  # pinned exactly
     if sim.infeasible_grabs().size == 0:
-        assert np.array_equal(held, sim.state.targets)
+        assert np.array_equal(held, sim.control.targets)
     loaded = sim.max_strain()
     sim.release()
     sim.solve(1e-6, 300)

@@ -267,7 +267,7 @@ def test_live_window_logic_off_screen(texture, tmp_path):
 
     np.testing.assert_array_equal(win.sim.positions, run_scene(scene).sim.positions)
     before = win.sim.positions.copy()
-    b = int(win.sim.state.grabbed[1])
+    b = int(win.sim.control.grabbed[1])
     target = win.sim.positions[b] + np.array([-0.1, 0.0, 0.05])
     win.move_handle(b, target)
     np.testing.assert_allclose(win.sim.positions[b], target, atol=1e-9)
@@ -275,9 +275,9 @@ def test_live_window_logic_off_screen(texture, tmp_path):
     # picking grabs the nearest vertex; release lets go of the selected handle
     v, _ = scene.pattern.nearest_vertex([0.5, 0.0])
     win.pick(win.sim.positions[v] + 1e-4)
-    assert v in win.sim.state.grabbed and win.selected == v
+    assert v in win.sim.control.grabbed and win.selected == v
     win.release_selected()
-    assert v not in win.sim.state.grabbed and len(win.sim.state.grabbed) == 2
+    assert v not in win.sim.control.grabbed and len(win.sim.control.grabbed) == 2
     modes = [win.cycle_mode() for _ in win.modes]
     assert modes[-1] == "free" and set(modes) == set(win.modes)
     path = win.save()
@@ -318,11 +318,11 @@ def test_live_window_show_off_screen_widgets_drive_the_sheet(texture, tmp_path):
     scene = parse_scene(_scene_dict(texture, frames=2, solve=False), "s.json", tmp_path)
     win = LiveWindow(scene, off_screen=True, out=open(os.devnull, "w"))
     win.show()
-    assert sorted(win.widgets) == sorted(int(v) for v in win.sim.state.grabbed)
+    assert sorted(win.widgets) == sorted(int(v) for v in win.sim.control.grabbed)
     for v, widget in win.widgets.items():
         np.testing.assert_allclose(widget.GetCenter(), win.sim.positions[v], atol=1e-12)
     before = screenshot(win.plotter)
-    v = int(win.sim.state.grabbed[1])
+    v = int(win.sim.control.grabbed[1])
     goal = win.sim.positions[v] + np.array([-0.15, 0.0, 0.1])
     win.widgets[v].SetCenter(*goal)
     win.widgets[v].InvokeEvent("InteractionEvent")

@@ -111,5 +111,5 @@ def test_release_all_then_grab_again():
            "steps": [{"grab": [0, 8]}, {"release": "all"}, {"grab": [8]},
                      {"drag": {"vertex": 8, "to": [0.9, 0, 0.2], "frames": 2}}]}
     run = pp.run_scene(parse_scene(raw))
-    assert run.sim.state.grabbed.tolist() == [8]
+    assert run.sim.control.grabbed.tolist() == [8]
     assert run.metrics()["max_strain"] < 1e-3

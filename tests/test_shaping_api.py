@@ -17,7 +17,7 @@ def test_shape_simulator_cylinder_rolls_and_retargets(strip_sheet):
     sim.grab([a, b])
     info = shape_simulator(sim, "cylinder", a, b, distance=0.0)
     assert info["shape"] == "cylinder"
-    assert np.linalg.norm(sim.state.target_of(a) - sim.state.target_of(b)) < 1e-12
+    assert np.linalg.norm(sim.control.target_of(a) - sim.control.target_of(b)) < 1e-12
     sim.solve(1e-6, 50)
     assert sim.max_strain() < 1e-6
     # a closed tube: every vertex at the same distance from the axis (the y direction)

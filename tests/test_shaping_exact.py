@@ -83,9 +83,9 @@ def test_strip_rolls_into_the_exact_cylinder(chord):
     scene, run, x = play(strip_scene(chord))
     assert error_to(x, exact_cylinder(scene.pattern.rest, chord)) < RMS_LIMIT
     assert metrics.edge_strain(scene.sheet, x).max() < STRAIN_LIMIT
-    a, b = run.sim.state.grabbed
+    a, b = run.sim.control.grabbed
     assert abs(np.linalg.norm(x[a] - x[b]) - chord) < 1e-6
-    assert metrics.grab_residual(x, run.sim.state.grabbed, run.sim.state.targets) < 1e-9
+    assert metrics.grab_residual(x, run.sim.control.grabbed, run.sim.control.targets) < 1e-9
 
 
 @pytest.mark.parametrize("angle", [270.0, 60.0])
@@ -99,7 +99,7 @@ def test_sector_closes_into_the_exact_cone(angle, chord):
         r = np.radians(angle) / (2 * np.pi)
         assert sin_beta == pytest.approx(r, rel=1e-12)
         rim = np.flatnonzero(np.isclose(np.linalg.norm(scene.pattern.rest, axis=1), 1.0))
-        rim = rim[rim != run.sim.state.grabbed[1]]  # B sits on A: count the spot once
+        rim = rim[rim != run.sim.control.grabbed[1]]  # B sits on A: count the spot once
         radius = np.linalg.norm(x[rim] - x[rim].mean(0), axis=1)
         assert radius.mean() == pytest.approx(r, rel=5e-3)
 

@@ -248,7 +248,7 @@ def test_two_darts_close_one_after_the_other():
     raw["steps"] = raw["steps"][:4] + [{"solve": {"tolerance": 1e-6, "max_iterations": 60}}]
     run = run_scene(parse_scene(raw, source=str(path), scene_dir=path.parent))
     sim = run.sim
-    g = sim.state.grabbed
+    g = sim.control.grabbed
     x = sim.positions
     assert sim.max_strain() < 1e-3  # measured 1.2e-4: the solver is not done after 60
     first, second = run.scene.steps[1][1], run.scene.steps[3][1]

@@ -41,8 +41,8 @@ def test_cylinder_step_writes_the_roll_and_moves_the_grabbed_targets():
                 {"cylinder": {"a": A, "b": B, "distance": 0.4, "variant": "exact"}})
     run = run_scene(parse_scene(raw))
     sim = run.sim
-    a, b = sim.state.grabbed
-    assert np.linalg.norm(sim.state.targets[1] - sim.state.targets[0]) == pytest.approx(0.4)
+    a, b = sim.control.grabbed
+    assert np.linalg.norm(sim.control.targets[1] - sim.control.targets[0]) == pytest.approx(0.4)
     assert np.linalg.norm(sim.positions[a] - sim.positions[b]) == pytest.approx(0.4)
     assert sim.max_strain() < 1e-12
     assert np.ptp(sim.positions[:, 2]) > 0.1  # it rolled out of the plane
@@ -57,7 +57,7 @@ def test_auto_drag_picks_the_cone_for_sector_corners():
     sc = parse_scene(raw)
     assert sc.steps[1][1].shape.kind == "cone" and sc.steps[1][1].shape.requested == "auto"
     run = run_scene(sc)
-    a, b = run.sim.state.grabbed
+    a, b = run.sim.control.grabbed
     assert np.linalg.norm(run.sim.positions[a] - run.sim.positions[b]) < 1e-9
     assert run.sim.max_strain() < 1e-9
 

@@ -126,7 +126,7 @@ def test_drag_matches_newton():
                 sim.set_target(v, start + (np.array([0.6, start[1], 0.3]) - start) * f / 5)
             sim.step()
         assert sim.max_strain() < 1e-4, method
-        assert grab_residual(sim.positions, sim.state.grabbed, sim.state.targets) == 0.0
+        assert grab_residual(sim.positions, sim.control.grabbed, sim.control.targets) == 0.0
         out[method] = sim.solver.energy(sim.positions)
     assert out["hybrid"] <= 3.0 * out["newton"]
 
@@ -153,7 +153,7 @@ def test_small_sheet_tracks_a_drag_like_newton():
     sim.drag(b, [0.55, 0.125, 0.35], frames=40, on_frame=lambda f: worst.append(sim.max_strain()))
     assert len(worst) == 40
     assert max(worst) < 2e-4
-    assert grab_residual(sim.positions, sim.state.grabbed, sim.state.targets) == 0.0
+    assert grab_residual(sim.positions, sim.control.grabbed, sim.control.targets) == 0.0
 
 
 def test_anderson_mix_matches_least_squares(rng):

@@ -41,7 +41,7 @@ def test_points_pulled_apart_go_taut_and_recover(strip_sheet):
     d = np.linalg.norm(sim.positions[a] - sim.positions[b])
     assert abs(d - 1.0) < 1e-9  # taut: exactly the rest distance apart
     assert sim.max_strain() < 1e-3
-    residual = pp.metrics.grab_residual(sim.positions, sim.state.grabbed, sim.state.targets)
+    residual = pp.metrics.grab_residual(sim.positions, sim.control.grabbed, sim.control.targets)
     assert abs(residual - 0.5) < 1e-9  # each end is 0.5 short of its target
     sim.drag(b, [0.8, 0.125, 0.2], 5)  # back into reach
     assert sim.infeasible_grabs().size == 0

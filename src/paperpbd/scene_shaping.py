@@ -115,7 +115,7 @@ def run_shape_step(step: ShapeStep, sim, run) -> None:
 
 def _run_frames(step: ShapeStep, sim, run) -> None:
     """Close A-B to the step's distance over its frames, about their midpoint."""
-    ta0, tb0 = sim.state.target_of(step.a).copy(), sim.state.target_of(step.b).copy()
+    ta0, tb0 = sim.control.target_of(step.a).copy(), sim.control.target_of(step.b).copy()
     mid, d = 0.5 * (ta0 + tb0), tb0 - ta0
     norm = np.linalg.norm(d)
     u = d / norm if norm > 0 else np.r_[sim.sheet.rest[step.b] - sim.sheet.rest[step.a], 0.0]
@@ -126,7 +126,7 @@ def _run_frames(step: ShapeStep, sim, run) -> None:
         w = f / step.frames
         sim.set_target(step.a, ta0 + w * (ta1 - ta0))
         sim.set_target(step.b, tb0 + w * (tb1 - tb0))
-        return sim.state.target_of(step.a), sim.state.target_of(step.b)
+        return sim.control.target_of(step.a), sim.control.target_of(step.b)
 
     _shape_frames(run, step.kind, step.a, step.b, step.variant, step.side, step.apex,
                   step.frames, step.iterations, targets_at)
@@ -166,12 +166,12 @@ def parse_drag_shape(spec: dict, ctx, path: str, vertex: int) -> DragShape | Non
 def run_shaped_drag(step, sim, run) -> None:
     """A drag whose frames are shaped first (see the module docstring)."""
     shape: DragShape = step.shape
-    start = sim.state.target_of(step.vertex).copy()
+    start = sim.control.target_of(step.vertex).copy()
     frames = max(int(step.frames), 1)
 
     def targets_at(f):
         sim.set_target(step.vertex, start + (step.to - start) * (f / frames))
-        return sim.state.target_of(shape.partner), sim.state.target_of(step.vertex)
+        return sim.control.target_of(shape.partner), sim.control.target_of(step.vertex)
 
     _shape_frames(run, shape.kind, shape.partner, step.vertex, shape.variant, shape.side,
                   shape.apex, frames, step.iterations, targets_at)

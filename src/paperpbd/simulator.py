@@ -1,4 +1,4 @@
-"""Simulator: a sheet, its state and a solver, driven by grabs and drags."""
+"""Simulator: a model, its State, its Control and a solver, driven by grabs and drags."""
 
 from __future__ import annotations
 
@@ -10,8 +10,11 @@ import numpy as np
 from paperpbd.core.geometry import rigid_align
 from paperpbd.errors import SolverError
 from paperpbd.sheet import SheetModel
+from paperpbd.constraints.base import RowConstraints
+from paperpbd.constraints.links import max_strain
+from paperpbd.model import Model
 from paperpbd.solvers import kernels, make_solver
-from paperpbd.state import State
+from paperpbd.state import Control, State
 
 #: relative height of the bump a perfectly flat sheet gets before its first solve, so
 #: that compression buckles it; the bump is towards +z, the printed side
@@ -31,6 +34,7 @@ class Simulator:
 
     Args:
         sheet: the static sheet model.
+        constraints: row constraint kinds beyond stretch and bend (creases, glue).
         method: solver name: ``auto`` (newton on small sheets, hybrid on large ones;
             solvers.resolve_method), ``gs``, ``hybrid`` or ``newton``.
         bend_stiffness: weight k of the bend links (energy 0.5 k C^2; stretch is hard).
@@ -39,9 +43,12 @@ class Simulator:
     """
 
     def __init__(self, sheet: SheetModel, method: str = "auto", bend_stiffness: float = 0.05,
-                 iterations: int = 30, tolerance: float = 1e-4, positions=None):
+                 iterations: int = 30, tolerance: float = 1e-4, positions=None,
+                 constraints: tuple[RowConstraints, ...] = ()):
         self.sheet = sheet
-        self.solver = make_solver(method, sheet, bend_stiffness)
+        self.model = Model(sheet, bend_stiffness, constraints)
+        self.solver = make_solver(method, self.model)
+        self.control = Control()
         self.iterations = int(iterations)
         self.tolerance = float(tolerance)
         x = sheet.flat_positions() if positions is None else np.array(positions, np.float64)
@@ -60,13 +67,13 @@ class Simulator:
 
     def grab(self, vertices, targets=None) -> None:
         """Hold vertices (at their current positions, or at ``targets``)."""
-        self.state.grab(vertices, targets)
-        self.solver.set_grabbed(self.state.grabbed)
+        vertices = np.asarray(vertices, dtype=np.int64).ravel()
+        self.control.grab(vertices, self.state.positions[vertices] if targets is None
+                          else targets)
 
     def release(self, vertices=None) -> None:
         """Let go of some grabbed vertices (all when None)."""
-        self.state.release(vertices)
-        self.solver.set_grabbed(self.state.grabbed)
+        self.control.release(vertices)
 
     def set_positions(self, positions) -> None:
         """Replace every vertex position (a shaping's initial state, a loaded mesh):
@@ -86,13 +93,13 @@ class Simulator:
         if target.shape != (3,) or not np.isfinite(target).all():
             raise SolverError(f"target of vertex {vertex} must be 3 finite numbers, "
                               f"got {target.tolist()}")
-        self.state.set_target(vertex, target)
+        self.control.set_target(vertex, target)
 
     def held_targets(self) -> np.ndarray:
         """(G, 3) where the grabbed vertices are actually held: the requested targets,
         pulled together where two grabs of one piece are asked to be farther apart than
         their rest distance (paper cannot stretch, so it goes taut between them)."""
-        g, t = self.state.grabbed, self.state.targets
+        g, t = self.control.grabbed, self.control.targets
         if len(g) < 2:
             return t.copy()
         rest = self.sheet.rest[g]
@@ -116,8 +123,8 @@ class Simulator:
     def infeasible_grabs(self, tolerance: float = 1e-9) -> np.ndarray:
         """Grabbed vertices whose requested target cannot be reached (taut sheet)."""
         held = self.held_targets()
-        off = np.linalg.norm(held - self.state.targets, axis=1)
-        return self.state.grabbed[off > tolerance * self.sheet.size]
+        off = np.linalg.norm(held - self.control.targets, axis=1)
+        return self.control.grabbed[off > tolerance * self.sheet.size]
 
     def step(self, iterations: int | None = None) -> int:
         """One frame: grabbed vertices jump to their targets, the solver relaxes the rest."""
@@ -131,7 +138,7 @@ class Simulator:
     def drag(self, vertex: int, to, frames: int, iterations: int | None = None,
              on_frame: Callable[[int], None] | None = None) -> None:
         """Move a grabbed vertex's target in a straight line to ``to`` over ``frames`` frames."""
-        start = self.state.target_of(vertex).copy()
+        start = self.control.target_of(vertex).copy()
         to = np.asarray(to, dtype=np.float64)
         for f in range(1, int(frames) + 1):
             self.set_target(vertex, start + (to - start) * (f / frames))
@@ -144,10 +151,10 @@ class Simulator:
         x = self.state.positions
         before = x.copy()
         held = self.held_targets()
-        start_frame(self.sheet, self.solver, x, self.state.grabbed, held)
+        start_frame(self.sheet, self.solver, self.state, self.control, held)
         self._buckle_if_flat(x)
         self.solver.begin_frame()
-        done = self.solver.iterate(x, budget, tolerance)
+        done = self.solver.step(self.state, self.control, budget, tolerance)
         if not np.isfinite(x).all():
             x[:] = before
             raise SolverError(f"solver '{self.method}' produced non-finite positions; "
@@ -159,7 +166,8 @@ class Simulator:
 
     def _buckle_if_flat(self, x: np.ndarray) -> None:
         z = x[:, 2]
-        free = self.solver.inv_mass > 0
+        free = np.ones(self.sheet.n_vertices, bool)
+        free[self.control.grabbed] = False
         if not free.any() or np.ptp(z) > 1e-12 * self.sheet.size:
             return
         r = self.sheet.rest
@@ -172,28 +180,32 @@ class Simulator:
         """Save the state (positions, grabs, targets) to an .npz file, atomically."""
         from paperpbd.state import save_state
 
-        save_state(path, self.state, self.sheet.rest)
+        save_state(path, self.state, self.control, self.sheet.rest)
 
     def load(self, path) -> None:
         """Restore a state saved by ``save`` for this sheet."""
         from paperpbd.state import load_state
 
-        self.state = load_state(path, self.sheet.rest)
-        self.solver.set_grabbed(self.state.grabbed)
+        state, control = load_state(path, self.sheet.rest)
+        self.state.positions[:] = state.positions
+        self.control.grabbed, self.control.targets = control.grabbed, control.targets
+        self.control.version += 1
 
     def max_strain(self) -> float:
-        return float(kernels.max_strain(self.state.positions, self.sheet.edges,
-                                        self.sheet.edge_rest_length))
+        return float(max_strain(self.state.positions, self.sheet.edges,
+                                self.sheet.edge_rest_length))
 
 
 
-def start_frame(sheet: SheetModel, solver, x: np.ndarray, grabbed: np.ndarray,
+def start_frame(sheet: SheetModel, solver, state: State, control: Control,
                 held: np.ndarray) -> None:
-    """Warm start of a frame, in place on ``x`` (N, 3): the solver's own prediction
-    where it has one, else ``follow_grabbed_moves``; grabbed vertices end at ``held``."""
-    if not solver.predict(x, held):
-        follow_grabbed_moves(sheet, x, grabbed, held)
-    x[grabbed] = held
+    """Warm start of a frame, in place on ``state.positions``: the solver's own
+    prediction where it has one, else ``follow_grabbed_moves``; grabbed vertices end at
+    ``held`` (G, 3)."""
+    x = state.positions
+    if not solver.predict(state, control, held):
+        follow_grabbed_moves(sheet, x, control.grabbed, held)
+    x[control.grabbed] = held
 
 
 def follow_grabbed_moves(sheet: SheetModel, x: np.ndarray, grabbed: np.ndarray,

@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
             picture = picture_of_pattern(scene.pattern)
         else:
             sim = run_scene(scene).sim
-            picture = picture_of_pattern(scene.pattern, sim.positions, sim.state.grabbed)
+            picture = picture_of_pattern(scene.pattern, sim.positions, sim.control.grabbed)
     else:
         view = view_with_args(View(), args)
         picture = read_sheet_mesh(args.input, args.texture)

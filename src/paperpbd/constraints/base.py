@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from paperpbd.constraints import rows
 from paperpbd.constraints.rows import BILATERAL
 
 
@@ -32,8 +33,9 @@ class RowConstraints:
         mode: constraints.rows.BILATERAL or PUSH_ONLY.
         n_rows: R, the most rows one constraint has.
         residual: the kind's numba residual (see constraints/rows.py).
-        linear: the residual is affine in x with a constant gradient (glue): a global
-            solver may put its rows into its matrix instead of its right-hand side.
+        linear: the residual is linear in x, c_d = sum_v a_v x[verts[k, v], d] for
+            d = 0, 1, 2 (3 rows), with the coefficients a in params[:, :A] (glue): a
+            global solver may put its rows into its matrix instead of its right-hand side.
     """
 
     name: str
@@ -65,3 +67,34 @@ class RowConstraints:
         w = self.weight if weight is None else np.asarray(weight, np.float64)
         with np.errstate(divide="ignore"):
             return np.where(np.isinf(w), 0.0, 1.0 / w)
+
+    # the four operations every kind offers the solvers (see paperpbd/model.py)
+
+    def project(self, x, inv_mass, lam, weight, iterations, target=None) -> None:
+        """``iterations`` XPBD sweeps over the rows; lam: (K, n_rows) multipliers."""
+        rows.project_rows(x, inv_mass, self.residual, self.verts, self.params,
+                          self.target if target is None else target, self.compliance(weight),
+                          self.mode, lam, self.n_rows, iterations)
+
+    def assemble(self, x, weight, dof, slots, data, grad, target=None) -> float:
+        return rows.assemble_rows(x, self.residual, self.verts, self.params,
+                                  self.target if target is None else target, weight, self.mode,
+                                  self.n_rows, dof, slots, data, grad)
+
+    def energy(self, x, weight, target=None) -> float:
+        return rows.rows_energy(x, self.residual, self.verts, self.params,
+                                self.target if target is None else target, weight, self.mode,
+                                self.n_rows)
+
+    def pd_rhs(self, x, weight, row, rhs, target=None) -> float:
+        """The kind's gradient term of a preconditioned PD step; returns its energy."""
+        return rows.accumulate_row_gradients(x, self.residual, self.verts, self.params,
+                                             self.target if target is None else target,
+                                             weight, self.mode, self.n_rows, row, rhs)
+
+    def coefficients(self) -> np.ndarray:
+        """(K, A) constant coefficients a_v of a linear kind, whose rows are
+        c_d = sum_v a_v x[verts[k, v], d]: by convention its params[:, :A]."""
+        if not self.linear:
+            raise ValueError(f"{self.name}: not a linear kind")
+        return self.params[:, : self.arity]

@@ -442,7 +442,7 @@ def play_scene(scene, screenshots: Path | None = None, every: int = 1, gif: Path
 
     def on_frame(sim) -> None:
         stats.frames += 1
-        render(sim.positions, sim.state.grabbed, stats.frames)
+        render(sim.positions, sim.control.grabbed, stats.frames)
         bar.update(stats.frames)
 
     render(scene.sheet.flat_positions(), (), 0, force=True)  # frame 0: the flat sheet
@@ -451,7 +451,7 @@ def play_scene(scene, screenshots: Path | None = None, every: int = 1, gif: Path
     finally:
         bar.finish()
     if stats.frames % every != 0 and stats.frames > 0:  # the last frame always
-        render(run.sim.positions, run.sim.state.grabbed, stats.frames, force=True)
+        render(run.sim.positions, run.sim.control.grabbed, stats.frames, force=True)
     stats.solve_time = run.sim.solve_time
     stats.metrics = run.metrics()
     if writer is not None:

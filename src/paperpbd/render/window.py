@@ -64,7 +64,7 @@ class LiveWindow:
 
     def redraw(self, handles: bool = True) -> None:
         """Update the sheet (and the drawn handles, where no widgets stand in for them)."""
-        grabbed = self.sim.state.grabbed if handles and not self.widgets else ()
+        grabbed = self.sim.control.grabbed if handles and not self.widgets else ()
         self.sheet_view.update(self.sim.positions, grabbed)
         if self.live:
             self.plotter.update()
@@ -97,7 +97,7 @@ class LiveWindow:
     def move_handle(self, vertex: int, centre) -> None:
         """Move a grabbed vertex's target to ``centre`` (3,) and run one frame."""
         centre = np.asarray(centre, dtype=np.float64)
-        g = [int(v) for v in self.sim.state.grabbed]
+        g = [int(v) for v in self.sim.control.grabbed]
         if vertex not in g:
             return
         if self.selected != vertex:
@@ -119,7 +119,7 @@ class LiveWindow:
         if self._base is None:
             self._base = self.sim.positions.copy()
         partner = g[0] if g[1] == vertex else g[1]
-        targets = np.stack([self.sim.state.target_of(partner), self.sim.state.target_of(vertex)])
+        targets = np.stack([self.sim.control.target_of(partner), self.sim.control.target_of(vertex)])
         try:
             result = shape(self.mode, self.sim.sheet, self._base, partner, vertex,
                            targets=targets, reference=self.sim.positions)
@@ -131,7 +131,7 @@ class LiveWindow:
     def grab_vertex(self, vertex: int) -> None:
         """Grab a vertex where it is now and give it a handle."""
         vertex = int(vertex)
-        if vertex in self.sim.state.grabbed:
+        if vertex in self.sim.control.grabbed:
             self.selected = vertex
             return
         self.sim.grab([vertex])
@@ -152,8 +152,8 @@ class LiveWindow:
     def release_selected(self) -> None:
         """Let go of the selected handle (the last moved or grabbed)."""
         v = self.selected
-        if v is None or v not in self.sim.state.grabbed:
-            g = self.sim.state.grabbed
+        if v is None or v not in self.sim.control.grabbed:
+            g = self.sim.control.grabbed
             if len(g) == 0:
                 self._say("nothing is grabbed")
                 return
@@ -218,7 +218,7 @@ class LiveWindow:
 
             w, h = self.view.window_size
             self.sheet_view.set_camera(auto_camera(self.sim.positions, self.view, w / h))
-        for v in self.sim.state.grabbed:
+        for v in self.sim.control.grabbed:
             self._add_widget(int(v))
         self.redraw()
         p.enable_point_picking(lambda point: self.pick(point), show_message=False,

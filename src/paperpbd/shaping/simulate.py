@@ -107,7 +107,7 @@ def carry_targets(sim: Simulator, new: np.ndarray, exclude=()) -> None:
     """Grabbed vertices (other than ``exclude``) that a shaping moved take their new
     positions ``new`` (N, 3) as targets; vertices held at one spot (a join) stay
     together, at the mean of their new positions."""
-    g, t = sim.state.grabbed, sim.state.targets
+    g, t = sim.control.grabbed, sim.control.targets
     keep = ~np.isin(g, np.asarray(exclude, np.int64))
     if not keep.any():
         return
@@ -124,5 +124,5 @@ def carry_targets(sim: Simulator, new: np.ndarray, exclude=()) -> None:
 
 
 def _retarget(sim: Simulator, v: int, target: np.ndarray) -> None:
-    if v in sim.state.grabbed:
+    if v in sim.control.grabbed:
         sim.set_target(v, target)

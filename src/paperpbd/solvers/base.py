@@ -1,42 +1,73 @@
-"""What every solver offers the Simulator."""
+"""What every solver offers the Simulator, and what they share."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from paperpbd.sheet import SheetModel
+from paperpbd.model import Model
+from paperpbd.state import Control, State
 
 
 class Solver:
-    """Moves free vertices to reduce the paper energy; grabbed vertices sit at their targets.
+    """Moves free vertices to lower the paper energy; grabbed vertices sit at their targets.
 
-    Subclasses implement ``iterate(x, iterations, tolerance)``: up to ``iterations``
-    iterations on positions ``x`` (N, 3), in place, stopping early once the max edge
-    strain is below ``tolerance`` (when > 0); returns how many ran.  ``set_grabbed``
-    is called whenever the set of grabbed vertices changes (not when only targets move).
+    A solver is built from a Model (immutable) and owns its workspace: whatever it
+    caches between calls (factorisations, multipliers, Anderson history, the last
+    frames for its prediction).  Each call gets the State (positions, moved in place)
+    and the Control (grabs and targets, animated row targets and scales: the one
+    record of what is grabbed); caches that depend on the grab set are rebuilt when
+    ``control.version`` changes.
+
+    Subclasses implement ``step(state, control, iterations, tolerance)``: up to
+    ``iterations`` iterations, stopping early once the max edge strain is below
+    ``tolerance`` (when > 0); returns how many ran.
     """
 
     name = "base"
 
-    def __init__(self, sheet: SheetModel, bend_stiffness: float = 0.05):
-        self.sheet = sheet
-        self.bend_stiffness = float(bend_stiffness)
-        self.inv_mass = np.ones(sheet.n_vertices)
+    def __init__(self, model: Model):
+        self.model = model
+        self.sheet = model.sheet
+        self.bend_stiffness = model.bend_stiffness
+        self.inv_mass = np.ones(model.n_vertices)
+        self._version = None
 
-    def set_grabbed(self, grabbed: np.ndarray) -> None:
-        self.inv_mass = np.ones(self.sheet.n_vertices)
-        self.inv_mass[grabbed] = 0.0
+    def refresh(self, control: Control) -> bool:
+        """Rebuild what depends on the grab set and row scales, if they changed."""
+        if control.version == self._version:
+            return False
+        self._version = control.version
+        self.inv_mass = np.ones(self.model.n_vertices)
+        self.inv_mass[control.grabbed] = 0.0
+        self.rebuild(control)
+        return True
 
-    def predict(self, x: np.ndarray, held: np.ndarray) -> bool:
-        """Warm start of a frame whose grabbed vertices go to ``held`` (G, 3): move ``x``
-        (N, 3, the last frame's end) in place, grabbed rows included, and return True;
-        or return False and leave ``x`` alone (the Simulator then uses its generic
-        warm start, ``follow_grabbed_moves``)."""
+    def rebuild(self, control: Control) -> None:
+        """Called by ``refresh`` after the grab set or a row scale changed."""
+
+    def predict(self, state: State, control: Control, held: np.ndarray) -> bool:
+        """Warm start of a frame whose grabbed vertices go to ``held`` (G, 3): move the
+        positions (the last frame's end) in place, grabbed rows included, and return
+        True; or return False and leave them alone (the Simulator then uses its
+        generic warm start, ``follow_grabbed_moves``)."""
         return False
 
     def begin_frame(self) -> None:
         """Called once before the iterations of a frame."""
 
-    def iterate(self, x: np.ndarray, iterations: int, tolerance: float = 0.0) -> int:
-        # pragma: no cover - abstract
+    def step(self, state: State, control: Control, iterations: int,
+             tolerance: float = 0.0) -> int:  # pragma: no cover - abstract
         raise NotImplementedError
+
+
+def row_weights(kind, control: Control, hard: float) -> np.ndarray:
+    """(K,) weights of a row kind this frame: its own, scaled by the Control's row
+    scale, with hard rows (weight inf) given the solver's ``hard`` weight."""
+    w = np.where(np.isinf(kind.weight), hard, kind.weight)
+    scale = control.row_scale.get(kind.name)
+    return np.ascontiguousarray(w if scale is None else w * scale)
+
+
+def row_target(kind, control: Control) -> np.ndarray:
+    t = control.row_target.get(kind.name)
+    return kind.target if t is None else np.ascontiguousarray(t, dtype=np.float64)

@@ -1,58 +1,62 @@
-"""Position-based Gauss-Seidel (XPBD) over stretch and bend links, colour-parallel."""
+"""Position-based Gauss-Seidel (XPBD) over every constraint kind, colour-parallel links."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from paperpbd.sheet import SheetModel
-from paperpbd.solvers import kernels
-from paperpbd.solvers.base import Solver
+from paperpbd.constraints.links import max_strain
+from paperpbd.model import Links, Model
+from paperpbd.solvers.base import Solver, row_target, row_weights
+from paperpbd.state import Control, State
 
 
 class GaussSeidelSolver(Solver):
-    """XPBD sweeps: stretch links hard, bend links unilateral with compliance 1/k.
+    """XPBD sweeps: stretch links and hard rows exact, bend links unilateral with
+    compliance 1/k, soft rows with compliance 1/w.
 
-    The multipliers accumulate over the iterations of a frame (so the bend
-    stiffness does not depend on the iteration count) and restart at each frame.
+    The multipliers accumulate over the iterations of a frame (so stiffness does not
+    depend on the iteration count) and restart at each frame.
     """
 
     name = "gs"
+    #: with a tolerance, max strain is checked every this many sweeps (it costs a sweep)
     CHECK_EVERY = 10
 
-    def __init__(self, sheet: SheetModel, bend_stiffness: float = 0.05):
-        super().__init__(sheet, bend_stiffness)
-        self.lam = np.zeros(sheet.links.shape[0])
+    def __init__(self, model: Model):
+        super().__init__(model)
         k = self.bend_stiffness
-        self.bend_compliance = np.inf if k <= 0 else 1.0 / k
-        self._links = sheet.links
-        self._rest = sheet.link_rest_length
-        self._is_bend = sheet.link_is_bend
-        if k <= 0:  # bend off: drop the bend links instead of projecting them with alpha = inf
-            e = sheet.n_edges
-            from paperpbd.sheet import colour_links
-
-            self._links = np.ascontiguousarray(sheet.links[:e])
-            self._rest = np.ascontiguousarray(sheet.link_rest_length[:e])
-            self._is_bend = np.ascontiguousarray(sheet.link_is_bend[:e])
-            self._ptr, self._order = colour_links(self._links, sheet.n_vertices)
-            self.bend_compliance = 0.0
-        else:
-            self._ptr, self._order = sheet.link_colour_ptr, sheet.link_order
+        # bend off: sweep the stretch links alone rather than bend links with alpha = inf
+        self.links = model.links if k > 0 else model.links.stretch_only()
+        self.link_weight = np.where(self.links.is_bend, k, np.inf)
+        self.lam = np.zeros(len(self.links))
+        self.row_lam = [np.zeros((len(r), r.n_rows)) for r in model.rows]
 
     def begin_frame(self) -> None:
         self.lam[:] = 0.0
+        for lam in self.row_lam:
+            lam[:] = 0.0
 
-    def iterate(self, x: np.ndarray, iterations: int, tolerance: float = 0.0) -> int:
-        """Sweep up to ``iterations`` times; with a tolerance, stop once max strain is below it
-        (checked every CHECK_EVERY sweeps, which costs about one sweep each time)."""
+    def step(self, state: State, control: Control, iterations: int,
+             tolerance: float = 0.0) -> int:
+        self.refresh(control)
+        x = state.positions
+        rows = [(r, lam, row_weights(r, control, np.inf), row_target(r, control))
+                for r, lam in zip(self.model.rows, self.row_lam, strict=True)]
         done, iterations = 0, int(iterations)
         edges, erest = self.sheet.edges, self.sheet.edge_rest_length
         while done < iterations:
-            if tolerance > 0 and kernels.max_strain(x, edges, erest) < tolerance:
+            if tolerance > 0 and max_strain(x, edges, erest) < tolerance:
                 break
             chunk = min(self.CHECK_EVERY if tolerance > 0 else iterations, iterations - done)
-            kernels.project_links_coloured(x, self.inv_mass, self._links, self._rest,
-                                           self._is_bend, self.bend_compliance, self._ptr,
-                                           self._order, chunk, self.lam)
+            if not rows:
+                self.links.project(x, self.inv_mass, self.lam, self.link_weight, chunk)
+            else:  # interleave the kinds sweep by sweep
+                for _ in range(chunk):
+                    self.links.project(x, self.inv_mass, self.lam, self.link_weight, 1)
+                    for r, lam, w, t in rows:
+                        r.project(x, self.inv_mass, lam, w, 1, t)
             done += chunk
         return done
+
+
+__all__ = ["GaussSeidelSolver", "Links"]

@@ -1,14 +1,19 @@
 """Global Gauss-Newton (Levenberg-Marquardt) solver on the paper's least-squares energy.
 
-E(x) = 0.5 * rho * sum_edges C^2 + 0.5 * k * sum_bend min(C, 0)^2, with grabbed
-vertices eliminated and rho = STRETCH_PENALTY * max(1, k): stretch is a stiff
-penalty, so at convergence edge strain sits orders of magnitude below the bend
-compression that balances it.  Every iteration solves one sparse linear system,
-which propagates a correction across the whole sheet at once (the global error
-local sweeps cannot remove), then POLISH_SWEEPS hard stretch-only Gauss-Seidel
-sweeps remove what the penalty leaves (its strain floor, ~1e-7) and the local error
-of very short or sliver edges, whose absolute length errors the least-squares
-energy barely sees.
+E(x) = 0.5 * rho * sum_edges C^2 + 0.5 * k * sum_bend min(C, 0)^2 + sum_rows 0.5 w c^2,
+with grabbed vertices eliminated and rho = STRETCH_PENALTY * max(1, k): stretch (and
+every hard row) is a stiff penalty, so at convergence edge strain sits orders of
+magnitude below the bend compression that balances it.  Every iteration solves one
+sparse linear system, which propagates a correction across the whole sheet at once
+(the global error local sweeps cannot remove), then POLISH_SWEEPS hard stretch-only
+Gauss-Seidel sweeps remove what the penalty leaves (its strain floor, ~1e-7) and the
+local error of very short or sliver edges, whose absolute length errors the
+least-squares energy barely sees.
+
+The sparsity pattern depends only on the grab set: it is built once per grab set
+and every iteration refills its values in place.  (A backtracking line search on a
+rejected step, instead of a new factorisation with more damping, was tried: the
+strip drag took 327 Gauss-Newton iterations instead of 141.)
 """
 
 from __future__ import annotations
@@ -17,71 +22,80 @@ import numpy as np
 from scipy.sparse import csc_matrix
 from scipy.sparse.linalg import splu
 
-from paperpbd.sheet import SheetModel
-from paperpbd.solvers import kernels
-from paperpbd.solvers.base import Solver
+from paperpbd.constraints.links import max_strain
+from paperpbd.model import Model
+from paperpbd.solvers.base import Solver, row_target, row_weights
+from paperpbd.state import Control, State
 
+#: stretch weight over the largest bend weight: high enough that the penalty's strain
+#: floor (~1e-7) sits below every tolerance a scene asks for, low enough that the
+#: Gauss-Newton matrix stays well conditioned in double precision
 STRETCH_PENALTY = 1e7
+#: hard stretch-only sweeps after each accepted step (remove the penalty's floor)
 POLISH_SWEEPS = 2
+#: ... and after a step that could not lower the energy (the penalty's floor reached)
 STALLED_SWEEPS = 20
+#: Levenberg-Marquardt damping, relative to the mean diagonal: start, floor, ceiling,
+#: and the factors it is divided by after an accepted step / multiplied by after a
+#: rejected one (Nielsen's classic 1/3 and 10)
+DAMPING_START, DAMPING_MIN, DAMPING_MAX = 1e-6, 1e-12, 1e6
+DAMPING_DOWN, DAMPING_UP = 3.0, 10.0
+#: factorisations tried per iteration before it gives up lowering the energy
+MAX_FACTORISATIONS = 8
 
 
 class GaussNewtonSolver(Solver):
     name = "newton"
 
-    def __init__(self, sheet: SheetModel, bend_stiffness: float = 0.05):
-        super().__init__(sheet, bend_stiffness)
+    def __init__(self, model: Model):
+        super().__init__(model)
+        links = model.links
         self.w_bend = max(self.bend_stiffness, 0.0)
         self.w_stretch = STRETCH_PENALTY * max(1.0, self.w_bend)
         # uniform weights on absolute length errors: weighting by strain, (mean edge /
         # L_e)^2, was tried for sliver meshes and made their drags worse (its conditioning)
-        self.weight = np.where(sheet.link_is_bend, self.w_bend, self.w_stretch)
-        self._links = sheet.links
-        self._rest = sheet.link_rest_length
-        self._is_bend = sheet.link_is_bend
-        self.damping = 1e-6
-        from paperpbd.sheet import colour_links
+        self.link_weight = np.where(links.is_bend, self.w_bend, self.w_stretch)
+        self.damping = DAMPING_START
+        self._polish_links = links.stretch_only()
+        self._edge_lam = np.zeros(self.sheet.n_edges)
+        self._slots = None
 
-        self._edge_ptr, self._edge_order = colour_links(sheet.edges, sheet.n_vertices)
-        self._edge_lam = np.zeros(sheet.n_edges)
-        self._no_bend = np.zeros(sheet.n_edges, dtype=bool)
-        self.set_grabbed(np.zeros(0, np.int64))
-
-    def set_grabbed(self, grabbed: np.ndarray) -> None:
-        super().set_grabbed(grabbed)
-        n = self.sheet.n_vertices
+    def rebuild(self, control: Control) -> None:
         free = self.inv_mass > 0
-        self.dof = -np.ones(n, np.int64)
+        self.dof = -np.ones(self.model.n_vertices, np.int64)
         self.dof[free] = 3 * np.arange(int(free.sum()))
         self.n_dof = 3 * int(free.sum())
         self._slots = None  # the sparsity pattern, built at the first iteration that needs it
 
-
     def _build_pattern(self) -> None:
-        links, dof = self._links, self.dof
-        li, lj = dof[links[:, 0]], dof[links[:, 1]]
-        r3 = np.arange(3)
-        # block b of link k: (row vertex dof, col vertex dof)
-        blocks = [(li, li), (lj, lj), (li, lj), (lj, li)]
-        rows = np.empty((links.shape[0], 4, 3, 3), np.int64)
-        cols = np.empty_like(rows)
-        valid = np.empty((links.shape[0], 4), bool)
-        for b, (ro, co) in enumerate(blocks):
-            rows[:, b] = ro[:, None, None] + r3[None, :, None]
-            cols[:, b] = co[:, None, None] + r3[None, None, :]
-            valid[:, b] = (ro >= 0) & (co >= 0)
+        """CSR pattern of J^T J over every kind, and each kind's (K, A, A, 3, 3) slots."""
         nd = max(self.n_dof, 1)
+        r3 = np.arange(3)
+        keys, masks, shapes = [], [], []
+        for kind in self.model.kinds:
+            d = self.dof[kind.verts]  # (K, A)
+            rows = d[:, :, None, None, None] + r3[None, None, None, :, None]
+            cols = d[:, None, :, None, None] + r3[None, None, None, None, :]
+            rows, cols = np.broadcast_arrays(rows, cols)
+            valid = (rows >= 0) & (cols >= 0) & (d[:, :, None, None, None] >= 0) \
+                & (d[:, None, :, None, None] >= 0)
+            keys.append((rows * nd + cols)[valid])
+            masks.append(valid)
+            shapes.append(rows.shape)
         diag = np.arange(self.n_dof)
-        keys_all = rows * nd + cols
-        keys = np.concatenate([keys_all[np.broadcast_to(valid[:, :, None, None],
-                                                        rows.shape)], diag * nd + diag])
-        uniq, inv = np.unique(keys, return_inverse=True)
+        uniq, inv = np.unique(np.concatenate([*keys, diag * nd + diag]), return_inverse=True)
         inv = inv.ravel()
-        slots = -np.ones(rows.shape, np.int64)
-        mask = np.broadcast_to(valid[:, :, None, None], rows.shape)
-        slots[mask] = inv[: int(mask.sum())]
-        self._slots = slots
-        self._diag_slot = inv[int(mask.sum()):]
+        self._slots, at = [], 0
+        for valid, shape in zip(masks, shapes, strict=True):
+            s = -np.ones(shape, np.int64)
+            n = int(valid.sum())
+            s[valid] = inv[at: at + n]
+            at += n
+            self._slots.append(np.ascontiguousarray(s))
+        self._slots[0] = np.ascontiguousarray(np.stack(
+            [self._slots[0][:, 0, 0], self._slots[0][:, 1, 1], self._slots[0][:, 0, 1],
+             self._slots[0][:, 1, 0]], axis=1))  # the link kernel's (ii, jj, ij, ji) layout
+        self._diag_slot = inv[at:]
         r = uniq // nd
         self._indices = (uniq % nd).astype(np.int32)
         self._indptr = np.concatenate([[0], np.cumsum(np.bincount(r, minlength=self.n_dof))])\
@@ -89,10 +103,20 @@ class GaussNewtonSolver(Solver):
         self._data = np.zeros(uniq.shape[0])
         self._grad = np.zeros(self.n_dof)
 
-    def energy(self, x: np.ndarray) -> float:
-        return kernels.link_energy(x, self._links, self._rest, self._is_bend, self.weight)
+    def _weights(self, control: Control) -> list:
+        return [(self.link_weight, None)] + [
+            (row_weights(r, control, self.w_stretch), row_target(r, control))
+            for r in self.model.rows]
 
-    def iterate(self, x: np.ndarray, iterations: int, tolerance: float = 0.0) -> int:
+    def energy(self, x: np.ndarray, control: Control | None = None) -> float:
+        control = Control() if control is None else control
+        return sum(kind.energy(x, w, t) for kind, (w, t)
+                   in zip(self.model.kinds, self._weights(control), strict=True))
+
+    def step(self, state: State, control: Control, iterations: int,
+             tolerance: float = 0.0) -> int:
+        self.refresh(control)
+        x = state.positions
         if self.n_dof == 0:
             return 0
         free = self.dof >= 0
@@ -100,16 +124,19 @@ class GaussNewtonSolver(Solver):
         edges, erest = self.sheet.edges, self.sheet.edge_rest_length
         if self._slots is None:
             self._build_pattern()
+        weights = self._weights(control)
         for _ in range(int(iterations)):
-            if tolerance > 0 and kernels.max_strain(x, edges, erest) < tolerance:
+            if tolerance > 0 and max_strain(x, edges, erest) < tolerance:
                 break
-            e0 = kernels.assemble_gauss_newton(x, self._links, self._rest, self._is_bend,
-                                               self.weight, self.dof, self._slots,
-                                               self._data, self._grad)
+            self._data[:] = 0.0
+            self._grad[:] = 0.0
+            e0 = 0.0
+            for kind, slots, (w, t) in zip(self.model.kinds, self._slots, weights, strict=True):
+                e0 += kind.assemble(x, w, self.dof, slots, self._data, self._grad, t)
             diag = self._data[self._diag_slot].copy()
             scale = float(diag.mean()) if diag.size else 1.0
             accepted = False
-            for _attempt in range(8):
+            for _attempt in range(MAX_FACTORISATIONS):
                 self._data[self._diag_slot] = diag + self.damping * scale
                 h = csc_matrix((self._data, self._indices, self._indptr),
                                shape=(self.n_dof, self.n_dof))
@@ -117,13 +144,12 @@ class GaussNewtonSolver(Solver):
                             options={"SymmetricMode": True}).solve(-self._grad)
                 trial = x.copy()
                 trial[free] += step.reshape(-1, 3)
-                e1 = self.energy(trial)
-                if e1 <= e0:
+                if self.energy(trial, control) <= e0:
                     x[:] = trial
-                    self.damping = max(self.damping / 3.0, 1e-12)
+                    self.damping = max(self.damping / DAMPING_DOWN, DAMPING_MIN)
                     accepted = True
                     break
-                self.damping = min(self.damping * 10.0, 1e6)
+                self.damping = min(self.damping * DAMPING_UP, DAMPING_MAX)
             # at the penalty's floor Gauss-Newton cannot lower the energy any more; the
             # hard sweeps still lower the strain, so they run either way
             self._polish(x, POLISH_SWEEPS if accepted else STALLED_SWEEPS)
@@ -131,7 +157,5 @@ class GaussNewtonSolver(Solver):
         return done
 
     def _polish(self, x: np.ndarray, sweeps: int) -> None:
-        kernels.project_links_coloured(x, self.inv_mass, self.sheet.edges,
-                                       self.sheet.edge_rest_length, self._no_bend, 0.0,
-                                       self._edge_ptr, self._edge_order, sweeps,
-                                       self._edge_lam)
+        self._polish_links.project(x, self.inv_mass, self._edge_lam,
+                                   np.zeros(len(self._polish_links)), sweeps)

@@ -1,0 +1,301 @@
+"""Projective dynamics on a prefactored matrix, Anderson-accelerated: the cheap global phase.
+
+A step: every link is projected on its constraint set (local step, numba) and the
+positions that fit the projections best in least squares come from one
+back-substitution with a fixed matrix M (global step).  M is the graph Laplacian of
+the stretch links plus the rows of linear kinds (glue): it depends only on the grab
+set and the row scales, so it is factored once per Control version (16 ms at 10k
+vertices in SuperLU) and a step costs about 2 ms at 10k.  Bend links and non-linear
+row kinds (creases) enter the right-hand side as gradient terms, so a step is
+x <- x - M^-1 grad E_PD, which lowers E_PD while M dominates their Hessian (bend
+weight 1e-3 << 1).  These steps move the whole sheet at once -- the global error
+local sweeps cannot remove -- and follow large rotations exactly, but converge only
+linearly; Anderson acceleration (Peng et al. 2018, "Anderson acceleration for geometry
+optimization and physics simulation") mixes the last ``anderson_depth`` steps and is
+kept only when it lowers the PD energy, else the plain step is taken (so the PD
+energy never rises).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from paperpbd.constraints.links import extrapolated_projections
+from paperpbd.model import Model
+from paperpbd.solvers import kernels
+from paperpbd.solvers.base import Solver, row_target, row_weights
+from paperpbd.state import Control, State
+
+#: weight of bend links relative to stretch links in the PD energy: small, so that the
+#: gradient step with the stretch-only matrix stays a descent step (M >= L / 2)
+PD_BEND_WEIGHT = 1e-3
+#: PD weight of boundary edges against interior ones.  A boundary edge has one
+#: triangle to hold it, and the PD steps leave it the most stretched (the max
+#: strain sat on the strip's long edges); weight 3 evens that out (measured, 10k
+#: vertices: drag at 10 steps a frame, median frame strain 2.0e-3 -> 1.25e-3;
+#: relax to 1e-4 in 0.72 s instead of 1.31 s; weight 10 helped the drag more and
+#: slowed the relax)
+PD_BOUNDARY_WEIGHT = 3.0
+#: PD weight of the rows of a linear kind (glue) in the matrix: a stretch link's
+LINEAR_ROW_WEIGHT = 1.0
+#: PD weight cap of non-linear rows (creases), which enter as gradient terms: above a
+#: stretch link's weight the gradient step would overshoot
+GRADIENT_ROW_WEIGHT = 1.0
+#: past steps Anderson acceleration mixes (Peng et al. use 5)
+ANDERSON_DEPTH = 5
+#: weight of the proximal term of the global step, relative to the mean degree
+PROXIMAL = 1e-8
+#: predict() extrapolates only frames in which no link turned more than this (rad)
+PREDICT_MAX_TURN = 0.5
+#: ... and whose grabbed move is within 60 degrees of the last frame's
+PREDICT_MIN_COSINE = 0.5
+#: ... continuing at most twice the last frame's motion
+PREDICT_MAX_ALPHA = 2.0
+
+
+@dataclass
+class LocalStep:
+    """The local step's results at one iterate."""
+
+    energy: float  # PD energy
+    rhs: np.ndarray  # (F, 3) right-hand side of its global step
+    strain: float  # max edge strain
+
+
+class ProjectiveDynamics(Solver):
+    """Anderson-accelerated PD steps (the phase ``hybrid`` starts every frame with).
+
+    Attributes:
+        anderson_depth: how many past steps Anderson acceleration mixes (0: plain PD).
+        steps: PD steps run so far (for the benchmark).
+    """
+
+    name = "pd"
+
+    def __init__(self, model: Model):
+        super().__init__(model)
+        self.anderson_depth = ANDERSON_DEPTH
+        self.steps = 0
+        links = model.links
+        w = np.where(links.is_bend, PD_BEND_WEIGHT, 1.0)
+        w[: links.n_edges][self._boundary_edge_mask()] = PD_BOUNDARY_WEIGHT
+        self.link_weight = np.ascontiguousarray(w)
+        self._lu = None
+        self._d_g = None
+        self._prev_end = self._end = None
+
+    def _boundary_edge_mask(self) -> np.ndarray:
+        """(E,) bool: the mesh edges on the sheet's boundary (one triangle only)."""
+        return self.sheet.edge_triangles[:, 1] < 0
+
+    # ------------------------------------------------------------------ factorisation
+
+    def rebuild(self, control: Control) -> None:
+        n = self.model.n_vertices
+        free = self.inv_mass > 0
+        self.free_index = np.flatnonzero(free)
+        self._grabbed = np.asarray(control.grabbed, dtype=np.int64)
+        self._prev_end = self._end = None  # frame ends, for predict()
+        self.row = -np.ones(n, np.int64)
+        self.row[free] = np.arange(int(free.sum()))
+        e = self.sheet.edges
+        i, j = e[:, 0], e[:, 1]
+        one = self.link_weight[: len(e)]
+        parts = [sp.coo_matrix((np.r_[one, one, -one, -one],
+                                (np.r_[i, j, i, j], np.r_[i, j, j, i])), shape=(n, n))]
+        self._gradient_rows = []
+        for kind in self.model.rows:
+            w = row_weights(kind, control, LINEAR_ROW_WEIGHT)
+            if kind.linear:
+                parts.append(_linear_rows_matrix(kind, np.minimum(w, LINEAR_ROW_WEIGHT), n))
+            else:
+                self._gradient_rows.append((kind, np.minimum(w, GRADIENT_ROW_WEIGHT)))
+        self._linear_rows = [(k, np.minimum(row_weights(k, control, LINEAR_ROW_WEIGHT),
+                                            LINEAR_ROW_WEIGHT))
+                             for k in self.model.rows if k.linear]
+        lap = sum(parts[1:], parts[0]).tocsr()
+        self._lap_fixed = lap[free][:, ~free].tocsr()
+        self._fixed = np.flatnonzero(~free)
+        self._rhs = np.zeros((int(free.sum()), 3))
+        self._lu = None
+        self._prox = 0.0
+        if free.any():
+            # a piece with no grabbed vertex leaves the Laplacian singular (it may
+            # translate freely): a proximal term eps |x - x_k|^2 pins that mode to the
+            # current position without moving the fixed points of the step
+            a = lap[free][:, free].tocsc()
+            self._prox = PROXIMAL * float(a.diagonal().mean())
+            a = (a + self._prox * sp.identity(a.shape[0], format="csc")).tocsc()
+            self._lu = splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                            options={"SymmetricMode": True})
+        self.begin_frame()
+
+    def begin_frame(self) -> None:
+        self.reset_anderson()
+        self.local = None  # LocalStep of the current iterate, when known
+
+    def reset_anderson(self) -> None:
+        """Empty history; the work arrays are (re)made when the depth or size changed."""
+        n, m = 3 * self.model.n_vertices, max(int(self.anderson_depth), 0)
+        if self._d_g is None or self._d_g.shape != (m, n):
+            self._d_g, self._d_f = np.zeros((m, n)), np.zeros((m, n))
+            self._gram = np.zeros((m, m))
+            self._last = np.zeros((2, n))
+            self._g = np.zeros((self.model.n_vertices, 3))
+            self._cand = np.zeros((self.model.n_vertices, 3))
+        self._anderson_state = np.zeros(3, np.int64)  # count, head, have_last
+
+    # ------------------------------------------------------------------ steps
+
+    def local_step(self, x: np.ndarray, control: Control) -> LocalStep:
+        rhs = np.zeros_like(self._rhs)
+        energy, strain = self.model.links.pd_rhs(x, self.link_weight, self.row, rhs)
+        for kind, w in self._gradient_rows:
+            energy += kind.pd_rhs(x, w, self.row, rhs, row_target(kind, control))
+        for kind, w in self._linear_rows:
+            energy += kind.energy(x, w)
+        if self._fixed.size:
+            rhs -= self._lap_fixed @ x[self._fixed]
+        rhs += self._prox * x[self.free_index]
+        return LocalStep(float(energy), rhs, float(strain))
+
+    def pd_step(self, x: np.ndarray, control: Control) -> None:
+        """One plain local-global step on x (N, 3), in place."""
+        x[self.free_index] = self._lu.solve(self.local_step(x, control).rhs)
+        self.steps += 1
+
+    def anderson_step(self, x: np.ndarray, control: Control) -> None:
+        """One Anderson-accelerated PD step on x, in place; the PD energy does not rise.
+
+        The mixing runs in numba on flattened (N, 3) arrays (grabbed rows are fixed
+        points of G, so they mix to themselves); at 10k vertices numpy's temporaries
+        cost as much as the back-substitution."""
+        if self.local is None:
+            self.local = self.local_step(x, control)
+        e_x = self.local.energy
+        g, cand = self._g, self._cand
+        kernels.scatter_free_rows(x, self._lu.solve(self.local.rhs), self.free_index, g)
+        self.steps += 1
+        if kernels.anderson_mix(x.reshape(-1), g.reshape(-1), self._last, self._d_g,
+                                self._d_f, self._gram, self._anderson_state,
+                                cand.reshape(-1)):
+            local = self.local_step(cand, control)
+            if np.isfinite(local.energy) and local.energy < e_x:
+                x[:] = cand
+                self.local = local
+                return
+            # rejected: restart the history from the plain step.  Keeping it lets the
+            # relax case at 10k reach 1e-5 in 3.9 s instead of 9.5 s, but slowed the
+            # 100k relax to 1e-3 from 3.4 to 7.0 s and one buckling drag frame at 100k
+            # to 22 s; clearing after 3 rejections in a row stalled the 10k relax at
+            # 1.3e-5 (full benchmark runs, docs/benchmarks.md)
+            self._anderson_state[:2] = 0
+        x[:] = g
+        self.local = self.local_step(x, control)
+
+    def step(self, state: State, control: Control, iterations: int,
+             tolerance: float = 0.0) -> int:
+        """Up to ``iterations`` Anderson PD steps (PD alone, for tests and the bench)."""
+        self.refresh(control)
+        x = state.positions
+        if self._lu is None:
+            return 0
+        done = 0
+        self.local = None
+        while done < int(iterations):
+            strain = self.local.strain if self.local is not None else np.inf
+            if tolerance > 0 and strain < tolerance:
+                break
+            self.anderson_step(x, control)
+            done += 1
+        self.mark_end(x)
+        return done
+
+    def mark_end(self, x: np.ndarray) -> None:
+        self._end = x.copy()  # predict() extrapolates only from a state it left itself
+
+    def mean_strain(self, x: np.ndarray) -> float:
+        e = self.sheet.edges
+        length = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1)
+        return float(np.mean(np.abs(length - self.sheet.edge_rest_length)
+                             / self.sheet.edge_rest_length))
+
+    # ------------------------------------------------------------------ warm start
+
+    def predict(self, state: State, control: Control, held: np.ndarray) -> bool:
+        """Continue the last frame's motion: every stretch link keeps turning as it
+        turned over the last frame, and one global step (the PD matrix, grabbed vertices
+        at ``held``) finds the positions that fit those turned links best.  Linear
+        extrapolation of positions stretches links by the square of their turn angle
+        (an edge turning 0.2 rad a frame: 2e-2); turned links keep their length, so the
+        prediction carries the last frame's strain over, not more (measured on the
+        benchmark's 10k drag: max strain 1e-3 after the prediction, against 6e-3 after
+        ``follow_grabbed_moves``; median PD steps to 1e-3 a frame 1 against 11).
+
+        The links continue ``alpha`` of their last turn, alpha = the length of this
+        frame's grabbed move over the last frame's (1 for a steady drag); a frame with
+        no move (a ``solve``) or one whose move turned away from the last by more than
+        60 degrees gets no prediction.  Only when the positions are exactly where this
+        solver left the last frame (nothing moved the sheet in between, e.g. a shaping
+        step) and the grab set is unchanged."""
+        prev = self.remember_start(state, control)
+        return self.extrapolate(state.positions, prev, held)
+
+    def remember_start(self, state: State, control: Control) -> np.ndarray | None:
+        """Record the frame's start for the next prediction; returns the last frame's
+        start when this frame starts exactly where this solver left the last one."""
+        self.refresh(control)
+        x = state.positions
+        prev, self._prev_end = self._prev_end, x.copy()
+        if prev is None or self._end is None or self._lu is None or not np.array_equal(x, self._end):
+            return None
+        return prev
+
+    def extrapolate(self, x: np.ndarray, prev: np.ndarray | None, held: np.ndarray) -> bool:
+        """The prediction of ``predict`` from the last frame's start ``prev``, in place."""
+        if prev is None:
+            return False
+        g = self._grabbed
+        last = (x[g] - prev[g]).ravel()
+        now = (held - x[g]).ravel()
+        n_last, n_now = float(np.linalg.norm(last)), float(np.linalg.norm(now))
+        if not (n_last > 1e-12 * self.sheet.size and n_now > 1e-12 * self.sheet.size):
+            return False
+        if not float(now @ last) > PREDICT_MIN_COSINE * n_last * n_now:
+            return False  # the drag turned or reversed: the last motion says nothing
+        alpha = min(n_now / n_last, PREDICT_MAX_ALPHA)
+        rhs = np.zeros_like(self._rhs)
+        n_e = self.sheet.n_edges
+        turn = extrapolated_projections(prev, x, self.sheet.edges, self.sheet.edge_rest_length,
+                                        self.link_weight[:n_e], self.row, alpha, rhs)
+        if not turn <= PREDICT_MAX_TURN:
+            return False
+        y = x.copy()
+        y[self._grabbed] = held
+        if self._fixed.size:
+            rhs -= self._lap_fixed @ y[self._fixed]
+        rhs += self._prox * x[self.free_index]
+        y[self.free_index] = self._lu.solve(rhs)
+        if not np.isfinite(y).all():
+            return False
+        x[:] = y
+        return True
+
+    def forget_motion(self) -> None:
+        """The next frame gets no prediction (its start is no continuation)."""
+        self._prev_end = self._end = None
+
+
+def _linear_rows_matrix(kind, weight: np.ndarray, n: int) -> sp.coo_matrix:
+    """(N, N) sum_k w_k a_k a_k^T of a linear kind's coefficient rows (the same for
+    each of x, y, z)."""
+    a = kind.coefficients()
+    v = kind.verts
+    ii = np.repeat(v, v.shape[1], axis=1).ravel()
+    jj = np.tile(v, (1, v.shape[1])).ravel()
+    vals = (weight[:, None, None] * a[:, :, None] * a[:, None, :]).ravel()
+    return sp.coo_matrix((vals, (ii, jj)), shape=(n, n))
