@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 import paperpbd as pp
+from paperpbd.constraints import links as link_kernels
 from paperpbd.solvers import kernels
 from paperpbd.solvers.newton import GaussNewtonSolver
 from tests import reference
@@ -21,14 +22,14 @@ def test_sequential_kernel_matches_numpy_reference(rng):
     ref_x, ref_lam = reference.project_links(x, w, sheet.links, sheet.link_rest_length,
                                              sheet.link_is_bend, 20.0, 5, lam)
     got_x, got_lam = x.copy(), lam.copy()
-    kernels.project_links_sequential(got_x, w, sheet.links, sheet.link_rest_length,
+    link_kernels.project_links_sequential(got_x, w, sheet.links, sheet.link_rest_length,
                                      sheet.link_is_bend, 20.0, 5, got_lam)
     assert np.abs(got_x - ref_x).max() < 1e-12
     assert np.abs(got_lam - ref_lam).max() < 1e-10
     assert np.abs(got_x - x).max() > 1e-3  # the sweep did something
 
 
-@pytest.mark.parametrize("min_parallel", [0, kernels.PARALLEL_MIN_LINKS])
+@pytest.mark.parametrize("min_parallel", [0, link_kernels.PARALLEL_MIN_LINKS])
 def test_coloured_kernel_matches_reference_in_colour_order(rng, min_parallel):
     """Both branches: every colour in parallel (0) and the one-thread default."""
     sheet = pp.SheetModel(pp.patterns.rectangle(1, 0.5, 8, 4))
@@ -37,7 +38,7 @@ def test_coloured_kernel_matches_reference_in_colour_order(rng, min_parallel):
     ref_x, _ = reference.project_links(x, w, sheet.links, sheet.link_rest_length,
                                        sheet.link_is_bend, 20.0, 3, lam, order=sheet.link_order)
     got = x.copy()
-    kernels.project_links_coloured(got, w, sheet.links, sheet.link_rest_length,
+    link_kernels.project_links_coloured(got, w, sheet.links, sheet.link_rest_length,
                                    sheet.link_is_bend, 20.0, sheet.link_colour_ptr,
                                    sheet.link_order, 3, lam.copy(), min_parallel)
     assert np.abs(got - ref_x).max() < 1e-12
@@ -72,14 +73,14 @@ def test_bend_links_push_but_never_pull():
     x[2, 1] += 0.3
     x[3, 1] -= 0.3
     out = x.copy()
-    kernels.project_links_sequential(out, w, links, rest, is_bend, 0.0, 10, np.zeros(1))
+    link_kernels.project_links_sequential(out, w, links, rest, is_bend, 0.0, 10, np.zeros(1))
     assert np.array_equal(out, x)
     # compressed (folded about the hinge): it pushes them apart to the rest length
     x = np.column_stack([sheet.rest, np.zeros(4)])
     x[2] = [0.5, 0.3, 0.4]
     x[3] = [0.5, -0.3, 0.4]
     out = x.copy()
-    kernels.project_links_sequential(out, w, links, rest, is_bend, 0.0, 10, np.zeros(1))
+    link_kernels.project_links_sequential(out, w, links, rest, is_bend, 0.0, 10, np.zeros(1))
     assert abs(np.linalg.norm(out[2] - out[3]) - rest[0]) < 1e-12
 
 
@@ -101,9 +102,9 @@ def test_gauss_newton_ignores_extended_bend_links():
 def test_max_strain_kernel(rng):
     sheet = pp.SheetModel(pp.patterns.rectangle(1, 1, 5, 5))
     x = sheet.flat_positions() * 1.01
-    assert np.isclose(kernels.max_strain(x, sheet.edges, sheet.edge_rest_length), 0.01)
+    assert np.isclose(link_kernels.max_strain(x, sheet.edges, sheet.edge_rest_length), 0.01)
     x[3, 0] = np.nan
-    assert np.isnan(kernels.max_strain(x, sheet.edges, sheet.edge_rest_length))
+    assert np.isnan(link_kernels.max_strain(x, sheet.edges, sheet.edge_rest_length))
 
 
 def test_shepard_spread_matches_numpy(rng):

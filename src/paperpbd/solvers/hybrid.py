@@ -88,7 +88,7 @@ class HybridSolver(Solver):
         self._last_used_gn = self._prev_used_gn = None
 
     def _gn_allowed(self) -> bool:
-        return self.model.n_vertices <= GN_MAX_VERTICES
+        return self.model.n_vertices <= self.GN_MAX_VERTICES
 
     def begin_frame(self) -> None:
         self.pd.begin_frame()
