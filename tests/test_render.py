@@ -28,8 +28,6 @@ from paperpbd.render.offscreen import (
 from paperpbd.render.view import View
 from paperpbd.scene import parse_scene
 
-pytest.importorskip("pyvista")
-
 SMALL = (240, 180)
 TOP = ((0.5, 0.125, 2.0), (0.5, 0.125, 0.0), (0, 1, 0))  # above the strip, y up on screen
 BELOW = ((0.5, 0.125, -2.0), (0.5, 0.125, 0.0), (0, 1, 0))
@@ -246,7 +244,7 @@ def test_interactive_offscreen_and_no_display_fallback(texture, tmp_path, capsys
     assert main(["interactive", str(scene), "--offscreen", "--screenshots", str(shots),
                  "--gif", str(gif), "--every", "1"]) == 0
     cap = capsys.readouterr()
-    assert "frame 4/4" in cap.err  # the progress bar
+    assert cap.err == ""  # stderr is not a terminal here: no progress bar (tests/test_progress.py)
     assert "solve" in cap.out and "render" in cap.out
     assert len(list(shots.glob("frame_*.png"))) == 5 and Image.open(gif).n_frames == 5
     monkeypatch.delenv("DISPLAY", raising=False)
@@ -293,8 +291,7 @@ def test_live_window_logic_off_screen(texture, tmp_path):
 def test_live_window_cylinder_mode_rolls_the_sheet(texture, tmp_path):
     from paperpbd.render.window import LiveWindow, shaping_available
 
-    if not shaping_available():
-        pytest.skip("paperpbd.shaping is not importable")
+    assert shaping_available()  # part of the package: the window's cylinder/cone modes need it
     scene = parse_scene(_scene_dict(texture, frames=1), "s.json", tmp_path)
     win = LiveWindow(scene, off_screen=True, out=open(os.devnull, "w"))
     a, _ = scene.pattern.nearest_vertex([0, 0.125])
@@ -339,8 +336,7 @@ def test_live_window_cone_mode_closes_a_sector(tmp_path):
     into a cone (exact shaping, so the strain stays at round-off)."""
     from paperpbd.render.window import LiveWindow, shaping_available
 
-    if not shaping_available():
-        pytest.skip("paperpbd.shaping is not importable")
+    assert shaping_available()  # part of the package: the window's cylinder/cone modes need it
     d = {"pattern": {"generator": "sector", "radius": 1.0, "angle": 120.0, "n_radial": 8},
          "solver": {"method": "newton", "iterations": 5}, "steps": [],
          "view": {"window_size": list(SMALL)}}

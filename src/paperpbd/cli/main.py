@@ -6,6 +6,7 @@ import argparse
 import importlib
 import sys
 
+from paperpbd.cli.options import OneLineParser
 from paperpbd.errors import PaperpbdError
 
 #: subcommand -> (module, one-line help)
@@ -20,7 +21,7 @@ SUBCOMMANDS = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="paperpbd",
         description="Papercraft assembly simulator: flat patterns that bend like real paper.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -33,13 +34,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # a usage error (one line, status 2) or --help (status 0)
+        return int(exc.code or 0)
     try:
         return int(args.handler(args) or 0)
     except PaperpbdError as exc:
         print(f"paperpbd: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("paperpbd: interrupted; no output was written for the unfinished step",
+        print("paperpbd: interrupted; nothing was written (earlier outputs are as they were)",
               file=sys.stderr)
         return 130

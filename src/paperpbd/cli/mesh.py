@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from paperpbd.cli.options import nonnegative_float, positive_float
 from paperpbd.errors import PaperpbdError
 
 
@@ -45,13 +46,13 @@ def add_args(p: argparse.ArgumentParser) -> None:
                    help="CSV of x,y pixel coordinates (x right, y down); default: automatic")
     p.add_argument("--delete", type=_indices, action="append", default=[], metavar="I,J,...",
                    help="Delaunay triangles to remove (numbers as in --preview); repeatable")
-    p.add_argument("--spacing", type=float,
+    p.add_argument("--spacing", type=positive_float,
                    help="automatic point spacing in pixels (default: longer side / 24)")
     p.add_argument("--background", type=_colour, metavar="R,G,B",
                    help="background colour (default: alpha channel, else the border colour)")
-    p.add_argument("--tolerance", type=float, default=40,
+    p.add_argument("--tolerance", type=nonnegative_float, default=40,
                    help="colour distance (0..255) that counts as different from the background")
-    p.add_argument("--width", type=float, default=1.0,
+    p.add_argument("--width", type=positive_float, default=1.0,
                    help="width of the image in pattern units (default 1)")
     p.add_argument("--keep-outside", action="store_true",
                    help="do not remove triangles outside the shape automatically")
@@ -61,23 +62,27 @@ def add_args(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from paperpbd.cli.outputs import Out, Outputs, check_outputs
     from paperpbd.pattern.image import mesh_from_image, preview, read_points_csv, write_textured_obj
 
     if args.output.suffix.lower() != ".obj":
         raise PaperpbdError(f"{args.output}: the pattern is written as OBJ; use a .obj name")
-    for out in (args.output, args.output.with_suffix(".mtl"), args.preview):
-        if out is not None and out.exists() and out.resolve() in (
-                args.image.resolve(), args.points.resolve() if args.points else None):
-            raise PaperpbdError(f"{out}: refusing to overwrite an input file")
+    check_outputs([Out("-o", args.output),
+                   Out("-o (its material)", args.output.with_suffix(".mtl")),
+                   Out("--preview", args.preview)],
+                  [("the image", args.image), ("--points", args.points)])
     if args.width <= 0:
         raise PaperpbdError(f"--width must be > 0, got {args.width}")
     points = read_points_csv(args.points) if args.points is not None else None
     delete = [i for group in args.delete for i in group]
     result = mesh_from_image(args.image, points, delete, args.spacing, args.background,
                              args.tolerance, args.width, auto_remove=not args.keep_outside)
-    write_textured_obj(args.output, result.pattern)
-    if args.preview is not None:
-        preview(args.preview, result)
+    with Outputs() as outs:  # the OBJ, its MTL and the preview, all or none
+        staged = outs.path(args.output)
+        outs.path(args.output.with_suffix(".mtl"))
+        write_textured_obj(staged, _texture_seen_from(result.pattern, staged, args.output))
+        if args.preview is not None:
+            preview(outs.path(args.preview), result)
     if not args.quiet:
         pat = result.pattern
         print(f"{args.image}: {len(result.points)} points, {len(result.delaunay)} Delaunay "
@@ -89,3 +94,16 @@ def run(args: argparse.Namespace) -> int:
         if args.preview is not None:
             print(f"  wrote {args.preview}")
     return 0
+
+
+def _texture_seen_from(pattern, staged, final):
+    """The pattern with its texture path moved so that, written from the staging folder
+    ``staged.parent``, the MTL names the texture as seen from ``final.parent`` (where the
+    OBJ ends up): ``write_textured_obj`` writes the texture relative to its own folder."""
+    import dataclasses
+    import os
+
+    if pattern.texture is None:
+        return pattern
+    rel = os.path.relpath(Path(pattern.texture).resolve(), Path(final).parent.resolve())
+    return dataclasses.replace(pattern, texture=Path(staged).parent / rel)

@@ -12,6 +12,7 @@ import dataclasses
 from pathlib import Path
 
 import paperpbd.render  # noqa: F401 - registers the scene's "view" section
+from paperpbd.cli.outputs import Out, Outputs, check_outputs
 from paperpbd.errors import PaperpbdError
 
 
@@ -45,6 +46,8 @@ def add_view_args(p: argparse.ArgumentParser) -> None:
                    help="automatic camera: direction from the sheet towards the eye")
     p.add_argument("--multi-samples", type=int, choices=range(0, 17), metavar="N",
                    help="anti-aliasing samples (0: none, faster on software rendering)")
+    p.add_argument("--flat-shading", action="store_true",
+                   help="one normal a triangle (shows the mesh) instead of smooth shading")
 
 
 def view_with_args(view, args: argparse.Namespace):
@@ -56,6 +59,8 @@ def view_with_args(view, args: argparse.Namespace):
         changes["window_size"] = args.size
     if args.multi_samples is not None:
         changes["multi_samples"] = args.multi_samples
+    if getattr(args, "flat_shading", False):
+        changes["shading"] = "flat"
     if args.direction:
         changes["direction"] = args.direction
         changes["camera"] = None
@@ -76,22 +81,31 @@ def run(args: argparse.Namespace) -> int:
         picture_of_pattern,
         read_sheet_mesh,
         render_still,
+        save_png,
         scene_view,
     )
     from paperpbd.render.view import View
 
     if args.output.suffix.lower() != ".png":
         raise PaperpbdError(f"{args.output}: renders are written as PNG; use a .png name")
-    if args.output.exists() and args.output.resolve() == args.input.resolve():
-        raise PaperpbdError(f"{args.output}: refusing to overwrite an input file")
+    inputs = [("the input", args.input), ("--texture", args.texture)]
     if args.texture is not None:
         from paperpbd.pattern.io import check_texture
 
         check_texture(args.texture, "--texture")
+    scene = None
     if args.input.suffix.lower() == ".json":
-        from paperpbd.scene import load_scene, run_scene
+        from paperpbd.cli.run import scene_inputs
+        from paperpbd.scene import load_scene
 
         scene = load_scene(args.input)
+        inputs += scene_inputs(scene, args.input)
+    elif args.input.suffix.lower() == ".obj":
+        inputs.append(("the pattern's material", args.input.with_suffix(".mtl")))
+    check_outputs([Out("-o", args.output)], inputs)
+    if scene is not None:
+        from paperpbd.scene import run_scene
+
         view = view_with_args(scene_view(scene), args)
         if args.flat:
             picture = picture_of_pattern(scene.pattern)
@@ -101,7 +115,11 @@ def run(args: argparse.Namespace) -> int:
     else:
         view = view_with_args(View(), args)
         picture = read_sheet_mesh(args.input, args.texture)
-    render_still(picture, view, args.output)
+        if picture.texture is not None:  # the texture an OBJ's material names
+            check_outputs([Out("-o", args.output)], [("the pattern's texture", picture.texture)])
+    img = render_still(picture, view)
+    with Outputs() as outs:
+        save_png(outs.path(args.output), img)
     if not args.quiet:
         what = "strain map" if view.strain and picture.rest is not None else (
             f"texture {picture.texture}" if picture.texture else "no texture")

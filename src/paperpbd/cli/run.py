@@ -1,5 +1,6 @@
 """Run a scene file: play its steps and write the final mesh (format from the extension,
-point data 'rest' and 'uv') and a metrics JSON."""
+point data 'rest' and 'uv') and a metrics JSON.  A progress bar (frames, max strain, time
+left) is drawn on stderr when it is a terminal."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ import argparse
 import json
 from pathlib import Path
 
+from paperpbd.cli.options import positive_int
+from paperpbd.cli.outputs import Out, Outputs, check_outputs
 from paperpbd.errors import PaperpbdError
 from paperpbd.pattern.io import MESH_OUTPUT_EXTENSIONS, atomic_write, write_mesh
 from paperpbd.scene import load_scene, run_scene
@@ -21,24 +24,34 @@ def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--state", type=Path,
                    help="save the final state (positions, grabs, targets) to this .npz file")
     p.add_argument("--method", choices=METHOD_NAMES, help="override the scene's solver method")
-    p.add_argument("--iterations", type=int, help="override the per-frame iteration budget")
-    p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    p.add_argument("--iterations", type=positive_int,
+                   help="override the per-frame iteration budget (>= 1)")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar, print nothing on success")
 
 
-def check_outputs_safe(outputs: list[Path | None], inputs: list[Path]) -> None:
-    """No command overwrites its own input."""
-    ins = {p.resolve() for p in inputs if p is not None}
-    for out in outputs:
-        if out is not None and out.resolve() in ins:
-            raise PaperpbdError(f"{out}: refusing to overwrite an input file")
+def scene_inputs(scene, scene_path: Path) -> list[tuple[str, Path | None]]:
+    """(what, path) of every file a scene reads: the scene, its pattern, the texture it
+    names (or the pattern's own)."""
+    inputs: list[tuple[str, Path | None]] = [("the scene", scene_path)]
+    if isinstance(scene.raw.get("pattern"), str):
+        pattern = scene_path.parent / scene.raw["pattern"]
+        inputs.append(("the scene's pattern", pattern))
+        if pattern.suffix.lower() == ".obj":
+            inputs.append(("the pattern's material", pattern.with_suffix(".mtl")))
+    if isinstance(scene.raw.get("texture"), str):
+        inputs.append(("the scene's texture", scene_path.parent / scene.raw["texture"]))
+    if scene.pattern.texture is not None:
+        inputs.append(("the pattern's texture", Path(scene.pattern.texture)))
+    return inputs
 
 
 def run(args: argparse.Namespace) -> int:
+    from paperpbd.progress import FrameBar
+
     scene = load_scene(args.scene)
-    inputs = [args.scene]
-    if isinstance(scene.raw.get("pattern"), str):
-        inputs.append(args.scene.parent / scene.raw["pattern"])
-    check_outputs_safe([args.output, args.metrics, args.state], inputs)
+    check_outputs([Out("-o", args.output), Out("--metrics", args.metrics),
+                   Out("--state", args.state)], scene_inputs(scene, args.scene))
     if args.state is not None and args.state.suffix.lower() != ".npz":
         raise PaperpbdError(f"{args.state}: states are saved as .npz; use a .npz name")
     if args.output is not None and args.output.suffix.lower() not in MESH_OUTPUT_EXTENSIONS:
@@ -47,17 +60,19 @@ def run(args: argparse.Namespace) -> int:
                             f"{', '.join(MESH_OUTPUT_EXTENSIONS)}")
     if args.method:
         scene.method = args.method
-    if args.iterations:
+    if args.iterations is not None:
         scene.iterations = args.iterations
-    result = run_scene(scene)
+    with FrameBar(scene, enabled=not args.quiet) as bar:
+        result = run_scene(scene, on_frame=bar)
     metrics = result.metrics()
-    if args.output is not None:
-        write_mesh(args.output, scene.pattern, result.sim.positions)
-    if args.state is not None:
-        result.sim.save(args.state)
-    if args.metrics is not None:
-        atomic_write(args.metrics,
-                     lambda tmp: tmp.write_text(json.dumps(metrics, indent=2) + "\n"))
+    with Outputs() as outs:  # the mesh, the state and the metrics, all or none
+        if args.output is not None:
+            write_mesh(outs.path(args.output), scene.pattern, result.sim.positions)
+        if args.state is not None:
+            result.sim.save(outs.path(args.state))
+        if args.metrics is not None:
+            atomic_write(outs.path(args.metrics),
+                         lambda tmp: tmp.write_text(json.dumps(metrics, indent=2) + "\n"))
     if not args.quiet:
         print(f"{scene.source}: {metrics['vertices']} vertices, {metrics['frames']} frames, "
               f"method {metrics['method']}: max strain {metrics['max_strain']:.3g}, "
@@ -67,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
             if not s["converged"]:
                 print(f"  warning: a solve stopped at {s['iterations']} iterations with max strain "
                       f"{s['max_strain']:.3g} above its tolerance {s['tolerance']:g}")
-        if args.output is not None:
-            print(f"  wrote {args.output}")
+        for out in (args.output, args.state, args.metrics):
+            if out is not None:
+                print(f"  wrote {out}")
     return 0

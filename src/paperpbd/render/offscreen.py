@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from paperpbd.errors import PaperpbdError
+from paperpbd.progress import count_frames  # noqa: F401 - re-exported
 from paperpbd.render.view import View
 from paperpbd.sheet import vertex_normals
 
@@ -32,8 +33,14 @@ BACKGROUND = (0.80, 0.84, 0.90)
 HANDLE_COLOUR = (1.0, 0.45, 0.05)
 #: handle sphere radius, relative to the sheet size
 HANDLE_RADIUS = 0.012
-#: automatic camera: half-angle margin; the sheet's bounding sphere fills this share of the view
+#: automatic camera: the framed points span this share of the limiting side of the view
 FILL = 0.9
+#: with the strain map on, the sheet is framed in this part of the window (x0, y0, x1, y1),
+#: and the colour bar stands right of it
+STRAIN_FRAME = (0.0, 0.0, 0.80, 1.0)
+#: colours a GIF's palette always holds exactly (a median-cut palette of a frame where the
+#: handles are a few pixels would blend them into pink or brown)
+GIF_KEEP_COLOURS = (HANDLE_COLOUR, BACKGROUND)
 
 
 class RenderError(PaperpbdError):
@@ -66,27 +73,62 @@ def triangle_strain(rest: np.ndarray, triangles: np.ndarray, positions: np.ndarr
     return out
 
 
-def auto_camera(points: np.ndarray, view: View, aspect: float) -> tuple:
-    """A camera (position, focal point, up) that shows the bounding sphere of ``points``.
+def auto_camera(points: np.ndarray, view: View, aspect: float,
+                frame: tuple[float, float, float, float] = (0.0, 0.0, 1.0, 1.0)) -> tuple:
+    """A camera (position, focal point, up) looking along ``-view.direction`` that frames
+    ``points`` tightly and centred: their projection spans ``FILL`` of the limiting side.
 
     Args:
-        points: (K, 3) float64 points to frame (the flat sheet, or a result's vertices).
+        points: (K, 3) float64 points to frame (a sheet's vertices, or box corners).
         view: ``view.direction`` is the eye direction from the focal point.
         aspect: window width / height.
+        frame: (x0, y0, x1, y1), the part of the window (fractions, y up) the points are
+            centred in (the strain map keeps the right edge for its colour bar).
     """
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre = 0.5 * (lo + hi)
-    radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-9)
+    points = np.asarray(points, dtype=np.float64)
+    if len(points) > 20000:  # the fit needs the silhouette only; a spread sample is enough
+        points = points[:: len(points) // 20000 + 1]
     d = np.asarray(view.direction, dtype=np.float64)
-    d /= np.linalg.norm(d)
-    half = np.radians(15.0)  # pyvista's default view angle is 30 degrees (vertical)
-    if aspect < 1:  # a portrait window is limited by its width
-        half = np.arctan(np.tan(half) * aspect)
-    dist = radius / np.sin(half) * FILL
+    d = d / np.linalg.norm(d)
     up = np.array([0.0, 0.0, 1.0])
     if np.linalg.norm(np.cross(up, d)) < 1e-6:
         up = np.array([0.0, 1.0, 0.0])
-    return (tuple(centre + dist * d), tuple(centre), tuple(up))
+    right = np.cross(up, d)
+    right /= np.linalg.norm(right)
+    cam_up = np.cross(d, right)
+    x0, y0, x1, y1 = frame
+    # pyvista's view angle is 30 degrees (vertical); the sub-frame's half-extents in tan units
+    tv = np.tan(np.radians(15.0))
+    th = tv * aspect
+    half_x, half_y = (x1 - x0) * th * FILL, (y1 - y0) * tv * FILL
+    off_x, off_y = (x0 + x1 - 1.0) * th, (y0 + y1 - 1.0) * tv  # sub-frame centre offset
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    scale = max(float(np.linalg.norm(hi - lo)), 1e-9)
+    dist = scale
+    for _ in range(4):  # distance for the extents, then centre the projection; repeat
+        q = points - centre
+        x, y, z = q @ right, q @ cam_up, q @ d
+        dist = float(max(np.max(z + np.abs(x) / half_x), np.max(z + np.abs(y) / half_y),
+                         1e-6 * scale))
+        depth = dist - z
+        sx, sy = x / depth, y / depth  # tangent of each point's angle from the axis
+        mx, my = 0.5 * (sx.min() + sx.max()), 0.5 * (sy.min() + sy.max())
+        centre = centre + (mx * right + my * cam_up) * float(np.mean(depth))
+        dist = float(max(np.max((points - centre) @ d + np.abs((points - centre) @ right)
+                                / half_x),
+                         np.max((points - centre) @ d + np.abs((points - centre) @ cam_up)
+                                / half_y)))
+    # move the focal point so that the points' centre lands on the sub-frame's centre
+    focal = centre - dist * (off_x * right + off_y * cam_up)
+    eye = focal + dist * d
+    return (tuple(eye), tuple(focal), tuple(cam_up))
+
+
+def box_corners(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """(8, 3) corners of the box [lo, hi]."""
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                     for z in (lo[2], hi[2])])
 
 
 def scene_points(rest: np.ndarray) -> np.ndarray:
@@ -166,10 +208,17 @@ class SheetView:
             self.front = plotter.add_mesh(
                 self.mesh, scalars="log10 strain", cmap="viridis", clim=(lo, hi),
                 show_scalar_bar=False, **shading)
-            plotter.add_scalar_bar("log10 strain", n_labels=int(hi - lo) + 1, fmt="%.0f",
-                                   color="black", vertical=True, position_x=0.84,
-                                   position_y=0.12, height=0.7, width=0.07,
-                                   title_font_size=14, label_font_size=12)
+            # the bar stands in the strip right of STRAIN_FRAME (the camera keeps the sheet
+            # left of it); its title is a separate text above it, clear of the top label
+            bar = plotter.add_scalar_bar("", n_labels=int(hi - lo) + 1, fmt="%.0f",
+                                         color="black", vertical=True,
+                                         position_x=STRAIN_FRAME[2] + 0.02, position_y=0.12,
+                                         height=0.68, width=0.06, label_font_size=14)
+            bar.SetTitle("")
+            w, h = plotter.window_size
+            plotter.add_text("log10 strain", position=(int((STRAIN_FRAME[2] + 0.0) * w),
+                                                       int(0.86 * h)),
+                             font_size=10, color="black")
             self.back = None
         else:
             tex = None
@@ -182,6 +231,12 @@ class SheetView:
                                           **shading)
             self.back = plotter.add_mesh(self.mesh, color=PAPER_COLOUR, culling="front",
                                          **shading)
+        # smooth: lighting interpolated from the vertex normals (no facet bands on a curved
+        # sheet); flat: one normal a triangle, which shows the mesh
+        for actor in (self.front, self.back):
+            if actor is not None:
+                actor.prop.interpolation = "flat" if getattr(view, "shading", "smooth") == \
+                    "flat" else "gouraud"
         self._sphere = pv.Sphere(radius=HANDLE_RADIUS * self.size, theta_resolution=16,
                                  phi_resolution=12)
         self.handles = pv.PolyData(self._sphere.points.copy(), self._sphere.faces.copy())
@@ -232,9 +287,16 @@ def sheet_view_for(plotter, pattern, positions: np.ndarray, view: View,
     sv = SheetView(plotter, pattern.triangles, pattern.uv, positions, pattern.texture,
                    pattern.rest, view, pattern.size)
     pts = scene_points(pattern.rest) if camera_points is None else camera_points
-    w, h = view.window_size
-    sv.set_camera(view.camera or auto_camera(pts, view, w / h))
+    sv.set_camera(view.camera or camera_for(pts, view, sv.strain_on))
     return sv
+
+
+def camera_for(points: np.ndarray, view: View, strain: bool = False) -> tuple:
+    """The automatic camera for ``points`` (K, 3) in this view's window (left of the colour
+    bar when the strain map is on)."""
+    w, h = view.window_size
+    frame = STRAIN_FRAME if strain else (0.0, 0.0, 1.0, 1.0)
+    return auto_camera(points, view, w / h, frame)
 
 
 # ---------------------------------------------------------------------------- outputs
@@ -255,11 +317,39 @@ def save_png(path: Path, image: np.ndarray) -> Path:
     return atomic_write(path, lambda tmp: Image.fromarray(image).save(tmp, format="PNG"))
 
 
+def _keep_colours() -> list[tuple[int, int, int]]:
+    """The exact colours every GIF palette holds: the handle colour in the shades its
+    lighting gives it (darker on the shadow side, up to saturated on the lit side) and the
+    background."""
+    out = []
+    for k in np.linspace(0.3, 1.3, 12):
+        out.append(tuple(int(round(min(255.0, 255.0 * c * k))) for c in HANDLE_COLOUR))
+    out.append(tuple(int(round(255.0 * c)) for c in BACKGROUND))
+    return out
+
+
+def gif_frame(im, colours: int = 128):
+    """A "P" image for a GIF: a median-cut palette of the frame's own colours, plus the
+    exact colours of ``_keep_colours`` (so the orange handles stay orange), no dithering."""
+    from PIL import Image
+
+    keep = _keep_colours()
+    n = colours - len(keep)
+    q = im.convert("RGB").quantize(colors=n, method=Image.Quantize.MEDIANCUT)
+    palette = q.getpalette()[: 3 * n]
+    palette += [0] * (3 * n - len(palette))
+    palette += [c for rgb in keep for c in rgb]
+    holder = Image.new("P", (1, 1))
+    holder.putpalette(palette)
+    return im.convert("RGB").quantize(palette=holder, dither=Image.Dither.NONE)
+
+
 class GifWriter:
-    """Collects frames and writes an animated GIF (Pillow, adaptive palette) on close.
+    """Collects frames and writes an animated GIF (Pillow) on close.
 
     pyvista's ``open_gif`` needs imageio, which is not a dependency; Pillow comes with
-    pyvista.  Frames are quantised as they arrive so that memory stays small.
+    pyvista.  Frames are quantised as they arrive (``gif_frame``: their own colours plus
+    the exact handle colours) so that memory stays small.
     """
 
     def __init__(self, path: Path, fps: float = 15.0, max_width: int | None = None):
@@ -275,7 +365,7 @@ class GifWriter:
         if self.max_width and im.width > self.max_width:
             im = im.resize((self.max_width, round(im.height * self.max_width / im.width)),
                            Image.LANCZOS)
-        self.frames.append(im.quantize(colors=128, method=Image.Quantize.MEDIANCUT))
+        self.frames.append(gif_frame(im))
 
     def close(self, hold_last_s: float = 1.0) -> Path | None:
         from paperpbd.pattern.io import atomic_write
@@ -290,40 +380,6 @@ class GifWriter:
             optimize=False, disposal=1))
 
 
-class Progress:
-    """A plain-text progress bar on stderr: redrawn in place on a terminal, a line every
-    10% otherwise."""
-
-    def __init__(self, total: int, label: str = "frame", stream=None, enabled: bool = True):
-        self.total = max(int(total), 1)
-        self.label = label
-        self.stream = stream or sys.stderr
-        self.enabled = enabled
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.t0 = time.perf_counter()
-        self.last_decile = -1
-
-    def update(self, done: int) -> None:
-        if not self.enabled:
-            return
-        frac = min(done / self.total, 1.0)
-        el = time.perf_counter() - self.t0
-        fps = done / el if el > 0 else 0.0
-        bar = "#" * int(30 * frac) + "." * (30 - int(30 * frac))
-        line = f"{self.label} {done}/{self.total} [{bar}] {fps:.1f} frames/s"
-        if self.tty:
-            self.stream.write("\r" + line)
-            self.stream.flush()
-        elif int(frac * 10) > self.last_decile:
-            self.last_decile = int(frac * 10)
-            self.stream.write(line + "\n")
-
-    def finish(self) -> None:
-        if self.enabled and self.tty:
-            self.stream.write("\n")
-            self.stream.flush()
-
-
 # ---------------------------------------------------------------------------- playback
 
 
@@ -332,39 +388,28 @@ def scene_view(scene) -> View:
     return scene.extras.get("view") or View()
 
 
-def count_frames(scene) -> int:
-    """How many frames playing ``scene`` produces: a drag's frames (one for a jump), one per
-    solve, and ``step.frames`` for other step kinds that have it (the rest, such as grab,
-    release and the shaping steps, draw no frame).  Only the progress bar uses it."""
-    n = 0
-    for kind, step in scene.steps:
-        if kind == "drag":
-            n += max(step.frames, 1)
-        elif kind == "solve":
-            n += 1
-        else:
-            n += max(int(getattr(step, "frames", 0) or 0), 0)
-    return n
-
-
 def fit_camera(scene, view: View) -> tuple:
     """A fixed camera that frames every frame of the scene: the scene is played once
     without pictures and the camera is fitted to the box around all its frames."""
     from paperpbd.scene import run_scene
 
-    x0 = scene.sheet.flat_positions()
-    box = [x0.min(axis=0), x0.max(axis=0)]
+    box = _Box(scene.sheet.flat_positions())
+    run_scene(scene, on_frame=lambda sim: box.add(sim.positions))
+    return camera_for(box.corners(), view, bool(view.strain))
 
-    def grow(sim) -> None:
-        box[0] = np.minimum(box[0], sim.positions.min(axis=0))
-        box[1] = np.maximum(box[1], sim.positions.max(axis=0))
 
-    run_scene(scene, on_frame=grow)
-    lo, hi = box
-    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                        for z in (lo[2], hi[2])])
-    w, h = view.window_size
-    return auto_camera(corners, view, w / h)
+class _Box:
+    """The axis-aligned box around every set of positions added (the played frames)."""
+
+    def __init__(self, positions: np.ndarray):
+        self.lo, self.hi = positions.min(axis=0), positions.max(axis=0)
+
+    def add(self, positions: np.ndarray) -> None:
+        self.lo = np.minimum(self.lo, positions.min(axis=0))
+        self.hi = np.maximum(self.hi, positions.max(axis=0))
+
+    def corners(self) -> np.ndarray:
+        return box_corners(self.lo, self.hi)
 
 
 @dataclass
@@ -389,9 +434,12 @@ class PlaybackStats:
 
 def play_scene(scene, screenshots: Path | None = None, every: int = 1, gif: Path | None = None,
                gif_fps: float = 15.0, gif_width: int | None = None, progress: bool = True,
-               view: View | None = None, plotter=None, fit: bool = False,
+               view: View | None = None, plotter=None, fit: bool = True,
                on_image: Callable[[int, np.ndarray], None] | None = None) -> PlaybackStats:
     """Play a scene's steps frame by frame off-screen, as the window would, writing frames.
+
+    The scene is solved first (the frames to draw are kept), then drawn: so the fixed
+    camera can frame the whole motion without solving twice.
 
     Args:
         scene: a loaded ``Scene``.
@@ -400,71 +448,84 @@ def play_scene(scene, screenshots: Path | None = None, every: int = 1, gif: Path
         gif: animated GIF of the same frames, or None.
         view: overrides the scene's ``view`` section.
         plotter: an existing plotter to draw on (default: a new off-screen one).
-        fit: without a camera in the view, play the scene once first and fix the camera on
-            the box around all its frames (the solve is then done twice; the stats count
-            the second play only).
+        fit: without a camera in the view, fix the camera on the box around every played
+            frame (True), or on the flat pattern's box raised by half its size (False, the
+            live window's camera).
+        progress: tqdm bars (solving, then drawing) on stderr when it is a terminal.
         on_image: called with (frame number, (H, W, 3) uint8) for every rendered frame.
     Returns:
         PlaybackStats with the solve and render times measured separately.
     """
+    from tqdm import tqdm
+
+    from paperpbd.progress import FrameBar
     from paperpbd.scene import run_scene
 
     if every < 1:
         raise RenderError(f"--every must be >= 1, got {every}")
     view = view or scene_view(scene)
-    if fit and view.camera is None:
-        import dataclasses
-
-        view = dataclasses.replace(view, camera=fit_camera(scene, view))
-    own = plotter is None
-    plotter = plotter or make_plotter(view)
-    sv = sheet_view_for(plotter, scene.pattern, scene.sheet.flat_positions(), view)
+    wants = screenshots is not None or gif is not None or on_image is not None
+    flat = scene.sheet.flat_positions()
+    box = _Box(flat)
+    kept: list[tuple[int, np.ndarray, np.ndarray]] = [(0, flat, np.zeros(0, np.int64))]
     stats = PlaybackStats()
-    if screenshots is not None:
-        screenshots = Path(screenshots)
-        screenshots.mkdir(parents=True, exist_ok=True)
-    writer = GifWriter(gif, gif_fps, gif_width) if gif is not None else None
-    bar = Progress(count_frames(scene), enabled=progress)
-    wants = screenshots is not None or writer is not None or on_image is not None
-    if own or plotter.off_screen:
-        screenshot(plotter)  # the first picture sets the pipeline up (render() is a no-op before)
-
-    def render(positions, grabbed, frame: int, force: bool = False) -> None:
-        t0 = time.perf_counter()
-        sv.update(positions, grabbed)
-        if wants and (force or frame % every == 0):
-            img = screenshot(plotter)
-            if screenshots is not None:
-                stats.files.append(save_png(screenshots / f"frame_{frame:05d}.png", img))
-            if writer is not None:
-                writer.add(img)
-            if on_image is not None:
-                on_image(frame, img)
-            stats.frames_written += 1
-        else:
-            plotter.render()
-        stats.render_time += time.perf_counter() - t0
 
     def on_frame(sim) -> None:
         stats.frames += 1
-        render(sim.positions, sim.state.grabbed, stats.frames)
-        bar.update(stats.frames)
+        box.add(sim.positions)
+        if not wants or stats.frames % every == 0:
+            kept.append((stats.frames, sim.positions.copy(), sim.state.grabbed.copy()))
 
-    render(scene.sheet.flat_positions(), (), 0, force=True)  # frame 0: the flat sheet
-    try:
-        run = run_scene(scene, on_frame=on_frame)
-    finally:
-        bar.finish()
-    if stats.frames % every != 0 and stats.frames > 0:  # the last frame always
-        render(run.sim.positions, run.sim.state.grabbed, stats.frames, force=True)
+    with FrameBar(scene, enabled=progress, label="solving") as bar:
+        run = run_scene(scene, on_frame=lambda sim: (on_frame(sim), bar(sim)))
+    if kept[-1][0] != stats.frames:  # the last frame always
+        kept.append((stats.frames, run.sim.positions.copy(), run.sim.state.grabbed.copy()))
     stats.solve_time = run.sim.solve_time
     stats.metrics = run.metrics()
-    if writer is not None:
-        out = writer.close()
-        if out is not None:
-            stats.files.append(out)
-    if own:
-        plotter.close()
+
+    if view.camera is None:
+        import dataclasses
+
+        pts = box.corners() if fit else scene_points(scene.pattern.rest)
+        view = dataclasses.replace(view, camera=camera_for(pts, view, bool(view.strain)))
+    own = plotter is None
+    plotter = plotter or make_plotter(view)
+    try:
+        sv = sheet_view_for(plotter, scene.pattern, flat, view)
+        if screenshots is not None:
+            screenshots = Path(screenshots)
+            screenshots.mkdir(parents=True, exist_ok=True)
+        writer = GifWriter(gif, gif_fps, gif_width) if gif is not None else None
+        if own or plotter.off_screen:
+            screenshot(plotter)  # the first picture sets the pipeline up
+        stream = sys.stderr
+        draw_bar = tqdm(total=len(kept), desc="drawing", unit="frame", file=stream,
+                        leave=False, dynamic_ncols=True,
+                        disable=not (progress and stream.isatty()))
+        with draw_bar:
+            for frame, positions, grabbed in kept:
+                t0 = time.perf_counter()
+                sv.update(positions, grabbed)
+                if wants:
+                    img = screenshot(plotter)
+                    if screenshots is not None:
+                        stats.files.append(save_png(screenshots / f"frame_{frame:05d}.png", img))
+                    if writer is not None:
+                        writer.add(img)
+                    if on_image is not None:
+                        on_image(frame, img)
+                    stats.frames_written += 1
+                else:
+                    plotter.render()
+                stats.render_time += time.perf_counter() - t0
+                draw_bar.update(1)
+        if writer is not None:
+            out = writer.close()
+            if out is not None:
+                stats.files.append(out)
+    finally:
+        if own:
+            plotter.close()
     return stats
 
 
@@ -558,9 +619,8 @@ def render_still(picture: SheetPicture, view: View, path: Path | None = None,
         sv = SheetView(plotter, picture.triangles, picture.uv, picture.positions,
                        picture.texture, picture.rest, view, size)
         sv.update(picture.positions, picture.grabbed)
-        w, h = view.window_size
         pts = picture.positions if fit else scene_points(picture.rest)
-        sv.set_camera(view.camera or auto_camera(pts, view, w / h))
+        sv.set_camera(view.camera or camera_for(pts, view, sv.strain_on))
         img = screenshot(plotter)
     finally:
         plotter.close()

@@ -11,7 +11,8 @@ JSON form (every key optional)::
              "window_size": [800, 600],
              "strain": false,
              "strain_range": [1e-6, 1e-2],
-             "multi_samples": 4}
+             "multi_samples": 4,
+             "shading": "smooth"}
 
 Without ``camera`` the camera is placed automatically, looking at the sheet from
 ``direction`` (from the focal point towards the eye), and stays fixed for the scene.
@@ -44,6 +45,7 @@ class View:
         strain_range: (lo, hi) strain values at the two ends of the (log) colour bar.
         multi_samples: MSAA samples (0 = no anti-aliasing; on a software renderer such as
             llvmpipe 4 samples cost about twice the frame time).
+        shading: "smooth" (lighting from vertex normals) or "flat" (one normal a triangle).
     """
 
     camera: tuple | None = None
@@ -52,12 +54,13 @@ class View:
     strain: bool = False
     strain_range: tuple[float, float] = DEFAULT_STRAIN_RANGE
     multi_samples: int = 4
+    shading: str = "smooth"
 
 
 def parse_view(value: Any, c: Checker, path: str) -> View:
     """Validate a ``"view"`` section (messages name the key path) and return a View."""
     c.keys(value, path, optional=("camera", "direction", "window_size", "strain",
-                                  "strain_range", "multi_samples"))
+                                  "strain_range", "multi_samples", "shading"))
     camera = None
     if "camera" in value:
         cam = c.keys(value["camera"], f"{path}.camera", required=("position", "focal_point"),
@@ -102,7 +105,8 @@ def parse_view(value: Any, c: Checker, path: str) -> View:
         ms = c.integer(value["multi_samples"], f"{path}.multi_samples", 0)
         if ms > 16:
             c.fail(f"{path}.multi_samples", f"must be <= 16, got {ms}")
-    return View(camera, direction, size, strain, rng, ms)
+    shading = c.string(value.get("shading", "smooth"), f"{path}.shading", ["smooth", "flat"])
+    return View(camera, direction, size, strain, rng, ms, shading)
 
 
 EXTRA_SECTIONS["view"] = parse_view

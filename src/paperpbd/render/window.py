@@ -48,14 +48,16 @@ class LiveWindow:
         save_path: where ``s`` writes the state (any mesh format ``write_mesh`` takes).
         off_screen: draw into an off-screen buffer (tests; no widgets are shown).
         out: where messages go.
+        progress: a progress bar on stderr (a terminal only) while the scene plays.
     """
 
     def __init__(self, scene, view: View | None = None, save_path: Path | None = None,
-                 off_screen: bool = False, out=None):
+                 off_screen: bool = False, out=None, progress: bool = True):
         self.scene = scene
         self.view = view or scene.extras.get("view") or View()
         self.save_path = Path(save_path) if save_path is not None else Path("state.vtu")
         self.off_screen = off_screen
+        self.progress = progress
         self.out = out or sys.stdout
         self.plotter = make_plotter(self.view, off_screen=off_screen)
         self.sim = scene.simulator()
@@ -91,13 +93,16 @@ class LiveWindow:
 
     def play(self) -> None:
         """Play the scene's steps frame by frame; the window's simulator is the result."""
+        from paperpbd.progress import FrameBar
         from paperpbd.scene import run_scene
 
-        def on_frame(sim) -> None:
-            self.sim = sim
-            self.redraw()
+        with FrameBar(self.scene, enabled=self.progress, label="playing") as bar:
+            def on_frame(sim) -> None:
+                self.sim = sim
+                self.redraw()
+                bar(sim)
 
-        run = run_scene(self.scene, on_frame=on_frame)
+            run = run_scene(self.scene, on_frame=on_frame)
         self.sim = run.sim
         self.redraw()
 
@@ -224,10 +229,10 @@ class LiveWindow:
         if self.view.camera is None:
             # the camera followed the flat pattern while the scene played; the user now
             # works on the assembled sheet, so frame that
-            from paperpbd.render.offscreen import auto_camera
+            from paperpbd.render.offscreen import camera_for
 
-            w, h = self.view.window_size
-            self.sheet_view.set_camera(auto_camera(self.sim.positions, self.view, w / h))
+            self.sheet_view.set_camera(camera_for(self.sim.positions, self.view,
+                                                  self.sheet_view.strain_on))
         for v in self.sim.state.grabbed:
             self._add_widget(int(v))
         self.redraw()
