@@ -322,7 +322,7 @@ def _keep_colours() -> list[tuple[int, int, int]]:
     lighting gives it (darker on the shadow side, up to saturated on the lit side) and the
     background."""
     out = []
-    for k in np.linspace(0.3, 1.3, 12):
+    for k in (*np.linspace(0.3, 1.0, 8), 1.1, 1.2, 1.3):  # 1.0: the colour itself
         out.append(tuple(int(round(min(255.0, 255.0 * c * k))) for c in HANDLE_COLOUR))
     out.append(tuple(int(round(255.0 * c)) for c in BACKGROUND))
     return out
