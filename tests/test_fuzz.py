@@ -21,18 +21,73 @@ def _random_pattern(rng):
     return pts[used], remap[tri]
 
 
+def _fans(tri: np.ndarray, v: int) -> int:
+    """How many edge-connected fans of triangles meet at vertex ``v`` (1: manifold)."""
+    around = [set(t) for t in tri if v in t]
+    seen, fans = set(), 0
+    for start in range(len(around)):
+        if start in seen:
+            continue
+        fans += 1
+        stack = [start]
+        while stack:
+            i = stack.pop()
+            if i in seen:
+                continue
+            seen.add(i)
+            # two triangles around v are joined when they share an edge through v
+            stack += [j for j in range(len(around)) if j not in seen
+                      and len(around[i] & around[j]) == 2]
+    return fans
+
+
+def _pieces(n: int, tri: np.ndarray) -> int:
+    """Connected pieces by union-find over the triangles' vertices."""
+    parent = list(range(n))
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for a, b, c in tri:
+        parent[root(b)] = root(a)
+        parent[root(c)] = root(a)
+    return len({root(i) for i in range(n)})
+
+
 @pytest.mark.parametrize("seed", SEEDS)
 def test_random_patterns_validate_or_fail_cleanly(seed):
+    """A random cut-up Delaunay triangulation validates exactly when every vertex has one
+    fan of triangles (checked here independently); otherwise a PatternError names the
+    source and a vertex that really is non-manifold.  The uncut triangulation of the same
+    points always validates, with the same pieces and boundary as counted here."""
     rng = np.random.default_rng(seed)
     rest, tri = _random_pattern(rng)
+    bad = [v for v in range(len(rest)) if _fans(tri, v) > 1]
     try:
         pattern = pp.Pattern.from_arrays(rest, tri, source=f"fuzz[{seed}]")
-    except PatternError as exc:
-        assert str(exc).startswith(f"fuzz[{seed}]: ")
-        return
+    except PatternError as exc:  # any other exception class fails the test
+        assert bad, f"a manifold pattern was refused: {exc}"
+        msg = str(exc)
+        assert msg.startswith(f"fuzz[{seed}]: vertex ") and "non-manifold" in msg
+        assert int(msg.split("vertex ")[1].split()[0]) in bad
+    else:
+        assert not bad, f"non-manifold vertices {bad} were accepted"
+        _check_sheet(pattern, tri)
+    whole = Delaunay(rest).simplices  # a triangulated convex region: always a valid sheet
+    _check_sheet(pp.Pattern.from_arrays(rest, whole, source=f"whole[{seed}]"), whole)
+
+
+def _check_sheet(pattern, tri):
     sheet = pp.SheetModel(pattern)
-    assert sheet.n_pieces >= 1
-    assert sum(len(loop) for loop in sheet.boundary_loops) == len(sheet.boundary_edges)
+    assert sheet.n_pieces == _pieces(pattern.n_vertices, tri)
+    edges = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+    uniq, count = np.unique(edges, axis=0, return_counts=True)
+    boundary = {tuple(e) for e in uniq[count == 1]}
+    assert {tuple(sorted(e)) for e in np.asarray(sheet.boundary_edges)} == boundary
+    assert sum(len(loop) for loop in sheet.boundary_loops) == len(boundary)
 
 
 def _random_drag_run(seed, method="newton", recovers_below=1e-3):

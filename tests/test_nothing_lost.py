@@ -54,18 +54,60 @@ def test_saved_state_reloads_to_identical_arrays(tmp_path):
         other.load(tmp_path / "junk.npz")
 
 
+def _big_scene(tmp_path):
+    """A 201 x 51 strip (10k vertices, a ~1 MB .vtu) grabbed and not moved: no frames, so
+    the time goes into writing."""
+    raw = {"pattern": {"generator": "rectangle", "width": 1, "height": 0.25, "nx": 200,
+                       "ny": 50},
+           "steps": [{"grab": [{"near": [0, 0.125]}]}]}
+    path = tmp_path / "big.json"
+    path.write_text(json.dumps(raw))
+    return path
+
+
+#: the child's meshio.write: write the real file aside, copy its first half into the
+#: destination, tell the parent (a marker file) and wait there: a kill lands mid-write
+HALF_WRITER = """
+import sys, time, shutil, pathlib, meshio
+real = meshio.write
+def half_write(path, mesh, *a, **k):
+    path = pathlib.Path(path)
+    full = path.with_name("full-" + path.name)
+    real(full, mesh, *a, **k)
+    data = full.read_bytes()
+    full.unlink()
+    with open(path, "wb") as f:
+        f.write(data[: len(data) // 2])
+        f.flush()
+        pathlib.Path(sys.argv[1]).write_text(str(len(data)))
+        time.sleep(60)
+        f.write(data[len(data) // 2:])
+meshio.write = half_write
+from paperpbd.cli.main import main
+raise SystemExit(main(sys.argv[2:]))
+"""
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
 def test_interrupted_run_leaves_the_old_output(tmp_path, sig):
-    # far more frames than run in the few seconds before the signal (a 40 x 10 strip
-    # does a few thousand frames a second)
-    scene = _scene(tmp_path, frames=1_000_000, nx=40)
+    """Ctrl-C or a kill while the mesh is half written: the previous result is intact and
+    no metrics appear (the metrics are written after the mesh and moved with it)."""
+    scene = _big_scene(tmp_path)
     out = tmp_path / "out.vtu"
     out.write_text("old result")
-    proc = subprocess.Popen([sys.executable, "-m", "paperpbd", "run", str(scene), "-o", str(out),
-                             "--metrics", str(tmp_path / "m.json")], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(4.0)  # well inside the drag
-    assert proc.poll() is None, proc.communicate()
+    marker = tmp_path / "marker"
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    proc = subprocess.Popen([sys.executable, "-c", HALF_WRITER, str(marker), "run", str(scene),
+                             "-o", str(out), "--metrics", str(tmp_path / "m.json")],
+                            cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not marker.exists():  # the child is inside the write, half the bytes on disk
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline
+        time.sleep(0.02)
+    # 10k vertices make ~260 kB of compressed VTU: many write buffers, half of them on disk
+    assert int(marker.read_text()) > 200_000
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode != 0
@@ -73,4 +115,33 @@ def test_interrupted_run_leaves_the_old_output(tmp_path, sig):
     assert not (tmp_path / "m.json").exists()
     if sig == signal.SIGINT:
         assert "Traceback" not in err and "interrupted" in err
-        assert sorted(os.listdir(tmp_path)) == ["out.vtu", "scene.json"]
+        # the staged half file went with the staging folder
+        assert sorted(os.listdir(tmp_path)) == ["big.json", "marker", "out.vtu"]
+
+
+def test_interrupt_inside_the_write_in_process(tmp_path, monkeypatch, capsys):
+    """The same in process: the writer raises KeyboardInterrupt with half the file written."""
+    import meshio
+
+    from paperpbd.cli.main import main
+
+    scene = _big_scene(tmp_path)
+    out = tmp_path / "out.vtu"
+    out.write_text("old result")
+    real = meshio.write
+    sizes = []
+
+    def half_write(path, mesh, *a, **k):
+        real(path, mesh, *a, **k)
+        data = Path(path).read_bytes()
+        Path(path).write_bytes(data[: len(data) // 2])
+        sizes.append(len(data))
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(meshio, "write", half_write)
+    assert main(["run", str(scene), "-o", str(out), "--metrics", str(tmp_path / "m.json"),
+                 "-q"]) == 130
+    assert sizes and sizes[0] > 200_000  # ~260 kB: a large output, half of it on disk
+    assert out.read_text() == "old result"
+    assert sorted(os.listdir(tmp_path)) == ["big.json", "out.vtu"]
+    assert "interrupted" in capsys.readouterr().err
