@@ -65,10 +65,27 @@ def test_pd_step_fixes_an_isometry():
     np.testing.assert_allclose(y, x, atol=1e-12)
 
 
+def _energy_gradient(sheet, x, weight, pinned):
+    """(F,) norms of the energy gradient at the free vertices, written out here:
+    E = sum 0.5 w_k c_k^2 over stretch links and compressed bend links, c_k = |d_k| - L_k,
+    so dE/dx_i = sum_k w_k c_k d_k / |d_k| (+ at the link's first vertex, - at its second)."""
+    links, rest, is_bend = sheet.links, sheet.link_rest_length, sheet.link_is_bend
+    d = x[links[:, 0]] - x[links[:, 1]]
+    length = np.linalg.norm(d, axis=1)
+    c = length - rest
+    active = ~is_bend | (c < 0)
+    f = (weight * c * active)[:, None] * d / length[:, None]
+    g = np.zeros_like(x)
+    np.add.at(g, links[:, 0], f)
+    np.add.at(g, links[:, 1], -f)
+    free = np.ones(len(x), bool)
+    free[pinned] = False
+    return np.linalg.norm(g[free], axis=1)
+
+
 def test_relax_reaches_a_newton_fixed_point():
-    """The buckling case: hybrid converges to a state that newton's own iterations
-    leave in place (a minimum of the same energy), with lower energy than newton
-    reaches alone in the same iteration count (newton's LM stalls on this case)."""
+    """The buckling case: hybrid ends where newton's energy is stationary (its gradient,
+    computed here, has all but vanished) and a newton step from there goes nowhere."""
     sheet, x0, pinned = relax_problem(6)
     x = x0.copy()
     hybrid = HybridSolver(sheet)
@@ -82,11 +99,17 @@ def test_relax_reaches_a_newton_fixed_point():
     np.testing.assert_array_equal(x[pinned], x0[pinned])
     newton = GaussNewtonSolver(sheet)
     newton.set_grabbed(pinned)
-    polished = x.copy()
-    newton.iterate(polished, 20)
-    # bending modes are soft (k / rho = 5e-9): newton still moves it, but only slightly
-    assert np.abs(polished - x).max() < 1e-3 * sheet.size
-    assert newton.energy(polished) >= 0.5 * newton.energy(x)
+    g0 = _energy_gradient(sheet, x0, newton.weight, pinned).max()
+    g = _energy_gradient(sheet, x, newton.weight, pinned).max()
+    # stationary: the largest force on a free vertex 1e-5 of the start's (1e-2 after 50
+    # steps, 2e-3 after 100: the bound needs convergence, not progress)
+    assert g < 1e-5 * g0
+    step = x.copy()
+    newton.iterate(step, 1)
+    # newton's own step from there: under 1e-5 of the sheet size (a step from a state
+    # half-way, 100 steps in, moves 5e-3) and the energy lower by under 0.1 % (50 % then)
+    assert np.abs(step - x).max() < 1e-5 * sheet.size
+    assert newton.energy(step) > (1 - 1e-3) * newton.energy(x)
 
 
 @pytest.mark.slow

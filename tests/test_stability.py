@@ -7,7 +7,9 @@ import paperpbd as pp
 from paperpbd.errors import SolverError
 from tests.conftest import ends
 
-METHODS = ["newton", "gs"]
+#: hybrid is what "auto" picks above 1000 vertices; on these small sheets it runs its
+#: Gauss-Newton phase, which its own tests (test_solvers_hybrid.py) cover beside PD
+METHODS = ["newton", "gs", "hybrid"]
 
 
 def _frames_to_recover(sim, limit=1e-3, max_frames=20):
@@ -60,10 +62,20 @@ def test_total_crumple_stays_finite_and_recovers(method):
         sim.set_target(v, centre)
     sim.step()
     assert np.isfinite(sim.positions).all()
+    crushed = sim.max_strain()
+    assert crushed > 0.5  # every boundary vertex on one point: edges crushed to nothing
     sim.release()
-    frames = _frames_to_recover(sim, max_frames=200 if method == "gs" else 20)
-    assert np.isfinite(sim.positions).all()
-    if method == "newton":
+    if method == "gs":
+        # gs is local: it unfolds the crush, then creeps (the error that is left is global);
+        # recovered means every edge back within 3 % of its length in 200 frames
+        for _ in range(200):
+            sim.step()
+        assert np.isfinite(sim.positions).all() and sim.max_strain() < 3e-2
+    else:
+        # global methods: the 1e-3 interactive target within 5 frames (a step each is a
+        # Gauss-Newton solve of the whole sheet)
+        frames = _frames_to_recover(sim)
+        assert np.isfinite(sim.positions).all()
         assert frames is not None and frames <= 5
 
 

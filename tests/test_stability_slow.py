@@ -29,14 +29,20 @@ def test_10k_jerk_and_taut_pull(sheet10k):
     assert len(sim.infeasible_grabs()) == 2
 
 
+@pytest.mark.xfail(strict=True, reason="measured 2026-12-15: auto (hybrid, 30 iterations a "
+                   "frame) ends the 30-frame drag at max strain 7.5e-3 and, released, stalls "
+                   "at 4.3e-3 for 40 frames; newton recovers (635 s). Reported to the solver "
+                   "owner; strict, so the fix makes this test fail until the mark goes")
 def test_10k_drag_then_release_recovers(sheet10k):
-    sim = pp.Simulator(sheet10k, method="newton")
+    """With the method users get: auto (hybrid at 10k vertices)."""
+    sim = pp.Simulator(sheet10k, method="auto")
+    assert sim.method == "hybrid"
     a, b = ends(sheet10k.pattern)
     sim.grab([a, b])
     sim.drag(b, [0.6, 0.125, 0.3], 30)
     assert np.isfinite(sim.positions).all()
     sim.release()
-    for _ in range(5):
+    for _ in range(5):  # the interactive target 1e-3 within 5 frames of letting go
         if sim.max_strain() < 1e-3:
             break
         sim.step()
