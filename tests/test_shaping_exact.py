@@ -13,7 +13,6 @@ import pytest
 from paperpbd import metrics
 from paperpbd.scene import parse_scene, run_scene
 from paperpbd.shaping import exact_turn
-from paperpbd.shaping.cone import exact_sin_beta
 
 RMS_LIMIT = 1e-3  # of the strip length / sector radius
 STRAIN_LIMIT = 1e-4
@@ -29,10 +28,30 @@ def exact_cylinder(rest, chord, length=1.0, mid=0.125):
     return np.column_stack([r * np.sin(s / r), t, r * (np.cos(s / r) - 1)])
 
 
+def cone_sin_beta(phi, chord, radius=1.0):
+    """sin of the cone's half apex angle, from first principles.
+
+    Rolled into a cone of half apex angle beta, the sector point at distance l and angle
+    psi goes to the base-circle angle psi / sin(beta) at radius l sin(beta).  The corners
+    (l = radius, psi = 0 and phi) are then 2 radius sin(beta) sin(phi / (2 sin(beta)))
+    apart.  In theta = phi / sin(beta), from phi (flat) to 2 pi (closed), that distance
+    2 radius phi sin(theta / 2) / theta falls monotonically, so bisection finds the one
+    theta that gives ``chord``."""
+    def gap(theta):
+        return 2 * radius * phi * np.sin(theta / 2) / theta - chord
+
+    lo, hi = phi, 2 * np.pi
+    assert gap(lo) >= 0 >= gap(hi) - 1e-12  # sin(pi) is 1e-16, not 0, in floats
+    for _ in range(200):  # bisection to the float's resolution
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if gap(mid) > 0 else (lo, mid)
+    return phi / (0.5 * (lo + hi))
+
+
 def exact_cone(rest, angle_deg, chord, radius=1.0):
     """The smooth cone of a sector (apex at the origin) whose corners are ``chord`` apart."""
     phi = np.radians(angle_deg)
-    sb = exact_sin_beta(radius, radius, phi, chord)
+    sb = cone_sin_beta(phi, chord, radius)
     l = np.linalg.norm(rest, axis=1)
     psi = np.mod(np.arctan2(rest[:, 1], rest[:, 0]), 2 * np.pi)
     psi[l < 1e-12] = 0.0
@@ -97,7 +116,7 @@ def test_sector_closes_into_the_exact_cone(angle, chord):
     assert metrics.edge_strain(scene.sheet, x).max() < STRAIN_LIMIT
     if chord == 0.0:  # closed: the base radius is S / (pi c) = c phi / (2 pi)
         r = np.radians(angle) / (2 * np.pi)
-        assert sin_beta == pytest.approx(r, rel=1e-12)
+        assert sin_beta == pytest.approx(r, rel=1e-12)  # the bisection meets the closed form
         rim = np.flatnonzero(np.isclose(np.linalg.norm(scene.pattern.rest, axis=1), 1.0))
         rim = rim[rim != run.sim.state.grabbed[1]]  # B sits on A: count the spot once
         radius = np.linalg.norm(x[rim] - x[rim].mean(0), axis=1)
