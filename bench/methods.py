@@ -21,6 +21,9 @@ import scipy.sparse as sp
 
 from bench.cases import Problem
 
+#: how to install pypbd, as README.md says it (tests/test_docs.py checks they agree)
+PYPBD_INSTALL = 'pip install -e ".[bench]"'
+
 
 class Method:
     name = "base"
@@ -300,7 +303,7 @@ def all_methods(names: list[str] | None = None) -> tuple[list[Method], list[str]
             if PypbdMethod.available():
                 methods.append(PypbdMethod())
             else:
-                skipped.append("pypbd: not installed (pip install 'paperpbd[bench]'); skipped")
+                skipped.append(f"pypbd: not installed ({PYPBD_INSTALL}); skipped")
         else:
             skipped.append(f"{name}: unknown method; skipped")
     return methods, skipped
