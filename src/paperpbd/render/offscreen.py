@@ -399,17 +399,19 @@ def fit_camera(scene, view: View) -> tuple:
 
 
 class _Box:
-    """The axis-aligned box around every set of positions added (the played frames)."""
+    """The union of the bounding boxes of every set of positions added (the played
+    frames), kept as their corners: tighter than one box around everything, since a
+    sheet that rolls up leaves the space its flat start spanned."""
 
     def __init__(self, positions: np.ndarray):
-        self.lo, self.hi = positions.min(axis=0), positions.max(axis=0)
+        self._corners = [box_corners(positions.min(axis=0), positions.max(axis=0))]
 
     def add(self, positions: np.ndarray) -> None:
-        self.lo = np.minimum(self.lo, positions.min(axis=0))
-        self.hi = np.maximum(self.hi, positions.max(axis=0))
+        self._corners.append(box_corners(positions.min(axis=0), positions.max(axis=0)))
 
     def corners(self) -> np.ndarray:
-        return box_corners(self.lo, self.hi)
+        """(8 K, 3) the corners of the K boxes."""
+        return np.concatenate(self._corners)
 
 
 @dataclass
