@@ -185,3 +185,25 @@ def test_check_outputs_names_the_option(tmp_path):
         check_outputs([Out("--gif", tmp_path / "in.png")], [("the image", tmp_path / "in.png")])
     check_outputs([Out("-o", tmp_path / "new" / "deeper" / "x.vtu")], [])  # made on write
     assert list(tmp_path.iterdir()) == [tmp_path / "in.png"]  # the probe left nothing
+
+
+def test_interrupted_playback_leaves_no_screenshots(work, capsys, monkeypatch):
+    """Ctrl-C while the GIF is written, after every screenshot was: no screenshot folder
+    appears, the previous GIF stays (the old message 'nothing was written' is now true)."""
+    from paperpbd.render import offscreen
+
+    monkeypatch.undo()
+    monkeypatch.chdir(work)
+    (work / "old.gif").write_bytes(b"the previous clip")
+
+    def interrupted(self, hold_last_s=1.0):
+        # all staged: frame 0 (flat) and the 5 drag frames
+        assert len(list(self.path.parent.glob("shots/frame_*.png"))) == 6
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(offscreen.GifWriter, "close", interrupted)
+    before = _tree(work)
+    assert main(["interactive", "scene.json", "--offscreen", "--screenshots", "shots",
+                 "--gif", "old.gif", "--size", "64x48", "--multi-samples", "0", "-q"]) == 130
+    assert _tree(work) == before
+    assert "nothing was written" in capsys.readouterr().err
