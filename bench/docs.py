@@ -168,6 +168,16 @@ def pictures() -> None:
         gif = Image.open(IMAGES / "strip_roll.gif")
         gif.seek(gif.n_frames // 2)
         gif.convert("RGB").save(IMAGES / "after_gif_frame.png")
+        # README: a cone, several darts closed into a dome, a slit sheet (its flap flat)
+        parts = []
+        for name in ("fig13_cone", "fig14_darts", "fig12b_slit"):
+            _cli("render", str(scenes / f"{name}.json"), "-o", f"{tmp}/{name}.png",
+                 "--size", "480x360", "-q")
+            parts.append(Image.open(f"{tmp}/{name}.png").convert("RGB"))
+        strip = Image.new("RGB", (sum(im.width for im in parts), parts[0].height))
+        for k, im in enumerate(parts):
+            strip.paste(im, (k * parts[0].width, 0))
+        strip.save(IMAGES / "shapes.png")
     print("wrote the pictures in docs/images", flush=True)
     replace_block(DOCS / "rendering.md", "pictures", f"""
 The pictures on this page, the README's and `docs/images/after_*.png` are made by
