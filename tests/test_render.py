@@ -28,8 +28,6 @@ from paperpbd.render.offscreen import (
 from paperpbd.render.view import View
 from paperpbd.scene import parse_scene
 
-pytest.importorskip("pyvista")
-
 SMALL = (240, 180)
 TOP = ((0.5, 0.125, 2.0), (0.5, 0.125, 0.0), (0, 1, 0))  # above the strip, y up on screen
 BELOW = ((0.5, 0.125, -2.0), (0.5, 0.125, 0.0), (0, 1, 0))
@@ -246,7 +244,7 @@ def test_interactive_offscreen_and_no_display_fallback(texture, tmp_path, capsys
     assert main(["interactive", str(scene), "--offscreen", "--screenshots", str(shots),
                  "--gif", str(gif), "--every", "1"]) == 0
     cap = capsys.readouterr()
-    assert "frame 4/4" in cap.err  # the progress bar
+    assert cap.err == ""  # stderr is not a terminal here: no progress bar (tests/test_progress.py)
     assert "solve" in cap.out and "render" in cap.out
     assert len(list(shots.glob("frame_*.png"))) == 5 and Image.open(gif).n_frames == 5
     monkeypatch.delenv("DISPLAY", raising=False)

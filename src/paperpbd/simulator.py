@@ -7,12 +7,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from paperpbd.core.geometry import rigid_align
-from paperpbd.errors import SolverError
-from paperpbd.sheet import SheetModel
 from paperpbd.constraints.base import RowConstraints
 from paperpbd.constraints.links import max_strain
+from paperpbd.core.geometry import rigid_align
+from paperpbd.errors import SolverError
 from paperpbd.model import Model
+from paperpbd.sheet import SheetModel
 from paperpbd.solvers import kernels, make_solver
 from paperpbd.state import Control, State
 
