@@ -28,7 +28,8 @@ LAYERS = [
     ("solvers", ("paperpbd.solvers",)),
     ("simulator", ("paperpbd.simulator",)),
     ("shaping", ("paperpbd.shaping",)),
-    ("scene", ("paperpbd.scene", "paperpbd.scene_shaping", "paperpbd.scene_view")),
+    ("scene", ("paperpbd.scene", "paperpbd.scene_shaping", "paperpbd.scene_view",
+               "paperpbd.progress")),
     ("render", ("paperpbd.render",)),
     ("cli", ("paperpbd.cli", "paperpbd.__main__", "paperpbd")),
 ]
@@ -98,7 +99,7 @@ def test_the_graph_is_read_from_the_source(graph):
     imports (checked on edges that exist today)."""
     assert "paperpbd.core.geometry" in graph["paperpbd.simulator"]  # module level
     assert "paperpbd.core.kernels" in graph["paperpbd.core.topology"]  # inside a function
-    assert "paperpbd.solvers.kernels" in graph["paperpbd.solvers.gs"]  # from pkg import mod
+    assert "paperpbd.solvers.kernels" in graph["paperpbd.solvers.pd"]  # from pkg import mod
     assert "paperpbd.shaping" in graph["paperpbd.scene_shaping"]  # from pkg import name
     assert len(graph) > 40
 

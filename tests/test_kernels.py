@@ -3,6 +3,7 @@ import pytest
 
 import paperpbd as pp
 from paperpbd.constraints import links as link_kernels
+from paperpbd.model import Model
 from paperpbd.solvers import kernels
 from paperpbd.solvers.newton import GaussNewtonSolver
 from tests import reference
@@ -86,14 +87,14 @@ def test_bend_links_push_but_never_pull():
 
 def test_gauss_newton_ignores_extended_bend_links():
     sheet = _one_bend_link()
-    solver = GaussNewtonSolver(sheet, bend_stiffness=1.0)
+    solver = GaussNewtonSolver(Model(sheet, bend_stiffness=1.0))
     x = np.column_stack([sheet.rest, np.zeros(4)])
     x[2, 1] += 0.3
     x[3, 1] -= 0.3
     e = solver.energy(x)
     ref = reference.gauss_newton_energy(x, sheet.links, sheet.link_rest_length,
-                                        sheet.link_is_bend, solver.weight)
-    stretch_only = 0.5 * np.sum(solver.weight[:sheet.n_edges] * (
+                                        sheet.link_is_bend, solver.link_weight)
+    stretch_only = 0.5 * np.sum(solver.link_weight[:sheet.n_edges] * (
         np.linalg.norm(x[sheet.edges[:, 0]] - x[sheet.edges[:, 1]], axis=1)
         - sheet.edge_rest_length) ** 2)
     assert np.isclose(e, ref) and np.isclose(e, stretch_only)

@@ -44,8 +44,9 @@ def test_saved_state_reloads_to_identical_arrays(tmp_path):
     run.sim.save(tmp_path / "state.npz")
     sim = run.scene.simulator()
     sim.load(tmp_path / "state.npz")
-    for name in ("positions", "grabbed", "targets"):
-        assert np.array_equal(getattr(sim.state, name), getattr(run.sim.state, name))
+    assert np.array_equal(sim.positions, run.sim.positions)
+    for name in ("grabbed", "targets"):
+        assert np.array_equal(getattr(sim.control, name), getattr(run.sim.control, name))
     other = pp.Simulator(pp.SheetModel(pp.patterns.rectangle(1, 1, 3, 3)))
     with pytest.raises(PaperpbdError, match="belongs to a different pattern"):
         other.load(tmp_path / "state.npz")

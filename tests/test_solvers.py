@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import paperpbd as pp
+from paperpbd.model import Model
 from tests.conftest import ends
 
 TARGET = [0.55, 0.125, 0.35]
@@ -91,5 +92,5 @@ def test_auto_picks_newton_on_small_sheets_and_hybrid_on_large_ones():
     assert resolve_method("auto", small) == "newton"
     assert resolve_method("auto", large) == "hybrid"
     assert resolve_method("gs", large) == "gs"
-    assert make_solver("auto", large).name == "hybrid"
+    assert make_solver("auto", Model(large)).name == "hybrid"
     assert pp.Simulator(small).method == "newton"  # the Python default is auto too

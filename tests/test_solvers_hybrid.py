@@ -4,13 +4,42 @@ newton reference and exact answers on small cases."""
 import numpy as np
 import pytest
 
+from paperpbd.constraints.links import accumulate_projections, max_strain
 from paperpbd.metrics import edge_strain, grab_residual
+from paperpbd.model import Model
 from paperpbd.pattern.generate import rectangle
 from paperpbd.sheet import SheetModel
 from paperpbd.simulator import Simulator
 from paperpbd.solvers import METHODS, kernels, make_solver
 from paperpbd.solvers.hybrid import HybridSolver
 from paperpbd.solvers.newton import GaussNewtonSolver
+from paperpbd.state import Control, State
+
+_versions = iter(range(1, 1 << 30))
+
+
+def grab(solver, pinned):
+    """Give the solver a new grab set (a Control of its own, as the Simulator would)."""
+    pinned = np.asarray(pinned, np.int64)
+    solver.test_control = Control(pinned, np.zeros((len(pinned), 3)), version=next(_versions))
+
+
+def iterate(solver, x, iterations, tolerance=0.0):
+    return solver.step(State(x), solver.test_control, iterations, tolerance)
+
+
+def predict(solver, x, held):
+    return solver.predict(State(x), solver.test_control, held)
+
+
+def pd_step(solver, x):
+    solver.pd.refresh(solver.test_control)
+    solver.pd.pd_step(x, solver.test_control)
+
+
+def pd_energy(solver, x):
+    solver.pd.refresh(solver.test_control)
+    return solver.pd.local_step(x, solver.test_control).energy
 
 
 def relax_problem(n=8, span=0.8):
@@ -23,7 +52,7 @@ def relax_problem(n=8, span=0.8):
 
 def test_registered():
     assert METHODS["hybrid"] is HybridSolver
-    assert isinstance(make_solver("hybrid", SheetModel(rectangle(1, 1, 2, 2))), HybridSolver)
+    assert isinstance(make_solver("hybrid", Model(SheetModel(rectangle(1, 1, 2, 2)))), HybridSolver)
 
 
 def test_accumulate_projections_matches_numpy():
@@ -37,8 +66,8 @@ def test_accumulate_projections_matches_numpy():
     free = row >= 0
     row[free] = np.arange(int(free.sum()))
     got = np.zeros((int(free.sum()), 3))
-    _, strain = kernels.accumulate_projections(x, links, rest, is_bend, weight, row, got)
-    assert strain == pytest.approx(kernels.max_strain(x, sheet.edges, sheet.edge_rest_length),
+    _, strain = accumulate_projections(x, links, rest, is_bend, weight, row, got)
+    assert strain == pytest.approx(max_strain(x, sheet.edges, sheet.edge_rest_length),
                                    rel=1e-12)
     d = x[links[:, 0]] - x[links[:, 1]]
     length = np.linalg.norm(d, axis=1)
@@ -58,10 +87,10 @@ def test_pd_step_fixes_an_isometry():
     c, s = np.cos(0.4), np.sin(0.4)
     rot = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
     x = sheet.flat_positions() @ rot.T + [0.1, 0.2, 0.3]
-    solver = HybridSolver(sheet)
-    solver.set_grabbed(np.array([0, 7]))
+    solver = HybridSolver(Model(sheet))
+    grab(solver, np.array([0, 7]))
     y = x.copy()
-    solver.pd_step(y)
+    pd_step(solver, y)
     np.testing.assert_allclose(y, x, atol=1e-12)
 
 
@@ -88,24 +117,24 @@ def test_relax_reaches_a_newton_fixed_point():
     computed here, has all but vanished) and a newton step from there goes nowhere."""
     sheet, x0, pinned = relax_problem(6)
     x = x0.copy()
-    hybrid = HybridSolver(sheet)
-    hybrid.set_grabbed(pinned)
+    hybrid = HybridSolver(Model(sheet))
+    grab(hybrid, pinned)
     hybrid.begin_frame()
-    hybrid.iterate(x, 300)
+    iterate(hybrid, x, 300)
     assert hybrid.pd_steps > 0 and hybrid.gn_steps > 0
     assert edge_strain(sheet, x).max() < 1e-6
     # an arch of arc length 1 over span 0.8, bulging to +z like the start
     assert x[:, 2].max() > 0.2
     np.testing.assert_array_equal(x[pinned], x0[pinned])
-    newton = GaussNewtonSolver(sheet)
-    newton.set_grabbed(pinned)
-    g0 = _energy_gradient(sheet, x0, newton.weight, pinned).max()
-    g = _energy_gradient(sheet, x, newton.weight, pinned).max()
+    newton = GaussNewtonSolver(Model(sheet))
+    grab(newton, pinned)
+    g0 = _energy_gradient(sheet, x0, newton.link_weight, pinned).max()
+    g = _energy_gradient(sheet, x, newton.link_weight, pinned).max()
     # stationary: the largest force on a free vertex 1e-5 of the start's (1e-2 after 50
     # steps, 2e-3 after 100: the bound needs convergence, not progress)
     assert g < 1e-5 * g0
     step = x.copy()
-    newton.iterate(step, 1)
+    iterate(newton, step, 1)
     # newton's own step from there: under 1e-5 of the sheet size (a step from a state
     # half-way, 100 steps in, moves 5e-3) and the energy lower by under 0.1 % (50 % then)
     assert np.abs(step - x).max() < 1e-5 * sheet.size
@@ -117,14 +146,14 @@ def test_relax_beats_newton_alone():
     """newton's LM stalls on the buckling case; hybrid ends at lower energy."""
     sheet, x0, pinned = relax_problem()
     x = x0.copy()
-    hybrid = HybridSolver(sheet)
-    hybrid.set_grabbed(pinned)
+    hybrid = HybridSolver(Model(sheet))
+    grab(hybrid, pinned)
     hybrid.begin_frame()
-    hybrid.iterate(x, 400)
+    iterate(hybrid, x, 400)
     alone = x0.copy()
-    newton = GaussNewtonSolver(sheet)
-    newton.set_grabbed(pinned)
-    newton.iterate(alone, 400)
+    newton = GaussNewtonSolver(Model(sheet))
+    grab(newton, pinned)
+    iterate(newton, alone, 400)
     assert hybrid.energy(x) <= newton.energy(alone)
 
 
@@ -156,10 +185,10 @@ def test_drag_matches_newton():
 
 def test_tolerance_stops_early():
     sheet, x0, pinned = relax_problem()
-    solver = HybridSolver(sheet)
-    solver.set_grabbed(pinned)
+    solver = HybridSolver(Model(sheet))
+    grab(solver, pinned)
     solver.begin_frame()
-    n = solver.iterate(x0, 1000, tolerance=1e-4)
+    n = iterate(solver, x0, 1000, tolerance=1e-4)
     assert n < 1000
     assert edge_strain(sheet, x0).max() < 1e-4
 
@@ -218,13 +247,13 @@ def test_pd_steps_never_raise_the_pd_energy():
     """The stretch-only global matrix with bend links on the right-hand side is a
     preconditioned gradient step: the PD energy must not rise, step after step."""
     sheet, x0, pinned = relax_problem(10)
-    solver = HybridSolver(sheet)
-    solver.set_grabbed(pinned)
+    solver = HybridSolver(Model(sheet))
+    grab(solver, pinned)
     x = x0.copy()
-    energies = [solver._local_step(x)[0]]
+    energies = [pd_energy(solver, x)]
     for _ in range(30):
-        solver.pd_step(x)
-        energies.append(solver._local_step(x)[0])
+        pd_step(solver, x)
+        energies.append(pd_energy(solver, x))
     assert all(b <= a * (1 + 1e-12) for a, b in zip(energies, energies[1:], strict=False))
     assert energies[-1] < 0.1 * energies[0]
 
@@ -239,14 +268,14 @@ def test_predict_continues_a_steady_turn_exactly():
     the same rotation, so the prediction of the third frame is that turn again."""
     sheet = SheetModel(rectangle(1.0, 0.5, 6, 3))
     g = np.array([0, 7])
-    solver = HybridSolver(sheet)
-    solver.set_grabbed(g)
+    solver = HybridSolver(Model(sheet))
+    grab(solver, g)
     x = _turned(sheet, 0.0)
-    assert not solver.predict(x, _turned(sheet, 0.1)[g])  # no history yet
+    assert not predict(solver, x, _turned(sheet, 0.1)[g])  # no history yet
     x[:] = _turned(sheet, 0.1)
     solver.begin_frame()
-    solver.iterate(x, 1)
-    assert solver.predict(x, _turned(sheet, 0.2)[g])
+    iterate(solver, x, 1)
+    assert predict(solver, x, _turned(sheet, 0.2)[g])
     # exact but for the global step's proximal pull towards the last frame (weight 1e-8
     # of the mean degree; the turn moves vertices by up to 0.1)
     np.testing.assert_allclose(x, _turned(sheet, 0.2), atol=1e-6)
@@ -255,28 +284,28 @@ def test_predict_continues_a_steady_turn_exactly():
 def test_predict_declines_when_it_cannot_know_the_motion():
     sheet = SheetModel(rectangle(1.0, 0.5, 6, 3))
     g = np.array([0, 7])
-    solver = HybridSolver(sheet)
-    solver.set_grabbed(g)
+    solver = HybridSolver(Model(sheet))
+    grab(solver, g)
 
     def two_frames(a, b):
         x = _turned(sheet, a)
-        solver.predict(x, _turned(sheet, b)[g])
+        predict(solver, x, _turned(sheet, b)[g])
         x[:] = _turned(sheet, b)
         solver.begin_frame()
-        solver.iterate(x, 1)
+        iterate(solver, x, 1)
         return x
 
     x = two_frames(0.0, 0.1)
     held = x[g].copy()
-    assert not solver.predict(x, held)  # no grabbed move: a solve, not a drag frame
+    assert not predict(solver, x, held)  # no grabbed move: a solve, not a drag frame
     x = two_frames(0.0, 0.1)
-    assert not solver.predict(x, _turned(sheet, 0.0)[g])  # the drag reversed
+    assert not predict(solver, x, _turned(sheet, 0.0)[g])  # the drag reversed
     x = two_frames(0.0, 0.1)
     x[3] += 0.01  # something moved the sheet after the solver (a shaping step)
-    assert not solver.predict(x, _turned(sheet, 0.2)[g])
+    assert not predict(solver, x, _turned(sheet, 0.2)[g])
     x = two_frames(0.0, 0.1)
-    solver.set_grabbed(g)  # a new grab set
-    assert not solver.predict(x, _turned(sheet, 0.2)[g])
+    grab(solver, g)  # a new grab set
+    assert not predict(solver, x, _turned(sheet, 0.2)[g])
 
 
 def test_predict_beats_the_generic_warm_start_on_a_drag():
@@ -287,8 +316,8 @@ def test_predict_beats_the_generic_warm_start_on_a_drag():
     from paperpbd.simulator import follow_grabbed_moves
 
     p = drag("warmup")
-    solver = HybridSolver(p.sheet, p.bend_stiffness)
-    solver.set_grabbed(p.grabbed)
+    solver = HybridSolver(Model(p.sheet, p.bend_stiffness))
+    grab(solver, p.grabbed)
     x = p.start.copy()
     e, r = p.sheet.edges, p.sheet.edge_rest_length
     better = []
@@ -297,12 +326,12 @@ def test_predict_beats_the_generic_warm_start_on_a_drag():
         y = x.copy()
         follow_grabbed_moves(p.sheet, y, p.grabbed, held)
         y[p.grabbed] = held
-        if solver.predict(x, held):
-            better.append(kernels.max_strain(x, e, r) < kernels.max_strain(y, e, r))
+        if predict(solver, x, held):
+            better.append(max_strain(x, e, r) < max_strain(y, e, r))
         else:
             x[:] = y
         solver.begin_frame()
-        solver.iterate(x, 30)
+        iterate(solver, x, 30)
     assert len(better) >= 10 and all(better)
 
 
@@ -313,12 +342,12 @@ def test_pd_on_a_sheet_with_no_grab_stays_put_and_relaxes(monkeypatch):
     sheet = SheetModel(rectangle(1.0, 0.5, 12, 6))
     rng = np.random.default_rng(7)
     x = sheet.flat_positions() + 0.01 * rng.standard_normal((sheet.n_vertices, 3))
-    solver = HybridSolver(sheet)
-    solver.set_grabbed(np.zeros(0, np.int64))
-    before = kernels.max_strain(x, sheet.edges, sheet.edge_rest_length)
+    solver = HybridSolver(Model(sheet))
+    grab(solver, np.zeros(0, np.int64))
+    before = max_strain(x, sheet.edges, sheet.edge_rest_length)
     centre = x.mean(0)
     solver.begin_frame()
-    solver.iterate(x, 200)
+    iterate(solver, x, 200)
     assert np.isfinite(x).all()
-    assert kernels.max_strain(x, sheet.edges, sheet.edge_rest_length) < 0.1 * before
+    assert max_strain(x, sheet.edges, sheet.edge_rest_length) < 0.1 * before
     assert np.abs(x.mean(0) - centre).max() < 1e-3

@@ -186,11 +186,11 @@ def test_solver_failure_keeps_the_previous_frame(strip_sheet, monkeypatch):
     sim.grab([b])
     before = sim.positions.copy()
 
-    def poison(x, iterations, tolerance=0.0):
-        x[3] = np.nan
+    def poison(state, control, iterations, tolerance=0.0):
+        state.positions[3] = np.nan
         return 1
 
-    monkeypatch.setattr(sim.solver, "iterate", poison)
+    monkeypatch.setattr(sim.solver, "step", poison)
     with pytest.raises(SolverError, match="non-finite positions; the previous frame was kept"):
         sim.step()
     assert np.array_equal(sim.positions, before)

@@ -84,6 +84,10 @@ class HybridSolver(Solver):
     def pd_steps(self) -> int:
         return self.pd.steps
 
+    def energy(self, x: np.ndarray, control: Control | None = None) -> float:
+        """The paper's energy (the one Gauss-Newton minimises)."""
+        return self.gn.energy(x, control)
+
     def rebuild(self, control: Control) -> None:
         self._last_used_gn = self._prev_used_gn = None
 

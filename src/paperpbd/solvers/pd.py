@@ -251,7 +251,8 @@ class ProjectiveDynamics(Solver):
         self.refresh(control)
         x = state.positions
         prev, self._prev_end = self._prev_end, x.copy()
-        if prev is None or self._end is None or self._lu is None or not np.array_equal(x, self._end):
+        if (prev is None or self._end is None or self._lu is None
+                or not np.array_equal(x, self._end)):
             return None
         return prev
 
