@@ -33,3 +33,34 @@ def gauss_newton_energy(x, links, rest, is_bend, weight):
     c = np.linalg.norm(x[links[:, 0]] - x[links[:, 1]], axis=1) - rest
     c = np.where(is_bend, np.minimum(c, 0), c)
     return 0.5 * np.sum(weight * c ** 2)
+
+
+def crease_reference(x, hinge, rest_length, target, unsigned=False):
+    """Fold angle, residual and gradient (4, 3) of one crease hinge (i, j, k, l),
+    written from Bridson, Marino & Fedkiw 2003 (eq. 4-7) with their names:
+    x3 = x_i, x4 = x_j the hinge, x1 = x_k, x2 = x_l the wings.  The angle comes from
+    arccos and a sign test (a different formula from the kernel's atan2); valley > 0."""
+    x1, x2, x3, x4 = (np.asarray(x[v], float) for v in (hinge[2], hinge[3], hinge[0], hinge[1]))
+    n1 = np.cross(x1 - x3, x1 - x4)
+    n2 = np.cross(x2 - x4, x2 - x3)
+    e = x4 - x3
+    el = np.linalg.norm(e)
+    cosang = np.dot(n1, n2) / (np.linalg.norm(n1) * np.linalg.norm(n2))
+    ang = np.arccos(np.clip(cosang, -1.0, 1.0))
+    # valley: wing x2 risen to the printed side of triangle 1, i.e. along +n1
+    if np.dot(x2 - x3, n1) < 0:
+        ang = -ang
+    u1 = el * n1 / np.dot(n1, n1)
+    u2 = el * n2 / np.dot(n2, n2)
+    u3 = (np.dot(x1 - x4, e) / el * n1 / np.dot(n1, n1)
+          + np.dot(x2 - x4, e) / el * n2 / np.dot(n2, n2))
+    u4 = (-np.dot(x1 - x3, e) / el * n1 / np.dot(n1, n1)
+          - np.dot(x2 - x3, e) / el * n2 / np.dot(n2, n2))
+    grad = np.array([u3, u4, u1, u2])  # ordered as the hinge (i, j, k, l)
+    if unsigned:
+        c = rest_length * (abs(ang) - abs(target))
+        grad = grad * (1.0 if ang >= 0 else -1.0)
+    else:
+        d = (ang - target + np.pi) % (2 * np.pi) - np.pi
+        c = rest_length * d
+    return ang, c, rest_length * grad

@@ -1,0 +1,207 @@
+"""Crease constraints: the signed fold angle of a mesh edge driven to a target.
+
+One constraint per crease edge, over 4 vertices ``verts[k] = (i, j, k, l)``: the hinge
+i, j and the two wing vertices, with triangle (i, j, k) and triangle (j, i, l) both
+counter-clockwise in the pattern (printed side +z), i.e. k lies left of i -> j and l
+right of it in the flat pattern.
+
+Fold angle (FOLD's convention, ``fold_angle``): with e = x_j - x_i and the printed-side
+normals n_A = e x (x_k - x_i), n_B = (x_l - x_i) x e,
+
+    theta = atan2((n_B x n_A) . e / |e|, n_A . n_B)      in (-pi, pi]
+
+0 when flat; positive (valley) when the wings rise towards the printed side, so that
+the printed sides come together (theta = +pi: folded flat, printed sides touching);
+negative (mountain) when they fall away from it.  atan2 keeps it exact and smooth
+through 0 and up to +-pi; the residual wraps theta - target into (-pi, pi], so a
+crease held at +-pi sees no jump where atan2 goes from +pi to -pi.
+
+Residual (length units, one row): c = l_h * wrap(theta - target), l_h the rest hinge
+length: a hinge of length l_h turned by d theta sweeps an area ~ l_h * h * d theta,
+so l_h * d theta is the length that compares with a stretch link's c.  Unassigned
+creases ('U') use c = l_h * (|theta| - |target|): they may fold either way (at exactly
+theta = 0 the gradient of |theta| is taken as that of theta: a flat 'U' crease starts
+as a valley).  Free creases ('F') make no constraint at all.
+
+params (K, 2) float64: [l_h, unsigned (1.0 for 'U', 0.0 otherwise)].
+target (K,) float64: the target fold angle in radians (a scene animates fraction x angle).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from paperpbd.constraints.base import RowConstraints
+from paperpbd.errors import PatternError
+from paperpbd.pattern.marks import Creases
+
+#: columns of a crease constraint's params
+CREASE_HINGE_LENGTH = 0
+CREASE_UNSIGNED = 1
+
+#: default crease weight w (energy 0.5 w c^2, c in length units): stiff against the
+#: bend links, soft against the (hard) stretch links
+CREASE_WEIGHT = 1e3
+
+
+@nb.njit(cache=True, inline="always")
+def crease_residual(x, verts, params, target, k, c, g):
+    """Residual and gradient of crease k (see the module docstring); returns 1 row,
+    or 0 when a wing triangle is degenerate (its fold angle is undefined)."""
+    i, j, a, b = verts[k, 0], verts[k, 1], verts[k, 2], verts[k, 3]
+    e0 = x[j, 0] - x[i, 0]
+    e1 = x[j, 1] - x[i, 1]
+    e2 = x[j, 2] - x[i, 2]
+    ka0 = x[a, 0] - x[i, 0]
+    ka1 = x[a, 1] - x[i, 1]
+    ka2 = x[a, 2] - x[i, 2]
+    lb0 = x[b, 0] - x[i, 0]
+    lb1 = x[b, 1] - x[i, 1]
+    lb2 = x[b, 2] - x[i, 2]
+    # n_A = e x (x_k - x_i), n_B = (x_l - x_i) x e
+    na0 = e1 * ka2 - e2 * ka1
+    na1 = e2 * ka0 - e0 * ka2
+    na2 = e0 * ka1 - e1 * ka0
+    nb0 = lb1 * e2 - lb2 * e1
+    nb1 = lb2 * e0 - lb0 * e2
+    nb2 = lb0 * e1 - lb1 * e0
+    ee = e0 * e0 + e1 * e1 + e2 * e2
+    aa = na0 * na0 + na1 * na1 + na2 * na2
+    bb = nb0 * nb0 + nb1 * nb1 + nb2 * nb2
+    if not (ee > 0.0 and aa > 0.0 and bb > 0.0):
+        return 0
+    el = math.sqrt(ee)
+    # (n_B x n_A) . e / |e|
+    s = ((nb1 * na2 - nb2 * na1) * e0 + (nb2 * na0 - nb0 * na2) * e1
+         + (nb0 * na1 - nb1 * na0) * e2) / el
+    co = na0 * nb0 + na1 * nb1 + na2 * nb2
+    theta = math.atan2(s, co)
+    lh = params[k, 0]
+    if params[k, 1] != 0.0:
+        sign = 1.0 if theta >= 0.0 else -1.0
+        c[0] = lh * (abs(theta) - abs(target[k]))
+    else:
+        sign = 1.0
+        d = theta - target[k]
+        # wrap into (-pi, pi]: continuous through theta = +-pi
+        if d > math.pi:
+            d -= 2.0 * math.pi
+        elif d <= -math.pi:
+            d += 2.0 * math.pi
+        c[0] = lh * d
+    # d theta / d x_k = |e| n_A / |n_A|^2, d theta / d x_l = |e| n_B / |n_B|^2; the hinge
+    # vertices take the rest so that the gradient is translation and rotation free
+    fa = sign * lh * el / aa
+    fb = sign * lh * el / bb
+    tk = (ka0 * e0 + ka1 * e1 + ka2 * e2) / ee  # projection of the wings on the hinge
+    tl = (lb0 * e0 + lb1 * e1 + lb2 * e2) / ee
+    ga0, ga1, ga2 = fa * na0, fa * na1, fa * na2
+    gb0, gb1, gb2 = fb * nb0, fb * nb1, fb * nb2
+    g[0, 2, 0], g[0, 2, 1], g[0, 2, 2] = ga0, ga1, ga2
+    g[0, 3, 0], g[0, 3, 1], g[0, 3, 2] = gb0, gb1, gb2
+    g[0, 0, 0] = -(1.0 - tk) * ga0 - (1.0 - tl) * gb0
+    g[0, 0, 1] = -(1.0 - tk) * ga1 - (1.0 - tl) * gb1
+    g[0, 0, 2] = -(1.0 - tk) * ga2 - (1.0 - tl) * gb2
+    g[0, 1, 0] = -tk * ga0 - tl * gb0
+    g[0, 1, 1] = -tk * ga1 - tl * gb1
+    g[0, 1, 2] = -tk * ga2 - tl * gb2
+    return 1
+
+
+def fold_angle(x: np.ndarray, verts: np.ndarray) -> np.ndarray:
+    """(K,) float64 signed fold angles in radians of the hinges ``verts`` (K, 4) at
+    positions ``x`` (N, 3) (FOLD convention, see the module docstring); NaN where a
+    wing is degenerate."""
+    x = np.asarray(x, np.float64)
+    v = np.asarray(verts, np.int64).reshape(-1, 4)
+    xi, xj, xk, xl = (x[v[:, q]] for q in range(4))
+    e = xj - xi
+    na = np.cross(e, xk - xi)
+    nb = np.cross(xl - xi, e)
+    el = np.linalg.norm(e, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.einsum("ij,ij->i", np.cross(nb, na), e) / el
+        theta = np.arctan2(s, np.einsum("ij,ij->i", na, nb))
+    bad = (el == 0) | ~(np.einsum("ij,ij->i", na, na) > 0) | ~(np.einsum("ij,ij->i", nb, nb) > 0)
+    theta[bad] = np.nan
+    return theta
+
+
+def crease_hinges(triangles: np.ndarray, edges: np.ndarray, names=None,
+                  source: str = "<pattern>") -> np.ndarray:
+    """(C, 4) int64 hinges (i, j, k, l) of the mesh edges ``edges`` (C, 2).
+
+    triangles: (M, 3) int64 counter-clockwise.  Each edge must be an interior mesh edge
+    (two triangles); ``names`` (C,) names what each edge belongs to, for the message.
+    """
+    tri = np.asarray(triangles, np.int64)
+    edges = np.asarray(edges, np.int64).reshape(-1, 2)
+    n = int(max(tri.max(), edges.max(initial=-1))) + 1
+    directed = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    opposite = np.concatenate([tri[:, 2], tri[:, 0], tri[:, 1]])
+    key = directed[:, 0] * n + directed[:, 1]
+    order = np.argsort(key)
+    ks = key[order]
+
+    def find(a, b):
+        q = a * n + b
+        pos = np.searchsorted(ks, q)
+        ok = (pos < ks.size) & (ks[np.minimum(pos, ks.size - 1)] == q)
+        return np.where(ok, opposite[order[np.minimum(pos, ks.size - 1)]], -1)
+
+    i, j = edges[:, 0], edges[:, 1]
+    wing_left = find(i, j)    # triangle (i, j, k): k left of i -> j
+    wing_right = find(j, i)   # triangle (j, i, l)
+    bad = np.flatnonzero((wing_left < 0) | (wing_right < 0))
+    if bad.size:
+        q = int(bad[0])
+        what = f"crease {names[q]}" if names is not None else f"crease edge {q}"
+        kind = "is not an edge of the mesh" if (wing_left[q] < 0 and wing_right[q] < 0) \
+            else "lies on the boundary (a crease needs a triangle on each side)"
+        raise PatternError(f"{source}: {what}: edge ({i[q]}, {j[q]}) {kind}")
+    return np.stack([i, j, wing_left, wing_right], axis=1)
+
+
+def crease_constraints(pattern, creases: Creases | None = None,
+                       weight: float | np.ndarray = CREASE_WEIGHT) -> RowConstraints:
+    """The crease constraints of a pattern (or anything with ``rest`` (N, 2),
+    ``triangles`` (M, 3) and ``creases``: a Pattern or a SheetModel).
+
+    creases: defaults to ``pattern.creases``; free creases ('F') are left out.
+    weight: scalar or one per crease of ``creases`` (before the free ones are dropped).
+    The returned target is each crease's full fold angle in radians; a scene scales it.
+    """
+    if creases is None:
+        creases = pattern.creases if hasattr(pattern, "creases") else pattern.pattern.creases
+    source = getattr(pattern, "source", None) or getattr(getattr(pattern, "pattern", None),
+                                                         "source", "<pattern>")
+    rest = np.asarray(pattern.rest, np.float64)
+    weight = np.broadcast_to(np.asarray(weight, np.float64), (len(creases),))
+    names = [creases.line_names[q] if q < len(creases.line_names) else f"line {q}"
+             for q in creases.line]
+    bad_kind = np.flatnonzero(~np.isin(creases.assignment, ("M", "V", "U", "F")))
+    if bad_kind.size:
+        q = int(bad_kind[0])
+        raise PatternError(f"{source}: crease {names[q]}: assignment "
+                           f"{creases.assignment[q]!r} is not one of M, V, U, F")
+    keep = np.flatnonzero(creases.assignment != "F")
+    angle = np.asarray(creases.angle, np.float64)[keep]
+    bad = np.flatnonzero(~(np.abs(angle) <= 180.0))
+    if bad.size:
+        q = int(keep[bad[0]])
+        raise PatternError(f"{source}: crease {names[q]}: fold angle {creases.angle[q]} "
+                           "degrees is outside [-180, 180]")
+    edges = creases.edges[keep]
+    if len(keep):
+        hinges = crease_hinges(pattern.triangles, edges, [names[q] for q in keep], source)
+    else:
+        hinges = np.zeros((0, 4), np.int64)
+    lh = np.linalg.norm(rest[edges[:, 1]] - rest[edges[:, 0]], axis=1) if len(keep) \
+        else np.zeros(0)
+    unsigned = (creases.assignment[keep] == "U").astype(np.float64)
+    return RowConstraints(
+        name="crease", verts=hinges, params=np.stack([lh, unsigned], axis=1),
+        target=np.radians(angle), weight=weight[keep], n_rows=1, residual=crease_residual)
