@@ -64,3 +64,34 @@ def crease_reference(x, hinge, rest_length, target, unsigned=False):
         d = (ang - target + np.pi) % (2 * np.pi) - np.pi
         c = rest_length * d
     return ang, c, rest_length * grad
+
+
+def triangle_intersection_area(t1, t2):
+    """Area of the intersection of two 2D triangles (3, 2), by Sutherland-Hodgman
+    clipping of t1 against each edge of t2 (both made counter-clockwise first)."""
+    def ccw(t):
+        t = np.asarray(t, float)
+        d1, d2 = t[1] - t[0], t[2] - t[0]
+        return t if d1[0] * d2[1] - d1[1] * d2[0] > 0 else t[::-1]
+
+    def side(p, a, b):
+        return (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+
+    poly = list(ccw(t1))
+    clip = ccw(t2)
+    for k in range(3):
+        a, b = clip[k], clip[(k + 1) % 3]
+        out = []
+        for q in range(len(poly)):
+            p, r = poly[q], poly[(q + 1) % len(poly)]
+            sp, sr = side(p, a, b), side(r, a, b)
+            if sp >= 0:
+                out.append(p)
+            if (sp >= 0) != (sr >= 0):
+                out.append(p + (r - p) * (sp / (sp - sr)))
+        poly = out
+        if not poly:
+            return 0.0
+    x = np.array([p[0] for p in poly])
+    y = np.array([p[1] for p in poly])
+    return 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))

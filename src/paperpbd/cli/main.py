@@ -16,6 +16,7 @@ SUBCOMMANDS = {
     "interactive": ("paperpbd.cli.interactive", "play a scene live, or off-screen to PNG/GIF"),
     "render": ("paperpbd.cli.render", "render one picture of a scene, pattern or result mesh"),
     "mesh": ("paperpbd.cli.mesh", "make a textured pattern from an image (Delaunay + cut-out)"),
+    "unfold": ("paperpbd.cli.unfold", "cut a 3D model into a flat net and its assembly scene"),
 }
 
 

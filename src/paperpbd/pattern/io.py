@@ -43,7 +43,10 @@ def load_pattern(path: str | Path, texture: str | Path | None = None) -> Pattern
     if tex is not None:
         check_texture(tex, f"{path}")
     rest2d = _flatten(points, path)
-    return Pattern.from_arrays(rest2d, tri, uv, texture=tex, source=str(path))
+    pattern = Pattern.from_arrays(rest2d, tri, uv, texture=tex, source=str(path))
+    from paperpbd.pattern.marksfile import attach_marks  # creases/seams in NET.marks.json
+
+    return attach_marks(pattern, path)
 
 
 def check_texture(tex: Path, where: str) -> None:
