@@ -241,3 +241,8 @@ def test_gauss_newton_rows_match_finite_differences():
     x[3] = [0.1, 0.9, 0.6]
     x[1] += [0.05, -0.02, -0.3]
     check_gauss_newton(rows, x)
+
+
+def test_a_pattern_without_creases_has_no_crease_rows():
+    rows = crease_constraints(square_pattern(Creases()))
+    assert len(rows) == 0 and rows.params.shape == (0, 2) and rows.verts.shape == (0, 4)

@@ -13,7 +13,7 @@ from paperpbd.constraints.crease import crease_constraints, fold_angle
 from paperpbd.constraints.glue import glue_gaps, seam_constraints
 from paperpbd.errors import PatternError
 from paperpbd.pattern.io import load_pattern
-from paperpbd.pattern.unfold import triangles_overlap, unfold_mesh
+from paperpbd.pattern.unfold import read_model, triangles_overlap, unfold_mesh
 from paperpbd.sheet import SheetModel
 from tests.reference import triangle_intersection_area
 
@@ -87,8 +87,11 @@ def model_edges(faces):
     return {tuple(sorted((f[k], f[(k + 1) % len(f)]))) for f in faces for k in range(len(f))}
 
 
-def check_net(net, points, faces):
-    """Everything a net must satisfy, against the model; returns the crease angles."""
+def check_net(net, points, faces, folded_faces=None):
+    """Everything a net must satisfy, against the model; returns the crease angles.
+    ``folded_faces``: the faces whose edges are folds or cuts (default ``faces``; a
+    non-planar polygon's triangles fold apart)."""
+    edges_of_model = model_edges(faces if folded_faces is None else folded_faces)
     pat = net.pattern
     mv = net.model_vertex
     # net triangle corners are copies of the model triangle's corners, of its own face
@@ -112,15 +115,15 @@ def check_net(net, points, faces):
     crease_piece = net.piece[[np.flatnonzero((pat.triangles == e[0]).any(1))[0]
                               for e in pat.creases.edges]]
     for p in range(net.n_pieces):
-        n_faces = len(np.unique(net.triangle_face[net.piece == p]))
+        n_faces = len(np.unique(net.triangle_unit[net.piece == p]))
         assert (crease_piece == p).sum() == n_faces - 1
     # each model edge is folded (a crease) or cut (exactly one seam); diagonals are flat
     creased = [tuple(sorted(mv[e])) for e in pat.creases.edges]
     cut = [tuple(sorted(mv[s.a])) for s in pat.seams]
     assert len(set(creased)) == len(creased) and len(set(cut)) == len(cut)
     assert not set(creased) & set(cut)
-    assert set(creased) | set(cut) == model_edges(faces)
-    assert {tuple(sorted(mv[e])) for e in net.flat_edges}.isdisjoint(model_edges(faces))
+    assert set(creased) | set(cut) == edges_of_model
+    assert {tuple(sorted(mv[e])) for e in net.flat_edges}.isdisjoint(edges_of_model)
     boundary = {tuple(sorted(e)) for e in SheetModel(pat).boundary_edges.tolist()}
     for s in pat.seams:
         np.testing.assert_array_equal(mv[s.a], mv[s.b])  # a[0] meets b[0], a[1] meets b[1]
@@ -204,3 +207,31 @@ def test_cli_writes_a_net_its_marks_and_the_assembly_scene(tmp_path, capsys):
     assert s["steps"][1]["fold"] == {"creases": "all", "fraction": 1.0, "frames": 60}
     assert s["steps"][2]["glue"] == {"seams": "all", "frames": 40}
     assert main(["unfold", str(tmp_path / "missing.obj"), "-o", str(out)]) == 2
+
+
+def test_polygons_nonplanar_nonconvex_and_split_vertices(tmp_path):
+    # a square pyramid: the base quad is planar (one face, a flat diagonal)
+    p = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 0.5, 0.7]], float)
+    faces = [[0, 3, 2, 1], [0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]]
+    net = unfold_mesh(p, faces)
+    check_net(net, p, faces)
+    assert len(net.flat_edges) == 1 and len(net.pattern.creases) == 4
+    # lift one base corner: the base quad is no longer planar, its triangles fold apart
+    q = p.copy()
+    q[2, 2] = -0.2
+    net = unfold_mesh(q, faces)
+    assert len(net.flat_edges) == 0 and len(net.pattern.creases) == 5
+    check_net(net, q, faces, folded_faces=[[0, 3, 2], [0, 2, 1]] + faces[1:])
+    # a dart (non-convex quad) cannot be fanned
+    dart = np.array([[0, 0, 0], [1, 0.3, 0], [0, 1, 0], [0.4, 0.4, 0], [0.3, 0.3, 1]], float)
+    with pytest.raises(PatternError, match="face 0 is not convex"):
+        unfold_mesh(dart, [[0, 3, 2, 1]] + [[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
+    # an OBJ whose faces use their own copies of the vertices is merged back into a solid
+    points, faces, _, dihedral = octahedron()
+    lines = [f"v {' '.join(map(str, points[v]))}" for f in faces for v in f]
+    lines += [f"f {3 * k + 1} {3 * k + 2} {3 * k + 3}" for k in range(len(faces))]
+    (tmp_path / "soup.obj").write_text("\n".join(lines) + "\n")
+    pts, polys = read_model(tmp_path / "soup.obj")
+    assert len(pts) == 6
+    net = unfold_mesh(pts, polys)
+    np.testing.assert_allclose(net.pattern.creases.angle, dihedral, atol=1e-12)

@@ -49,7 +49,11 @@ class RowConstraints:
     def __post_init__(self):
         object.__setattr__(self, "verts", frozen(self.verts, np.int64))
         k = self.verts.shape[0]
-        object.__setattr__(self, "params", frozen(np.reshape(self.params, (k, -1)), np.float64))
+        params = np.asarray(self.params, np.float64)
+        # (K, P); with K = 0 keep the given column count (reshape cannot infer -1 from 0)
+        params = params.reshape(k, -1) if k else params.reshape(0, params.shape[-1]
+                                                               if params.ndim == 2 else 0)
+        object.__setattr__(self, "params", frozen(params, np.float64))
         object.__setattr__(self, "target", frozen(self.target, np.float64))
         object.__setattr__(self, "weight", frozen(self.weight, np.float64))
 

@@ -53,6 +53,8 @@ class Net:
         model_vertex: (N,) int64 model vertex of each net vertex.
         triangle_face: (T,) int64 model face (polygon) of each net triangle.
         piece: (T,) int64 piece of each net triangle (0 .. n_pieces - 1).
+        triangle_unit: (T,) int64 node of the spanning tree each net triangle belongs to:
+            its planar polygon, or itself for a triangle of a non-planar polygon.
         flat_edges: (F, 2) int64 net edges inside a model polygon (flat, not creases).
         model_points: (V, 3) float64 model vertices (after orienting outwards).
         model_triangles: (T, 3) int64 model triangles, row t is net triangle t's.
@@ -62,6 +64,7 @@ class Net:
     model_vertex: np.ndarray
     triangle_face: np.ndarray
     piece: np.ndarray
+    triangle_unit: np.ndarray
     flat_edges: np.ndarray
     model_points: np.ndarray
     model_triangles: np.ndarray
@@ -99,7 +102,20 @@ def read_model(path: str | Path) -> tuple[np.ndarray, list[np.ndarray]]:
     points = np.asarray(mesh.points, np.float64)
     if points.shape[1] == 2:
         raise PatternError(f"{path}: the model is 2D; unfold needs a closed 3D surface")
-    return points[:, :3], faces
+    points = points[:, :3]
+    # exporters split vertices at UV or normal seams: merge coincident ones (1e-12 of the
+    # model size) so that the surface is closed
+    size = float(np.linalg.norm(np.ptp(points, axis=0))) or 1.0
+    _, first, inverse = np.unique(np.round(points / (1e-12 * size)), axis=0,
+                                  return_index=True, return_inverse=True)
+    if len(first) < len(points):
+        keep = np.sort(first)
+        new_id = np.empty(len(first), np.int64)
+        new_id[np.argsort(first)] = np.arange(len(first))
+        remap = new_id[inverse.ravel()]
+        points = points[keep]
+        faces = [remap[f] for f in faces]
+    return points, faces
 
 
 def unfold_mesh(points, faces, source: str = "<model>") -> Net:
@@ -143,7 +159,11 @@ def _triangulate(points, polys, source):
             raise PatternError(f"{source}: face {f} has a zero-area triangle in its fan "
                                f"({poly.tolist()})")
         unit = n / area2[:, None]
-        planar = len(fan) == 1 or bool((unit @ unit[0] > 1 - 1e-12).all())
+        cos = unit @ unit[0]
+        if (cos < -1 + 1e-9).any():  # a fan triangle turned over: the polygon is not convex
+            raise PatternError(f"{source}: face {f} is not convex (its fan triangulation "
+                               "folds over itself); triangulate it first")
+        planar = bool((cos > 1 - 1e-12).all())
         tri.extend(fan)
         owner.extend([f] * len(fan))
         flat.append(planar)
@@ -415,9 +435,9 @@ class _Layout:
         if not np.array_equal(pattern.triangles, tri_net):
             raise PatternError(f"{self.source}: internal error: the net's winding flipped")
         pattern = replace(pattern, creases=creases, seams=tuple(seams))
+        flat = np.sort(np.array(flat, np.int64).reshape(-1, 2), axis=1)
         return Net(pattern, model_vertex, np.asarray(tri_face, np.int64), piece,
-                   np.sort(np.array(flat, np.int64).reshape(-1, 2), axis=1), self.points,
-                   self.tri.copy())
+                   self.unit.copy(), flat, self.points, self.tri.copy())
 
 
 def _pack_pieces(rest, tri, piece, gap):
