@@ -10,7 +10,9 @@ from paperpbd.constraints.base import RowConstraints
 from paperpbd.constraints.crease import (
     crease_constraints,
     crease_hinges,
+    crease_line_near,
     crease_residual,
+    crease_side,
     fold_angle,
 )
 from paperpbd.constraints.rows import assemble_rows, project_rows, rows_energy
@@ -246,3 +248,23 @@ def test_gauss_newton_rows_match_finite_differences():
 def test_a_pattern_without_creases_has_no_crease_rows():
     rows = crease_constraints(square_pattern(Creases()))
     assert len(rows) == 0 and rows.params.shape == (0, 2) and rows.verts.shape == (0, 4)
+
+
+def test_the_side_of_a_crease_and_the_line_near_a_point():
+    # a 3 x 1 strip of squares with two vertical crease lines at x = 1 and x = 2
+    rest = [[x, y] for y in (0.0, 1.0) for x in (0.0, 1.0, 2.0, 3.0)]
+    tri = [[0, 1, 5], [0, 5, 4], [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6]]
+    p0 = Pattern.from_arrays(rest, tri)
+    creases = Creases([[1, 5], [2, 6]], ["V", "M"], [90.0, -45.0], [0, 1], ("x1", "x2"))
+    p = Pattern(p0.rest, p0.triangles, p0.uv, creases=creases)
+    assert crease_line_near(p, [1.1, 0.5]) == 0 and crease_line_near(p, [2.6, 0.2]) == 1
+    # hinge 1 -> 5 is an edge of triangle (0, 1, 5): wing 0's side, without the hinge
+    np.testing.assert_array_equal(crease_side(p, 0), [0, 4])
+    np.testing.assert_array_equal(crease_side(p, 1), [0, 1, 4, 5])  # (1, 2, 6): wing 1
+    # a crease that stops inside the sheet divides nothing
+    rest2 = [[x, y] for y in (0.0, 1.0, 2.0) for x in (0.0, 1.0, 2.0)]
+    tri2 = [[0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4], [3, 4, 7], [3, 7, 6], [4, 5, 8], [4, 8, 7]]
+    p2 = Pattern.from_arrays(rest2, tri2)
+    with pytest.raises(PatternError, match="crease half does not divide the sheet"):
+        crease_side(Pattern(p2.rest, p2.triangles, p2.uv, creases=Creases(
+            [[1, 4]], ["V"], [90.0], [0], ("half",))), 0)

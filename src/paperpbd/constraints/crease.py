@@ -205,3 +205,57 @@ def crease_constraints(pattern, creases: Creases | None = None,
     return RowConstraints(
         name="crease", verts=hinges, params=np.stack([lh, unsigned], axis=1),
         target=np.radians(angle), weight=weight[keep], n_rows=1, residual=crease_residual)
+
+
+def crease_line_near(pattern, point, creases: Creases | None = None) -> int:
+    """Index of the drawn crease line nearest to a rest point (x, y): the line of the
+    crease edge whose segment passes closest (for ``{"creases": {"near": [x, y]}}``)."""
+    creases = pattern.creases if creases is None else creases
+    if not len(creases):
+        raise PatternError(f"{getattr(pattern, 'source', '<pattern>')}: the pattern has no "
+                           "creases")
+    rest = np.asarray(pattern.rest, np.float64)
+    p = np.asarray(point, np.float64)[:2]
+    a, b = rest[creases.edges[:, 0]], rest[creases.edges[:, 1]]
+    d = b - a
+    u = np.clip(np.einsum("ij,ij->i", p - a, d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
+    dist = np.linalg.norm(a + u[:, None] * d - p, axis=1)
+    return int(creases.line[int(np.argmin(dist))])
+
+
+def crease_side(pattern, line: int, creases: Creases | None = None) -> np.ndarray:
+    """(n,) int64 vertices strictly on the left side of drawn crease line ``line`` (the
+    side of the wing k of its first edge), the hinge vertices left out: what a scene
+    turns about the hinge to lift a flap.  The line must divide its piece in two."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    creases = pattern.creases if creases is None else creases
+    source = getattr(pattern, "source", "<pattern>")
+    sel = np.flatnonzero(creases.line == line)
+    name = creases.line_names[line] if line < len(creases.line_names) else f"line {line}"
+    if not sel.size:
+        raise PatternError(f"{source}: no crease line {line}")
+    tri = np.asarray(pattern.triangles, np.int64)
+    hinges = crease_hinges(tri, creases.edges[sel], [name] * sel.size, source)
+    m = len(tri)
+    directed = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    owner = np.tile(np.arange(m), 3)
+    cut = {tuple(e) for e in np.sort(creases.edges[sel], axis=1).tolist()}
+    key = {(int(u), int(v)): int(t) for (u, v), t in zip(directed, owner, strict=True)}
+    rows, cols = [], []
+    for (u, v), t in key.items():
+        s = key.get((v, u))
+        if s is not None and (min(u, v), max(u, v)) not in cut:
+            rows.append(t)
+            cols.append(s)
+    g = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m))
+    _, label = connected_components(g, directed=False)
+    i, j, k = hinges[0, :3]
+    left = key[(int(i), int(j))]
+    right = key[(int(j), int(i))]
+    if label[left] == label[right]:
+        raise PatternError(f"{source}: crease {name} does not divide the sheet in two (the "
+                           "two sides meet around its ends); it has no side to move")
+    side = np.unique(tri[label == label[left]])
+    return np.setdiff1d(side, creases.edges[sel].ravel())
