@@ -19,6 +19,7 @@ from paperpbd.constraints.rows import assemble_rows, project_rows, rows_energy
 from paperpbd.errors import PatternError
 from paperpbd.pattern.marks import Creases
 from paperpbd.pattern.pattern import Pattern
+from paperpbd.sheet import SheetModel
 from tests.reference import crease_reference
 
 HINGE = np.array([[0, 1, 2, 3]])
@@ -173,6 +174,9 @@ def test_builder_finds_the_two_triangles_and_drops_free_creases():
     assert (i, j, k) in tri and (j, i, l) in tri
     assert rows.target[0] == pytest.approx(math.radians(45))
     assert rows.params[0, 0] == pytest.approx(math.sqrt(2)) and rows.weight[0] == 7.0
+    from_sheet = crease_constraints(SheetModel(p), weight=7.0)  # a SheetModel works too
+    np.testing.assert_array_equal(from_sheet.verts, rows.verts)
+    np.testing.assert_array_equal(from_sheet.params, rows.params)
 
 
 def test_bad_creases_are_one_line_errors():

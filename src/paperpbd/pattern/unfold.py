@@ -411,6 +411,7 @@ class _Layout:
             names.append(f"model edge {min(u, v)}-{max(u, v)}")
         hinges_model = np.array(hinges_model, np.int64).reshape(-1, 4)
         angle = np.degrees(fold_angle(self.points, hinges_model))
+        angle[np.abs(angle) < 1e-9] = 0.0  # coplanar faces: flat, not a rounding-noise fold
         assignment = np.where(angle < 0, "M", "V")
         creases = Creases(np.array(edges_net, np.int64).reshape(-1, 2), assignment, angle,
                           np.arange(len(angle)), tuple(names))
