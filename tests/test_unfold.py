@@ -235,3 +235,26 @@ def test_polygons_nonplanar_nonconvex_and_split_vertices(tmp_path):
     assert len(pts) == 6
     net = unfold_mesh(pts, polys)
     np.testing.assert_allclose(net.pattern.creases.angle, dihedral, atol=1e-12)
+
+
+def test_a_bad_marks_file_is_a_one_line_error(tmp_path):
+    points, faces, _, _ = octahedron()
+    net = unfold_mesh(points, faces)
+    from paperpbd.pattern.unfold import write_net
+
+    write_net(net, tmp_path / "net.obj")
+    side = tmp_path / "net.marks.json"
+    data = json.loads(side.read_text())
+    assert load_pattern(tmp_path / "net.obj").seams[0].a.tolist() == data["seams"][0]["a"]
+    data["vertices"] = 11
+    side.write_text(json.dumps(data))
+    with pytest.raises(PatternError, match="net.marks.json: written for a mesh of 11 vertices"):
+        load_pattern(tmp_path / "net.obj")
+    data["vertices"] = 10
+    data["creases"][0]["edge"] = [0, 10]
+    side.write_text(json.dumps(data))
+    with pytest.raises(PatternError, match=r"creases\[0\]: vertex 10 is not in 0..9"):
+        load_pattern(tmp_path / "net.obj")
+    side.write_text("{not json")
+    with pytest.raises(PatternError, match="cannot read marks file"):
+        load_pattern(tmp_path / "net.obj")
