@@ -9,6 +9,7 @@ import pytest
 from paperpbd.constraints.base import RowConstraints
 from paperpbd.constraints.crease import (
     crease_constraints,
+    crease_edge_mask,
     crease_hinges,
     crease_line_near,
     crease_residual,
@@ -174,7 +175,10 @@ def test_builder_finds_the_two_triangles_and_drops_free_creases():
     assert (i, j, k) in tri and (j, i, l) in tri
     assert rows.target[0] == pytest.approx(math.radians(45))
     assert rows.params[0, 0] == pytest.approx(math.sqrt(2)) and rows.weight[0] == 7.0
-    from_sheet = crease_constraints(SheetModel(p), weight=7.0)  # a SheetModel works too
+    sheet = SheetModel(p)
+    mask = crease_edge_mask(sheet)  # both creases, the free one too, carry no bend link
+    assert sheet.edges[mask].tolist() == [[0, 2]] and mask[sheet.bend_hinge].all()
+    from_sheet = crease_constraints(sheet, weight=7.0)  # a SheetModel works too
     np.testing.assert_array_equal(from_sheet.verts, rows.verts)
     np.testing.assert_array_equal(from_sheet.params, rows.params)
 

@@ -259,3 +259,14 @@ def crease_side(pattern, line: int, creases: Creases | None = None) -> np.ndarra
                            "two sides meet around its ends); it has no side to move")
     side = np.unique(tri[label == label[left]])
     return np.setdiff1d(side, creases.edges[sel].ravel())
+
+
+def crease_edge_mask(sheet, creases: Creases | None = None) -> np.ndarray:
+    """(E,) bool over ``sheet.edges`` (a SheetModel): True on every crease edge, free ones
+    included.  A crease carries no bend resistance: drop the bend links whose
+    ``sheet.bend_hinge`` is masked (``~mask[sheet.bend_hinge]`` keeps the others)."""
+    creases = sheet.pattern.creases if creases is None else creases
+    edges = np.asarray(sheet.edges, np.int64)
+    n = int(sheet.n_vertices)
+    key = edges[:, 0] * n + edges[:, 1]
+    return np.isin(key, creases.edges[:, 0] * n + creases.edges[:, 1])
