@@ -147,5 +147,7 @@ def test_tab_points_sit_at_their_barycentric_positions():
     assert glue_gaps(x, rows).max() < 1e-15
     with pytest.raises(PatternError, match="sum to 0.9"):
         tab_constraints([5], [[0, 1, 2]], [[0.3, 0.3, 0.3]])
+    with pytest.raises(PatternError, match="tab: vertex 8 is not in 0..7"):
+        tab_constraints([5], [[0, 1, 8]], [[0.3, 0.3, 0.4]], n_vertices=8)
     with pytest.raises(PatternError, match="corner of its own partner face"):
         tab_constraints([1], [[0, 1, 2]], [[0.3, 0.3, 0.4]])

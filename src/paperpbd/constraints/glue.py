@@ -246,17 +246,23 @@ def seam_constraints(sheet, seams: Sequence[Seam] | None = None,
     return _rows(verts, weights, s_all, seam_id, weight)
 
 
-def tab_constraints(points, faces, bary, weight: float = GLUE_WEIGHT,
-                    group: int = 0) -> RowConstraints:
+def tab_constraints(points, faces, bary, weight: float = GLUE_WEIGHT, group: int = 0,
+                    n_vertices: int | None = None) -> RowConstraints:
     """Tab points held on partner faces at fixed barycentric coordinates.
 
     points: (T,) int64 tab vertices; faces: (T, 3) int64 the partner triangle of each;
     bary: (T, 3) float64 barycentric coordinates (each row sums to 1).  ``group`` fills
-    params[:, GLUE_SEAM]; s runs 0..1 in the given order.
+    params[:, GLUE_SEAM]; s runs 0..1 in the given order.  ``n_vertices``: the sheet's
+    vertex count, to check the ids (the kernels do not).
     """
     points = np.asarray(points, np.int64).reshape(-1)
     faces = np.asarray(faces, np.int64).reshape(-1, 3)
     bary = np.asarray(bary, np.float64).reshape(-1, 3)
+    if n_vertices is not None:
+        ids = np.concatenate([points, faces.ravel()])
+        bad = ids[(ids < 0) | (ids >= n_vertices)]
+        if bad.size:
+            raise PatternError(f"tab: vertex {bad[0]} is not in 0..{n_vertices - 1}")
     if not len(points) == len(faces) == len(bary):
         raise PatternError(f"tab: {len(points)} points, {len(faces)} faces and {len(bary)} "
                            "barycentric rows; give one face and one coordinate row per point")
