@@ -127,8 +127,9 @@ def stretch_rows(pattern):
                           1, stretch_residual), e, rest
 
 
-def fold(pattern, crease_deg, frames, start=None):
-    rows = crease_constraints(pattern, Creases([[0, 2]], ["V"], [crease_deg], [0], ("diag",)))
+def fold(pattern, crease_deg, frames, start=None, assignment="V"):
+    rows = crease_constraints(pattern, Creases([[0, 2]], [assignment], [crease_deg], [0],
+                                               ("diag",)))
     stretch, e, rest = stretch_rows(pattern)
     x = np.column_stack([pattern.rest, np.zeros(4)]) if start is None else start.copy()
     inv_mass = np.ones(4)
@@ -149,6 +150,24 @@ def test_projection_folds_a_valley_to_90_degrees_keeping_edge_lengths():
     assert strain < 1e-5
     # a valley: the wing vertices rise towards the printed side (+z)
     assert x[1, 2] - x[0, 2] > 0 or x[3, 2] - x[0, 2] > 0
+
+
+@pytest.mark.parametrize("start_deg", [-10.0, 10.0])
+def test_an_unassigned_crease_folds_to_its_angle_on_the_side_it_starts(start_deg):
+    pattern = square_pattern(Creases())
+    x0 = np.column_stack([pattern.rest, np.zeros(4)])
+    # wing vertex 3 (left of the hinge 0 -> 2) turned by start_deg about the diagonal
+    axis = np.array([1.0, 1.0, 0.0]) / math.sqrt(2)
+    v = x0[3] - x0[0]
+    a = math.radians(start_deg)
+    x0[3] = (v * math.cos(a) + np.cross(axis, v) * math.sin(a)
+             + axis * (axis @ v) * (1 - math.cos(a)))
+    theta0 = fold_angle(x0, crease_constraints(square_pattern(
+        Creases([[0, 2]], ["U"], [90.0], [0], ("d",)))).verts)[0]
+    assert abs(math.degrees(theta0)) == pytest.approx(10.0)
+    _, theta, strain = fold(pattern, 90.0, 200, start=x0, assignment="U")
+    assert math.degrees(theta) == pytest.approx(90.0 * np.sign(theta0), abs=0.1)
+    assert strain < 1e-5
 
 
 @pytest.mark.parametrize("deg", [0.0, 180.0, -180.0])
