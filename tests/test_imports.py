@@ -29,6 +29,7 @@ LAYERS = [
     ("simulator", ("paperpbd.simulator",)),
     ("shaping", ("paperpbd.shaping",)),
     ("scene", ("paperpbd.scene", "paperpbd.scene_shaping", "paperpbd.scene_view",
+               "paperpbd.scene_assembly",
                "paperpbd.progress")),
     ("render", ("paperpbd.render",)),
     ("cli", ("paperpbd.cli", "paperpbd.__main__", "paperpbd")),

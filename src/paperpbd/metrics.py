@@ -40,3 +40,31 @@ def shape_error(positions: np.ndarray, exact: np.ndarray, size: float) -> dict[s
     d = np.linalg.norm(positions - exact, axis=1)
     return {"rms_shape_error": float(np.sqrt(np.mean(d ** 2)) / size),
             "max_shape_error": float(d.max() / size)}
+
+
+def assembly_summary(model, control, positions: np.ndarray) -> dict:
+    """Pieces, creases and seams of a model and how closed they are: ``max_seam_gap``
+    (largest distance between glued points of the seams glued so far), and
+    ``max_crease_error_deg`` (largest difference between a crease's fold angle and its
+    target this frame)."""
+    from paperpbd.constraints.crease import fold_angle
+    from paperpbd.constraints.glue import GLUE_SEAM, glue_gaps
+
+    out = {"pieces": int(model.sheet.n_pieces), "creases": 0, "seams": 0,
+           "max_seam_gap": 0.0, "max_crease_error_deg": 0.0}
+    crease = model.row("crease")
+    if crease is not None:
+        out["creases"] = len(crease)
+        target = control.row_target.get("crease", crease.target)
+        theta = fold_angle(positions, crease.verts)
+        err = np.abs(np.angle(np.exp(1j * (theta - target))))
+        unsigned = crease.params[:, 1] > 0
+        err[unsigned] = np.abs(np.abs(theta[unsigned]) - np.abs(target[unsigned]))
+        out["max_crease_error_deg"] = float(np.degrees(err.max())) if len(err) else 0.0
+    glue = model.row("glue")
+    if glue is not None:
+        out["seams"] = int(len(np.unique(glue.params[:, GLUE_SEAM])))
+        on = control.row_scale.get("glue", np.ones(len(glue))) > 0
+        gaps = glue_gaps(positions, glue)[on]
+        out["max_seam_gap"] = float(gaps.max()) if gaps.size else 0.0
+    return out

@@ -11,6 +11,8 @@ What a scene animates on a kind (targets, which rows are on) is in the Control.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from paperpbd.constraints import links as link_kernels
@@ -96,7 +98,10 @@ class Model:
         self.sheet = sheet
         self.bend_stiffness = float(bend_stiffness)
         self.links = Links(sheet)
-        self.rows = tuple(r for r in rows if len(r))
+        mean_edge = float(np.mean(sheet.edge_rest_length)) if sheet.n_edges else 1.0
+        self.rows = tuple(r if r.scale is not None else
+                          dataclasses.replace(r, scale=np.full(len(r), mean_edge))
+                          for r in rows if len(r))
         names = [r.name for r in self.rows]
         if len(set(names)) != len(names):
             raise ValueError(f"two row kinds share a name: {names}")

@@ -25,6 +25,14 @@ import numpy as np
 from paperpbd.errors import PaperpbdError, SceneError
 from paperpbd.pattern import GENERATORS, Pattern, load_pattern
 from paperpbd.pattern.io import check_texture
+from paperpbd.scene_assembly import (
+    parse_fold,
+    parse_glue,
+    parse_grab_set,
+    run_fold,
+    run_glue,
+    scene_constraints,
+)
 from paperpbd.scene_shaping import (
     parse_drag_shape,
     parse_shape_step,
@@ -109,6 +117,7 @@ class Context:
     pattern: Pattern
     sheet: SheetModel
     scene_dir: Path
+    seams: list = field(default_factory=list)  # seams the glue steps name by their ends
     grabbed: dict[int, str] = field(default_factory=dict)  # vertex -> where it was grabbed
     released: dict[int, str] = field(default_factory=dict)  # vertex -> where it was released
 
@@ -168,8 +177,11 @@ class Solve:
 
 
 def _parse_grab(spec, ctx: Context, path: str) -> Grab:
-    refs = ctx.check.list(spec, path, min_len=1)
-    vs = [ctx.vertex(r, f"{path}[{i}]") for i, r in enumerate(refs)]
+    if isinstance(spec, dict):
+        vs = parse_grab_set(spec, ctx, path)
+    else:
+        refs = ctx.check.list(spec, path, min_len=1)
+        vs = [ctx.vertex(r, f"{path}[{i}]") for i, r in enumerate(refs)]
     for v in vs:
         ctx.grabbed[v] = path
         ctx.released.pop(v, None)
@@ -251,6 +263,8 @@ STEP_KINDS: dict[str, StepKind] = {
     "solve": StepKind(_parse_solve, _run_solve),
     "cylinder": StepKind(parse_shape_step("cylinder"), run_shape_step),
     "cone": StepKind(parse_shape_step("cone"), run_shape_step),
+    "fold": StepKind(parse_fold, run_fold),
+    "glue": StepKind(parse_glue, run_glue),
 }
 
 
@@ -271,10 +285,12 @@ class Scene:
     steps: list[tuple[str, Any]]
     raw: dict
     extras: dict = field(default_factory=dict)  # validated optional sections (e.g. "view")
+    constraints: tuple = ()  # row kinds: the pattern's creases, the glue of every seam
 
     def simulator(self) -> Simulator:
         return Simulator(self.sheet, method=self.method, bend_stiffness=self.bend_stiffness,
-                         iterations=self.iterations, tolerance=self.tolerance)
+                         iterations=self.iterations, tolerance=self.tolerance,
+                         constraints=self.constraints)
 
 
 #: top-level sections beyond the core ones: name -> validator(value, checker, path) -> value
@@ -330,8 +346,12 @@ def parse_scene(raw: Any, source: str = "<scene>", scene_dir: Path | str = ".") 
             c.fail(p, f"unknown step '{kind}' (valid steps: {', '.join(STEP_KINDS)})")
         steps.append((kind, STEP_KINDS[kind].parse(spec, ctx, f"{p}.{kind}")))
     extras = {k: EXTRA_SECTIONS[k](raw[k], c, k) for k in EXTRA_SECTIONS if k in raw}
+    try:
+        constraints = scene_constraints(pattern, sheet, ctx.seams)
+    except PaperpbdError as exc:
+        c.fail("pattern", str(exc))
     return Scene(Path(source), pattern, sheet, method, iterations, tolerance, bend, steps, raw,
-                 extras)
+                 extras, constraints)
 
 
 def _load_pattern(spec: Any, c: Checker, scene_dir: Path, texture: Path | None) -> Pattern:
@@ -392,7 +412,8 @@ class SceneRun:
                "iterations": sim.total_iterations, "frames": sim.frames,
                "max_frame_strain": max(self.frame_max_strain, default=0.0),
                "wall_time": self.wall_time, "solves": self.solves,
-               "shapings": getattr(self, "shapings", [])}
+               "shapings": getattr(self, "shapings", []),
+               **metrics.assembly_summary(sim.model, sim.control, sim.positions)}
         return out
 
 

@@ -32,7 +32,8 @@ class SheetModel:
         edges: (E, 2) int64 mesh edges, i < j.
         edge_rest_length: (E,) float64.
         edge_triangles: (E, 2) int64 triangles on each side of an edge, -1 where none.
-        bend_edges: (B, 2) int64 links (k, l) between the vertices opposite each interior edge.
+        bend_edges: (B, 2) int64 links (k, l) between the vertices opposite each interior
+            edge that is not a crease (pattern.creases: a crease folds, it does not bend).
         bend_rest_length: (B,) float64.
         bend_hinge: (B,) int64 index in ``edges`` of the interior edge each bend edge crosses.
         boundary_edges: (K, 2) int64 directed boundary edges (sheet on the left in the pattern).
@@ -63,7 +64,13 @@ class SheetModel:
             np.linalg.norm(self.rest[edges[:, 0]] - self.rest[edges[:, 1]], axis=1))
         self.edge_triangles = _frozen(edge_tri)
 
-        interior = np.flatnonzero(two)
+        # crease edges fold: no bend link across them (the crease kind acts there instead)
+        creased = np.zeros(len(two), bool)
+        if len(pattern.creases):
+            ce = np.sort(pattern.creases.edges, axis=1)
+            se = np.sort(edges, axis=1)
+            creased = np.isin(se[:, 0] * n + se[:, 1], ce[:, 0] * n + ce[:, 1])
+        interior = np.flatnonzero(two & ~creased)
         bend = np.sort(edge_opp[interior], axis=1)
         self.bend_edges = _frozen(bend)
         self.bend_hinge = _frozen(interior)

@@ -49,10 +49,21 @@ class Simulator:
         self.model = Model(sheet, bend_stiffness, constraints)
         self.solver = make_solver(method, self.model)
         self.control = Control()
+        for kind in self.model.rows:  # the sheet starts as cut: flat, nothing glued yet
+            if kind.name == "crease":
+                self.control.row_target["crease"] = np.zeros(len(kind))
+            if kind.linear:
+                self.control.row_scale[kind.name] = np.zeros(len(kind))
         self.iterations = int(iterations)
         self.tolerance = float(tolerance)
         x = sheet.flat_positions() if positions is None else np.array(positions, np.float64)
         self.state = State(np.ascontiguousarray(x))
+        # pieces something acted on (grab, shaping, fold, glue); the others stay exactly
+        # where they are, whatever the solver does to its rounding
+        self.touched = np.zeros(sheet.n_pieces, bool)
+        if positions is not None:
+            moved = np.flatnonzero((self.state.positions != sheet.flat_positions()).any(axis=1))
+            self.touched[sheet.piece[moved]] = True
         self.total_iterations = 0
         self.frames = 0
         self.solve_time = 0.0
@@ -70,6 +81,7 @@ class Simulator:
         vertices = np.asarray(vertices, dtype=np.int64).ravel()
         self.control.grab(vertices, self.state.positions[vertices] if targets is None
                           else targets)
+        self.touched[self.sheet.piece[vertices]] = True
 
     def release(self, vertices=None) -> None:
         """Let go of some grabbed vertices (all when None)."""
@@ -86,7 +98,35 @@ class Simulator:
         if bad.size:
             raise SolverError(f"position of vertex {bad[0]} is not finite "
                               f"({x[bad[0]].tolist()}; {bad.size} such vertices)")
+        moved = np.flatnonzero((x != self.state.positions).any(axis=1))
+        self.touched[self.sheet.piece[moved]] = True
         self.state.positions[:] = x
+
+    def set_row_target(self, kind: str, target) -> None:
+        """Per-frame targets (K,) of a row kind (fold angles in radians for "crease")."""
+        rows = self._row_kind(kind)
+        t = np.asarray(target, dtype=np.float64)
+        if t.shape != (len(rows),) or not np.isfinite(t).all():
+            raise SolverError(f"{kind} targets must be {len(rows)} finite numbers")
+        changed = t != self.control.row_target.get(kind, rows.target)
+        self.touched[self.sheet.piece[rows.verts[changed].ravel()]] = True
+        self.control.row_target[kind] = t.copy()
+
+    def set_row_scale(self, kind: str, scale) -> None:
+        """Weight scale (K,) of each constraint of a row kind: 0 = off, 1 = on (a seam
+        zips by switching its rows on in order)."""
+        rows = self._row_kind(kind)
+        s = np.asarray(scale, dtype=np.float64)
+        if s.shape != (len(rows),) or not ((s >= 0) & np.isfinite(s)).all():
+            raise SolverError(f"{kind} scales must be {len(rows)} finite numbers >= 0")
+        self.touched[self.sheet.piece[rows.verts[s > 0].ravel()]] = True
+        self.control.set_row_scale(kind, s)
+
+    def _row_kind(self, kind: str):
+        rows = self.model.row(kind)
+        if rows is None:
+            raise SolverError(f"this sheet has no {kind} constraints")
+        return rows
 
     def set_target(self, vertex: int, target) -> None:
         target = np.asarray(target, dtype=np.float64)
@@ -155,6 +195,9 @@ class Simulator:
         self._buckle_if_flat(x)
         self.solver.begin_frame()
         done = self.solver.step(self.state, self.control, budget, tolerance)
+        idle = ~self.touched[self.sheet.piece]
+        if idle.any():
+            x[idle] = before[idle]
         if not np.isfinite(x).all():
             x[:] = before
             raise SolverError(f"solver '{self.method}' produced non-finite positions; "
@@ -166,7 +209,7 @@ class Simulator:
 
     def _buckle_if_flat(self, x: np.ndarray) -> None:
         z = x[:, 2]
-        free = np.ones(self.sheet.n_vertices, bool)
+        free = self.touched[self.sheet.piece].copy()
         free[self.control.grabbed] = False
         if not free.any() or np.ptp(z) > 1e-12 * self.sheet.size:
             return
@@ -190,6 +233,7 @@ class Simulator:
         self.state.positions[:] = state.positions
         self.control.grabbed, self.control.targets = control.grabbed, control.targets
         self.control.version += 1
+        self.touched[:] = True
 
     def max_strain(self) -> float:
         return float(max_strain(self.state.positions, self.sheet.edges,

@@ -33,9 +33,12 @@ class RowConstraints:
         mode: constraints.rows.BILATERAL or PUSH_ONLY.
         n_rows: R, the most rows one constraint has.
         residual: the kind's numba residual (see constraints/rows.py).
-        linear: the residual is linear in x, c_d = sum_v a_v x[verts[k, v], d] for
-            d = 0, 1, 2 (3 rows), with the coefficients a in params[:, :A] (glue): a
-            global solver may put its rows into its matrix instead of its right-hand side.
+        scale: (K,) float64 length that turns a row's residual into a relative error
+            (a crease's hinge length: its error in radians); None: the Model uses the
+            sheet's mean edge length.
+        coef: (K, A) float64 for a linear kind (glue), else None: its rows are
+            c_d = sum_v coef[k, v] x[verts[k, v], d] for d = 0, 1, 2 (with target 1), so
+            a global solver may put them into its matrix instead of its right-hand side.
     """
 
     name: str
@@ -46,7 +49,8 @@ class RowConstraints:
     n_rows: int
     residual: Any
     mode: int = BILATERAL
-    linear: bool = False
+    scale: np.ndarray | None = None
+    coef: np.ndarray | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "verts", frozen(self.verts, np.int64))
@@ -85,6 +89,12 @@ class RowConstraints:
                                   self.target if target is None else target, weight, self.mode,
                                   self.n_rows, dof, slots, data, grad)
 
+    def error(self, x, weight, target=None) -> float:
+        """max |c| / scale over the rows that are on (see rows.max_row_error)."""
+        return rows.max_row_error(x, self.residual, self.verts, self.params,
+                                  self.target if target is None else target, weight, self.mode,
+                                  self.n_rows, self.scale)
+
     def energy(self, x, weight, target=None) -> float:
         return rows.rows_energy(x, self.residual, self.verts, self.params,
                                 self.target if target is None else target, weight, self.mode,
@@ -96,9 +106,6 @@ class RowConstraints:
                                              self.target if target is None else target,
                                              weight, self.mode, self.n_rows, row, rhs)
 
-    def coefficients(self) -> np.ndarray:
-        """(K, A) constant coefficients a_v of a linear kind, whose rows are
-        c_d = sum_v a_v x[verts[k, v], d]: by convention its params[:, :A]."""
-        if not self.linear:
-            raise ValueError(f"{self.name}: not a linear kind")
-        return self.params[:, : self.arity]
+    @property
+    def linear(self) -> bool:
+        return self.coef is not None

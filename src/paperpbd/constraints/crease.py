@@ -204,7 +204,8 @@ def crease_constraints(pattern, creases: Creases | None = None,
     unsigned = (creases.assignment[keep] == "U").astype(np.float64)
     return RowConstraints(
         name="crease", verts=hinges, params=np.stack([lh, unsigned], axis=1),
-        target=np.radians(angle), weight=weight[keep], n_rows=1, residual=crease_residual)
+        target=np.radians(angle), weight=weight[keep], n_rows=1, residual=crease_residual,
+        scale=np.where(lh > 0, lh, 1.0))
 
 
 def crease_line_near(pattern, point, creases: Creases | None = None) -> int:

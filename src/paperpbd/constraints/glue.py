@@ -283,6 +283,7 @@ def _rows(verts, weights, s, seam_id, weight) -> RowConstraints:
     verts = np.array(verts, np.int64).reshape(k, 4)
     params = np.column_stack([np.array(weights, np.float64).reshape(k, 3),
                               np.array(s, np.float64), np.array(seam_id, np.float64)])
+    coef = np.column_stack([np.ones(k), -params[:, :3]])
     return RowConstraints(name="glue", verts=verts, params=params, target=np.ones(k),
                           weight=np.full(k, float(weight)), n_rows=3, residual=glue_residual,
-                          linear=True)
+                          coef=coef)

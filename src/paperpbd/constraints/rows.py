@@ -53,6 +53,8 @@ def project_rows(x, inv_mass, residual, verts, params, target, compliance, mode,
             for q in range(r):
                 if not row_active(mode, c[q]) and lam[k, q] <= 0.0:
                     continue
+                if not compliance[k] < np.inf:
+                    continue  # weight 0: the row is off
                 den = compliance[k]
                 for a in range(a_count):
                     w = inv_mass[verts[k, a]]
@@ -151,3 +153,23 @@ def accumulate_row_gradients(x, residual, verts, params, target, weight, mode, n
                     for s in range(3):
                         rhs[ra, s] -= w * c[q] * g[q, a, s]
     return energy
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def max_row_error(x, residual, verts, params, target, weight, mode, n_rows, scale):
+    """max |c| / scale[k] over the active rows of constraints with weight > 0: how far
+    the kind is from satisfied, in the units of edge strain (a crease's c / l_h is its
+    angle error in radians; a glue gap over the mean edge length).  NaN propagates."""
+    c = np.zeros(n_rows)
+    g = np.zeros((n_rows, verts.shape[1], 3))
+    worst = 0.0
+    for k in range(verts.shape[0]):
+        if weight[k] == 0.0:
+            continue
+        r = residual(x, verts, params, target, k, c, g)
+        for q in range(r):
+            if row_active(mode, c[q]):
+                e = abs(c[q]) / scale[k]
+                if not e <= worst:
+                    worst = e
+    return worst

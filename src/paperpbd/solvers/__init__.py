@@ -13,6 +13,7 @@ METHODS: dict[str, type[Solver]] = {
     GaussSeidelSolver.name: GaussSeidelSolver,
     GaussNewtonSolver.name: GaussNewtonSolver,
     HybridSolver.name: HybridSolver,
+    ProjectiveDynamics.name: ProjectiveDynamics,
 }
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from paperpbd.constraints.links import max_strain
 from paperpbd.model import Model
 from paperpbd.state import Control, State
 
@@ -58,6 +59,17 @@ class Solver:
     def step(self, state: State, control: Control, iterations: int,
              tolerance: float = 0.0) -> int:  # pragma: no cover - abstract
         raise NotImplementedError
+
+
+def residual(solver: Solver, x: np.ndarray, control: Control) -> float:
+    """How far ``x`` is from satisfying the model, in units of edge strain: the larger of
+    the max edge strain and every row kind's max relative error (crease angle error in
+    radians, seam gap over the mean edge).  A solve's tolerance applies to this."""
+    s = max_strain(x, solver.sheet.edges, solver.sheet.edge_rest_length)
+    for kind in solver.model.rows:
+        e = kind.error(x, row_weights(kind, control, 1.0), row_target(kind, control))
+        s = e if not e <= s else s  # NaN wins
+    return float(s)
 
 
 def row_weights(kind, control: Control, hard: float) -> np.ndarray:

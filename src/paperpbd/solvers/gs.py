@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from paperpbd.constraints.links import max_strain
 from paperpbd.model import Links, Model
-from paperpbd.solvers.base import Solver, row_target, row_weights
+from paperpbd.solvers.base import Solver, residual, row_target, row_weights
 from paperpbd.state import Control, State
 
 
@@ -43,9 +42,8 @@ class GaussSeidelSolver(Solver):
         rows = [(r, lam, row_weights(r, control, np.inf), row_target(r, control))
                 for r, lam in zip(self.model.rows, self.row_lam, strict=True)]
         done, iterations = 0, int(iterations)
-        edges, erest = self.sheet.edges, self.sheet.edge_rest_length
         while done < iterations:
-            if tolerance > 0 and max_strain(x, edges, erest) < tolerance:
+            if tolerance > 0 and residual(self, x, control) < tolerance:
                 break
             chunk = min(self.CHECK_EVERY if tolerance > 0 else iterations, iterations - done)
             if not rows:

@@ -17,7 +17,7 @@ import numpy as np
 
 from paperpbd.constraints.links import max_strain
 from paperpbd.model import Model
-from paperpbd.solvers.base import Solver
+from paperpbd.solvers.base import Solver, residual
 from paperpbd.solvers.newton import GaussNewtonSolver
 from paperpbd.solvers.pd import ProjectiveDynamics
 from paperpbd.state import Control, State
@@ -94,6 +94,13 @@ class HybridSolver(Solver):
     def _gn_allowed(self) -> bool:
         return self.model.n_vertices <= self.GN_MAX_VERTICES
 
+    def _error(self, x: np.ndarray, control: Control, strain: float) -> float:
+        """The frame's convergence measure: max strain, or the rows' error where larger."""
+        if not self.model.rows:
+            return strain
+        r = residual(self, x, control)
+        return r if not r <= strain else strain
+
     def begin_frame(self) -> None:
         self.pd.begin_frame()
         self.frame = FramePhase()
@@ -121,7 +128,7 @@ class HybridSolver(Solver):
             return 0
         edges, erest = self.sheet.edges, self.sheet.edge_rest_length
         done, budget = 0, int(iterations)
-        strain = max_strain(x, edges, erest)
+        strain = self._error(x, control, max_strain(x, edges, erest))
         if not f.started:
             f.started = True
             if self._gn_allowed() and pd.mean_strain(x) < GN_FIRST_MEAN_STRAIN:
@@ -138,7 +145,7 @@ class HybridSolver(Solver):
             pd.anderson_step(x, control)
             done += 1
             f.pd_count += 1
-            strain = pd.local.strain  # the local step of the new x measured it
+            strain = self._error(x, control, pd.local.strain)  # the local step measured it
             f.pd_best = min(f.pd_best, strain)
             if not np.isfinite(strain):
                 f.pd = False

@@ -22,9 +22,8 @@ import numpy as np
 from scipy.sparse import csc_matrix
 from scipy.sparse.linalg import splu
 
-from paperpbd.constraints.links import max_strain
 from paperpbd.model import Model
-from paperpbd.solvers.base import Solver, row_target, row_weights
+from paperpbd.solvers.base import Solver, residual, row_target, row_weights
 from paperpbd.state import Control, State
 
 #: stretch weight over the largest bend weight: high enough that the penalty's strain
@@ -121,12 +120,11 @@ class GaussNewtonSolver(Solver):
             return 0
         free = self.dof >= 0
         done = 0
-        edges, erest = self.sheet.edges, self.sheet.edge_rest_length
         if self._slots is None:
             self._build_pattern()
         weights = self._weights(control)
         for _ in range(int(iterations)):
-            if tolerance > 0 and max_strain(x, edges, erest) < tolerance:
+            if tolerance > 0 and residual(self, x, control) < tolerance:
                 break
             self._data[:] = 0.0
             self._grad[:] = 0.0

@@ -294,7 +294,7 @@ class ProjectiveDynamics(Solver):
 def _linear_rows_matrix(kind, weight: np.ndarray, n: int) -> sp.coo_matrix:
     """(N, N) sum_k w_k a_k a_k^T of a linear kind's coefficient rows (the same for
     each of x, y, z)."""
-    a = kind.coefficients()
+    a = kind.coef
     v = kind.verts
     ii = np.repeat(v, v.shape[1], axis=1).ravel()
     jj = np.tile(v, (1, v.shape[1])).ravel()
