@@ -230,7 +230,11 @@ def dense_slots(verts, n):
 
 
 def check_gauss_newton(rows, x):
-    """assemble_rows against finite differences of rows_energy and of the residual."""
+    """assemble_rows against finite differences of rows_energy and of the residual
+    (hard rows, weight inf, are assembled with weight 1: a solver's own hard weight)."""
+    import dataclasses
+
+    rows = dataclasses.replace(rows, weight=np.where(np.isinf(rows.weight), 1.0, rows.weight))
     n = len(x)
     dof = 3 * np.arange(n, dtype=np.int64)
     data, grad = np.zeros(9 * n * n), np.zeros(3 * n)

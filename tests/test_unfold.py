@@ -111,14 +111,20 @@ def check_net(net, points, faces, folded_faces=None):
     for i, j in itertools.combinations(range(len(xy)), 2):
         if (lo[i] < hi[j]).all() and (lo[j] < hi[i]).all():
             assert triangle_intersection_area(xy[i], xy[j]) < 1e-12 * scale ** 2, (i, j)
-    # the spanning forest: F - 1 creases in a piece of F faces
+    # the spanning forest: F - 1 creases in a piece of F faces (besides the polygon
+    # diagonals, which are creases held at 0 degrees)
+    diagonal = {tuple(e) for e in net.flat_edges.tolist()}
+    is_diagonal = np.array([tuple(e) in diagonal for e in pat.creases.edges.tolist()], bool)
+    np.testing.assert_array_equal(pat.creases.angle[is_diagonal], 0.0)
+    assert is_diagonal.sum() == len(net.flat_edges)
+    tree = pat.creases.edges[~is_diagonal]
     crease_piece = net.piece[[np.flatnonzero((pat.triangles == e[0]).any(1))[0]
-                              for e in pat.creases.edges]]
+                              for e in tree]]
     for p in range(net.n_pieces):
         n_faces = len(np.unique(net.triangle_unit[net.piece == p]))
         assert (crease_piece == p).sum() == n_faces - 1
     # each model edge is folded (a crease) or cut (exactly one seam); diagonals are flat
-    creased = [tuple(sorted(mv[e])) for e in pat.creases.edges]
+    creased = [tuple(sorted(mv[e])) for e in tree]
     cut = [tuple(sorted(mv[s.a])) for s in pat.seams]
     assert len(set(creased)) == len(creased) and len(set(cut)) == len(cut)
     assert not set(creased) & set(cut)
@@ -135,7 +141,7 @@ def check_net(net, points, faces, folded_faces=None):
     glue = seam_constraints(pat)
     assert glue_gaps(x, glue).max() < 1e-12
     assert glue_gaps(np.column_stack([pat.rest, np.zeros(pat.n_vertices)]), glue).min() > 0
-    return pat.creases.angle
+    return pat.creases.angle[~is_diagonal]
 
 
 @pytest.mark.parametrize("solid", [cube, octahedron, icosahedron])
@@ -144,9 +150,10 @@ def test_platonic_nets_are_exact(solid):
     net = unfold_mesh(points, faces)
     angles = check_net(net, points, faces)
     assert net.n_pieces == 1
-    assert len(net.pattern.creases) == len(faces) - 1
+    assert len(net.pattern.creases) == len(faces) - 1 + len(net.flat_edges)
     np.testing.assert_allclose(angles, dihedral, atol=1e-12)
-    assert (net.pattern.creases.assignment == "M").all()  # convex: the printed side outside
+    folded = net.pattern.creases.angle != 0  # polygon diagonals are held at 0
+    assert (net.pattern.creases.assignment[folded] == "M").all()  # convex: printed side out
     # cube: quads are fanned into 2 triangles whose diagonal is flat, never a crease
     assert len(net.flat_edges) == (6 if solid is cube else 0)
 
@@ -155,7 +162,7 @@ def test_inward_winding_is_turned_outwards():
     points, faces, _, dihedral = cube()
     net = unfold_mesh(points, [f[::-1] for f in faces])
     check_net(net, points, faces)
-    np.testing.assert_allclose(net.pattern.creases.angle, dihedral, atol=1e-12)
+    np.testing.assert_allclose(check_net(net, points, faces), dihedral, atol=1e-12)
 
 
 def test_a_nonconvex_model_splits_into_pieces_without_overlap():
@@ -215,7 +222,7 @@ def test_polygons_nonplanar_nonconvex_and_split_vertices(tmp_path):
     faces = [[0, 3, 2, 1], [0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]]
     net = unfold_mesh(p, faces)
     check_net(net, p, faces)
-    assert len(net.flat_edges) == 1 and len(net.pattern.creases) == 4
+    assert len(net.flat_edges) == 1 and len(net.pattern.creases) == 4 + 1
     # lift one base corner: the base quad is no longer planar, its triangles fold apart
     q = p.copy()
     q[2, 2] = -0.2

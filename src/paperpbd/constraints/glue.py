@@ -41,8 +41,10 @@ from paperpbd.pattern.marks import Seam
 GLUE_S = 3
 GLUE_SEAM = 4
 
-#: default glue weight (energy 0.5 w |c|^2, c in length units)
-GLUE_WEIGHT = 1e3
+#: default glue weight (energy 0.5 w |c|^2, c in length units): hard, like a stretch
+#: edge (inf: each solver uses its hard weight).  At 1e3 the bend links held a rolled
+#: strip's seam 5e-5 open (of a 0.025 edge) at equilibrium.
+GLUE_WEIGHT = np.inf
 
 #: relative length mismatch above which two seam paths are refused
 SEAM_LENGTH_TOLERANCE = 0.01

@@ -435,8 +435,17 @@ class _Layout:
         pattern = Pattern.from_arrays(rest, tri_net, source=f"{self.source} (net)")
         if not np.array_equal(pattern.triangles, tri_net):
             raise PatternError(f"{self.source}: internal error: the net's winding flipped")
-        pattern = replace(pattern, creases=creases, seams=tuple(seams))
         flat = np.sort(np.array(flat, np.int64).reshape(-1, 2), axis=1)
+        # a polygon's diagonals are held flat: creases at 0 degrees.  The bend links
+        # alone let the cube's squares fold along them (157 degrees) while the tree
+        # creases folded, and the seams then could not close
+        nf, nc = len(flat), len(creases)
+        creases = Creases(np.concatenate([creases.edges, flat]),
+                          np.concatenate([creases.assignment, np.full(nf, "V")]),
+                          np.concatenate([creases.angle, np.zeros(nf)]),
+                          np.concatenate([creases.line, nc + np.arange(nf)]),
+                          (*creases.line_names, *(f"polygon diagonal {i}" for i in range(nf))))
+        pattern = replace(pattern, creases=creases, seams=tuple(seams))
         return Net(pattern, model_vertex, np.asarray(tri_face, np.int64), piece,
                    self.unit.copy(), flat, self.points, self.tri.copy())
 

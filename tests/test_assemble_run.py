@@ -1,0 +1,47 @@
+"""Nets made by unfold assemble into their solids through what a user runs: the scene
+`unfold` writes, played by the scene runner with the default solver (auto)."""
+
+import numpy as np
+import pytest
+
+from paperpbd.constraints.crease import fold_angle
+from paperpbd.constraints.glue import glue_gaps
+from paperpbd.pattern.unfold import unfold_mesh, write_net
+from paperpbd.scene import load_scene, run_scene
+from tests.test_assemble import rigid_fit
+from tests.test_unfold import cube, icosahedron, octahedron
+
+
+def assemble(tmp_path, points, faces):
+    net = unfold_mesh(points, faces)
+    write_net(net, tmp_path / "net.obj", tmp_path / "assemble.json")
+    scene = load_scene(tmp_path / "assemble.json")
+    run = run_scene(scene)
+    sim, x = run.sim, run.sim.positions
+    y = np.asarray(points, float)[net.model_vertex]
+    edge = float(np.mean(scene.sheet.edge_rest_length))
+    crease, glue = sim.model.row("crease"), sim.model.row("glue")
+    return run, dict(
+        position_error=np.linalg.norm(rigid_fit(x, y) - y, axis=1).max() / edge,
+        seam_gap=glue_gaps(x, glue).max() / edge,
+        strain=sim.max_strain(),
+        theta=fold_angle(x, crease.verts), target=crease.target)
+
+
+@pytest.mark.parametrize("solid", [cube, octahedron, icosahedron])
+def test_unfolded_nets_assemble_with_the_default_solver(tmp_path, solid):
+    points, faces = solid()[:2]
+    run, r = assemble(tmp_path, points, faces)
+    assert run.sim.method in ("newton", "hybrid")  # what auto picked
+    # every vertex within 1e-4 of the edge length of where the solid has it
+    assert r["position_error"] < 1e-4
+    assert r["seam_gap"] < 1e-5
+    assert r["strain"] < 1e-5
+    # no crease the wrong way (polygon diagonals, held at 0, within 0.1 deg of flat),
+    # and each at its dihedral
+    folded = r["target"] != 0
+    assert np.all(np.sign(r["theta"][folded]) == np.sign(r["target"][folded]))
+    assert np.degrees(np.abs(r["theta"] - r["target"]).max()) < 0.1
+    m = run.metrics()
+    assert m["seams"] > 0 and m["creases"] == len(r["target"]) and m["pieces"] == 1
+    assert m["max_seam_gap"] < 1e-5 and m["max_crease_error_deg"] < 0.1
