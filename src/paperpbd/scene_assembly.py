@@ -10,7 +10,8 @@ Crease edge ids index ``pattern.creases`` (one row per mesh edge on a crease lin
 crease line C is its index or ``{"near": [x, y]}``; seam ids index ``pattern.seams``,
 and seams a step names by their ends come after them.  A fold moves each chosen
 crease's target angle from where it is to ``fraction`` of its pattern angle (or to
-``angle``, in the crease's own direction) over ``frames`` frames; a glue step zips
+``angle``, in the crease's own direction: a negative angle folds the other way;
+creases the pattern holds at 0 stay flat) over ``frames`` frames; a glue step zips
 each seam from its first end to its last over ``frames`` frames.  Glued seams stay
 glued (after ``release`` too).  Everything is checked when the scene is loaded.
 """
@@ -171,9 +172,8 @@ def run_fold(step: Fold, sim, run) -> None:
     kind = sim.model.row("crease")
     start = sim.control.row_target["crease"].copy()
     full = kind.target[step.rows]
-    if step.angle is not None:
-        end = np.where(full < 0, -abs(step.angle), abs(step.angle)) if step.angle >= 0 \
-            else np.where(full < 0, abs(step.angle), -abs(step.angle))
+    if step.angle is not None:  # in each crease's own direction; creases held flat stay
+        end = np.sign(full) * step.angle
     else:
         end = step.fraction * full
     frames = max(step.frames, 1)  # 0 frames: a jump, one frame at the end angle
