@@ -93,10 +93,10 @@ def test_a_crease_held_flat_or_folded_flat_stays_finite_and_exact(angle):
 
 
 def _cube_net(tmp_path):
+    import json
+
     from paperpbd.pattern.unfold import unfold_mesh, write_net
     from tests.test_unfold import cube
-
-    import json
 
     points, faces = cube()[:2]
     write_net(unfold_mesh(points, faces), tmp_path / "net.obj", tmp_path / "a.json")

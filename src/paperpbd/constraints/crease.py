@@ -35,6 +35,7 @@ import numba as nb
 import numpy as np
 
 from paperpbd.constraints.base import RowConstraints
+from paperpbd.core.geometry import fold_angle  # noqa: F401 - the crease API: its angle
 from paperpbd.errors import PatternError
 from paperpbd.pattern.marks import Creases
 
@@ -109,25 +110,6 @@ def crease_residual(x, verts, params, target, k, c, g):
     g[0, 1, 1] = -tk * ga1 - tl * gb1
     g[0, 1, 2] = -tk * ga2 - tl * gb2
     return 1
-
-
-def fold_angle(x: np.ndarray, verts: np.ndarray) -> np.ndarray:
-    """(K,) float64 signed fold angles in radians of the hinges ``verts`` (K, 4) at
-    positions ``x`` (N, 3) (FOLD convention, see the module docstring); NaN where a
-    wing is degenerate."""
-    x = np.asarray(x, np.float64)
-    v = np.asarray(verts, np.int64).reshape(-1, 4)
-    xi, xj, xk, xl = (x[v[:, q]] for q in range(4))
-    e = xj - xi
-    na = np.cross(e, xk - xi)
-    nb = np.cross(xl - xi, e)
-    el = np.linalg.norm(e, axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        s = np.einsum("ij,ij->i", np.cross(nb, na), e) / el
-        theta = np.arctan2(s, np.einsum("ij,ij->i", na, nb))
-    bad = (el == 0) | ~(np.einsum("ij,ij->i", na, na) > 0) | ~(np.einsum("ij,ij->i", nb, nb) > 0)
-    theta[bad] = np.nan
-    return theta
 
 
 def crease_hinges(triangles: np.ndarray, edges: np.ndarray, names=None,

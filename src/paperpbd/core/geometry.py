@@ -168,3 +168,23 @@ def edge_lengths(positions: np.ndarray, edges: np.ndarray) -> np.ndarray:
 def edge_strain(positions: np.ndarray, edges: np.ndarray, rest_length: np.ndarray) -> np.ndarray:
     """(E,) float64 | |x_i - x_j| - L | / L of the edges (E, 2) with rest lengths L (E,)."""
     return np.abs(edge_lengths(positions, edges) - rest_length) / rest_length
+
+
+def fold_angle(x: np.ndarray, verts: np.ndarray) -> np.ndarray:
+    """(K,) float64 signed fold angles in radians of the hinges ``verts`` (K, 4) at
+    positions ``x`` (N, 3): FOLD's convention, valley > 0, for hinge (i, j) with wing k
+    in triangle (i, j, k) and l in (j, i, l), both counter-clockwise in the pattern
+    (constraints/crease.py); NaN where a wing is degenerate."""
+    x = np.asarray(x, np.float64)
+    v = np.asarray(verts, np.int64).reshape(-1, 4)
+    xi, xj, xk, xl = (x[v[:, q]] for q in range(4))
+    e = xj - xi
+    na = np.cross(e, xk - xi)
+    nb = np.cross(xl - xi, e)
+    el = np.linalg.norm(e, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.einsum("ij,ij->i", np.cross(nb, na), e) / el
+        theta = np.arctan2(s, np.einsum("ij,ij->i", na, nb))
+    bad = (el == 0) | ~(np.einsum("ij,ij->i", na, na) > 0) | ~(np.einsum("ij,ij->i", nb, nb) > 0)
+    theta[bad] = np.nan
+    return theta

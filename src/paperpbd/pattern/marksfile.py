@@ -51,7 +51,7 @@ def marks_to_json(pattern, extra: dict | None = None) -> dict:
 
 def write_marks(mesh_path: str | Path, pattern, extra: dict | None = None) -> Path:
     """Write the pattern's creases and seams beside ``mesh_path``; returns the sidecar path."""
-    from paperpbd.pattern.io import atomic_write
+    from paperpbd.core.files import atomic_write
 
     path = marks_path(mesh_path)
     data = marks_to_json(pattern, extra)

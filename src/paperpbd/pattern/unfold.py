@@ -390,7 +390,7 @@ class _Layout:
         return counter
 
     def net(self, tri_face) -> Net:
-        from paperpbd.constraints.crease import fold_angle
+        from paperpbd.core.geometry import fold_angle
 
         rest = np.array(self.net_xy)
         model_vertex = np.array(self.net_model, np.int64)
