@@ -113,3 +113,20 @@ def test_release_all_then_grab_again():
     run = pp.run_scene(parse_scene(raw))
     assert run.sim.control.grabbed.tolist() == [8]
     assert run.metrics()["max_strain"] < 1e-3
+
+
+def test_an_unconverged_solve_says_why(tmp_path):
+    base = {"pattern": {"generator": "rectangle", "width": 1.0, "height": 0.25, "nx": 8,
+                        "ny": 2}}
+    grab = {"grab": [{"near": [0, 0.125]}, {"near": [1, 0.125]}]}
+    capped = pp.run_scene(pp.scene.parse_scene({**base, "steps": [
+        grab, {"drag": {"vertex": {"near": [1, 0.125]}, "to": [0.5, 0.125, 0.2], "frames": 0,
+                        "iterations": 1}},
+        {"solve": {"tolerance": 1e-12, "max_iterations": 1}}]}, "s.json", tmp_path))
+    s = capped.solves[0]
+    assert not s["converged"] and s["reason"] == "the iteration cap (1) was reached"
+    taut = pp.run_scene(pp.scene.parse_scene({**base, "steps": [
+        grab, {"drag": {"vertex": {"near": [1, 0.125]}, "to": [1.5, 0.125, 0.0], "frames": 0}},
+        {"solve": {"tolerance": 1e-12, "max_iterations": 5}}]}, "s.json", tmp_path))
+    s = taut.solves[0]
+    assert not s["converged"] and "farther apart than the paper" in s["reason"]

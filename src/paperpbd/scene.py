@@ -243,9 +243,16 @@ def _run_release(step: Release, sim: Simulator, run: SceneRun) -> None:
 
 def _run_solve(step: Solve, sim: Simulator, run: SceneRun) -> None:
     done = sim.solve(step.tolerance, step.max_iterations)
-    strain = sim.max_strain()
-    run.solves.append({"tolerance": step.tolerance, "iterations": done, "max_strain": strain,
-                       "converged": bool(strain < step.tolerance)})
+    strain, residual = sim.max_strain(), sim.residual()
+    record = {"tolerance": step.tolerance, "iterations": done, "max_strain": strain,
+              "residual": residual, "converged": bool(residual < step.tolerance)}
+    if not record["converged"]:
+        infeasible = sim.infeasible_grabs()
+        record["reason"] = (
+            f"the grabbed vertices {infeasible[:5].tolist()} are asked to be farther apart "
+            "than the paper between them allows" if infeasible.size else
+            f"the iteration cap ({step.max_iterations}) was reached")
+    run.solves.append(record)
     run.frame_done(sim)
 
 

@@ -14,6 +14,7 @@ from paperpbd.errors import SolverError
 from paperpbd.model import Model
 from paperpbd.sheet import SheetModel
 from paperpbd.solvers import kernels, make_solver
+from paperpbd.solvers.base import residual
 from paperpbd.state import Control, State
 
 #: relative height of the bump a perfectly flat sheet gets before its first solve, so
@@ -234,6 +235,12 @@ class Simulator:
         self.control.grabbed, self.control.targets = control.grabbed, control.targets
         self.control.version += 1
         self.touched[:] = True
+
+    def residual(self) -> float:
+        """How far the sheet is from satisfying its model: the larger of the max edge
+        strain and each crease's angle error (radians) and seam gap (in mean edges);
+        what ``solve``'s tolerance applies to."""
+        return residual(self.solver, self.state.positions, self.control)
 
     def max_strain(self) -> float:
         return float(max_strain(self.state.positions, self.sheet.edges,

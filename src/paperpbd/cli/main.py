@@ -44,6 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     except PaperpbdError as exc:
         print(f"paperpbd: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into head: stop quietly
+        sys.stderr.close()
+        return 141
     except KeyboardInterrupt:
         print("paperpbd: interrupted; nothing was written (earlier outputs are as they were)",
               file=sys.stderr)

@@ -78,10 +78,15 @@ def run(args: argparse.Namespace) -> int:
               f"method {metrics['method']}: max strain {metrics['max_strain']:.3g}, "
               f"rms {metrics['rms_strain']:.3g}, max residual {metrics['max_residual']:.3g}, "
               f"{metrics['iterations']} iterations in {metrics['wall_time']:.3f} s")
+        if metrics["creases"] or metrics["seams"]:
+            print(f"  {metrics['pieces']} piece(s), {metrics['creases']} crease edges "
+                  f"(largest angle error {metrics['max_crease_error_deg']:.3g} deg), "
+                  f"{metrics['seams']} seam(s) (largest gap {metrics['max_seam_gap']:.3g})")
         for s in metrics["solves"]:
             if not s["converged"]:
-                print(f"  warning: a solve stopped at {s['iterations']} iterations with max strain "
-                      f"{s['max_strain']:.3g} above its tolerance {s['tolerance']:g}")
+                print(f"  warning: a solve stopped after {s['iterations']} iterations at "
+                      f"{s['residual']:.3g}, above its tolerance {s['tolerance']:g}: "
+                      f"{s['reason']}")
         for out in (args.output, args.state, args.metrics):
             if out is not None:
                 print(f"  wrote {out}")
