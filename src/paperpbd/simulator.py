@@ -53,8 +53,8 @@ class Simulator:
         for kind in self.model.rows:  # the sheet starts as cut: flat, nothing glued yet
             if kind.name == "crease":
                 self.control.row_target["crease"] = np.zeros(len(kind))
-            if kind.linear:
-                self.control.row_scale[kind.name] = np.zeros(len(kind))
+            if kind.name == "glue":
+                self.control.row_scale["glue"] = np.zeros(len(kind))
         self.iterations = int(iterations)
         self.tolerance = float(tolerance)
         x = sheet.flat_positions() if positions is None else np.array(positions, np.float64)
