@@ -42,6 +42,12 @@ GN_FIRST_MEAN_STRAIN = 1e-2
 #: vertices (the benchmark's 1k drag) a step costs 17 ms against 0.2 ms for PD,
 #: and PD with predict() keeps every frame at 30 steps under 1.5e-3 (median 2e-5).
 GN_MAX_VERTICES = 1000
+#: ... except in a long call (a ``solve``: more than PD_MAX iterations asked), where PD
+#: hands over to Gauss-Newton once it stops making progress on sheets of up to this
+#: many vertices: a few factorisations cost less than thousands of stalled PD steps
+#: (a Delaunay 90-degree sector of 1330 vertices closed into a cone: PD alone stalled
+#: at strain 1.2e-3 after 3000 steps, 1.0 s; Gauss-Newton reached 6e-7 in 5 steps)
+GN_SOLVE_MAX_VERTICES = 20000
 
 
 @dataclass
@@ -75,6 +81,7 @@ class HybridSolver(Solver):
         self.stall_ratio = STALL_RATIO
         self.gn_steps = 0
         self.frame = FramePhase()
+        self._long_call = False
         # whether Gauss-Newton finished the frame before the last and the last (None:
         # no frame solved since the grab): PD and Gauss-Newton weight bending
         # differently, so the jump between their equilibria is no motion to carry on
@@ -92,7 +99,8 @@ class HybridSolver(Solver):
         self._last_used_gn = self._prev_used_gn = None
 
     def _gn_allowed(self) -> bool:
-        return self.model.n_vertices <= self.GN_MAX_VERTICES
+        n = self.model.n_vertices
+        return n <= self.GN_MAX_VERTICES or (self._long_call and n <= GN_SOLVE_MAX_VERTICES)
 
     def _error(self, x: np.ndarray, control: Control, strain: float) -> float:
         """The frame's convergence measure: max strain, or the rows' error where larger."""
@@ -123,6 +131,7 @@ class HybridSolver(Solver):
 
     def _step(self, state: State, control: Control, iterations: int, tolerance: float) -> int:
         pd, f, x = self.pd, self.frame, state.positions
+        self._long_call = int(iterations) > PD_MAX
         self.pd.refresh(control)
         if pd._lu is None:  # nothing is free
             return 0
