@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from paperpbd.core.arrays import frozen
 from paperpbd.core.geometry import vertex_normals
 from paperpbd.core.topology import (
     boundary_loops,
@@ -17,10 +18,6 @@ from paperpbd.pattern.pattern import Pattern
 __all__ = ["SheetModel", "colour_links", "vertex_normals"]
 
 
-def _frozen(a) -> np.ndarray:
-    a = np.ascontiguousarray(a)
-    a.flags.writeable = False
-    return a
 
 
 class SheetModel:
@@ -59,10 +56,10 @@ class SheetModel:
         edges, e = table.edges, table.edges.shape[0]
         edge_tri, edge_opp, two = table.edge_triangles, table.edge_opposite, table.interior
 
-        self.edges = _frozen(edges.astype(np.int64))
-        self.edge_rest_length = _frozen(
+        self.edges = frozen(edges.astype(np.int64))
+        self.edge_rest_length = frozen(
             np.linalg.norm(self.rest[edges[:, 0]] - self.rest[edges[:, 1]], axis=1))
-        self.edge_triangles = _frozen(edge_tri)
+        self.edge_triangles = frozen(edge_tri)
 
         # crease edges fold: no bend link across them (the crease kind acts there instead)
         creased = np.zeros(len(two), bool)
@@ -72,29 +69,29 @@ class SheetModel:
             creased = np.isin(se[:, 0] * n + se[:, 1], ce[:, 0] * n + ce[:, 1])
         interior = np.flatnonzero(two & ~creased)
         bend = np.sort(edge_opp[interior], axis=1)
-        self.bend_edges = _frozen(bend)
-        self.bend_hinge = _frozen(interior)
-        self.bend_rest_length = _frozen(
+        self.bend_edges = frozen(bend)
+        self.bend_hinge = frozen(interior)
+        self.bend_rest_length = frozen(
             np.linalg.norm(self.rest[bend[:, 0]] - self.rest[bend[:, 1]], axis=1))
 
         # boundary: directed edges whose reverse is absent, sheet on their left
         bedges = table.boundary_edges()
-        self.boundary_edges = _frozen(bedges)
-        self.boundary_loops = [_frozen(loop) for loop in boundary_loops(bedges)]
+        self.boundary_edges = frozen(bedges)
+        self.boundary_loops = [frozen(loop) for loop in boundary_loops(bedges)]
 
         adj = vertex_adjacency(edges, n)
-        self.neighbors_ptr = _frozen(adj.indptr.astype(np.int64))
-        self.neighbors = _frozen(adj.indices.astype(np.int64))
+        self.neighbors_ptr = frozen(adj.indptr.astype(np.int64))
+        self.neighbors = frozen(adj.indices.astype(np.int64))
         self.n_pieces, piece = vertex_pieces(adj)
-        self.piece = _frozen(piece)
+        self.piece = frozen(piece)
 
-        self.links = _frozen(np.concatenate([self.edges, self.bend_edges]))
-        self.link_rest_length = _frozen(np.concatenate([self.edge_rest_length,
+        self.links = frozen(np.concatenate([self.edges, self.bend_edges]))
+        self.link_rest_length = frozen(np.concatenate([self.edge_rest_length,
                                                         self.bend_rest_length]))
-        self.link_is_bend = _frozen(np.r_[np.zeros(e, bool), np.ones(len(bend), bool)])
+        self.link_is_bend = frozen(np.r_[np.zeros(e, bool), np.ones(len(bend), bool)])
         ptr, order = colour_links(self.links, n)
-        self.link_colour_ptr = _frozen(ptr)
-        self.link_order = _frozen(order)
+        self.link_colour_ptr = frozen(ptr)
+        self.link_order = frozen(order)
 
     @property
     def n_edges(self) -> int:

@@ -9,12 +9,7 @@ import numpy as np
 
 from paperpbd.constraints import rows
 from paperpbd.constraints.rows import BILATERAL
-
-
-def frozen(a, dtype=None) -> np.ndarray:
-    a = np.ascontiguousarray(a, dtype=dtype)
-    a.flags.writeable = False
-    return a
+from paperpbd.core.arrays import frozen
 
 
 @dataclass(frozen=True, eq=False)

@@ -14,7 +14,8 @@ angle); ``x`` (N, 3) float64 positions.
 The kernels below turn that one function into the three things every solver needs:
 a position-based projection sweep (``project_rows``), the Gauss-Newton residual
 with its Jacobian rows (``assemble_rows``) and the energy (``rows_energy``), plus
-the gradient term of a projective-dynamics step (``accumulate_row_gradients``).
+the gradient term of a projective-dynamics step (``accumulate_row_gradients``, the
+same assembly without its matrix).
 ``mode`` is BILATERAL (c = 0) or PUSH_ONLY (c >= 0, active while c < 0).
 """
 
@@ -82,9 +83,11 @@ def assemble_rows(x, residual, verts, params, target, weight, mode, n_rows, dof,
 
     weight: (K,) float64.  dof: (N,) int64 first dof of each free vertex, -1 if grabbed.
     slots: (K, A, A, 3, 3) int64 index in ``data`` of each Hessian entry of the
-    (a, b) vertex block, -1 where a block touches a grabbed vertex.
+    (a, b) vertex block, -1 where a block touches a grabbed vertex; with K = 0 rows
+    (an empty array) only the gradient is accumulated.
     Returns the energy sum 0.5 w c^2 over active rows.  data and grad accumulate.
     """
+    hessian = slots.shape[0] > 0
     a_count = verts.shape[1]
     c = np.zeros(n_rows)
     g = np.zeros((n_rows, a_count, 3))
@@ -104,6 +107,8 @@ def assemble_rows(x, residual, verts, params, target, weight, mode, n_rows, dof,
                 if da >= 0:
                     for s in range(3):
                         grad[da + s] += wc * g[q, a, s]
+                if not hessian:
+                    continue
                 for b in range(a_count):
                     for s in range(3):
                         for t in range(3):
@@ -129,30 +134,21 @@ def rows_energy(x, residual, verts, params, target, weight, mode, n_rows):
     return energy
 
 
-@nb.njit(cache=True, fastmath=FASTMATH)
 def accumulate_row_gradients(x, residual, verts, params, target, weight, mode, n_rows, row,
                              rhs):
     """rhs[row[v]] -= dE/dx_v for the free vertices (row >= 0): the gradient term this
-    kind adds to a preconditioned projective-dynamics step.  Returns the energy."""
-    a_count = verts.shape[1]
-    c = np.zeros(n_rows)
-    g = np.zeros((n_rows, a_count, 3))
-    energy = 0.0
-    for k in range(verts.shape[0]):
-        w = weight[k]
-        if w == 0.0:
-            continue
-        r = residual(x, verts, params, target, k, c, g)
-        for q in range(r):
-            if not row_active(mode, c[q]):
-                continue
-            energy += 0.5 * w * c[q] * c[q]
-            for a in range(a_count):
-                ra = row[verts[k, a]]
-                if ra >= 0:
-                    for s in range(3):
-                        rhs[ra, s] -= w * c[q] * g[q, a, s]
+    kind adds to a preconditioned projective-dynamics step.  Returns the energy.
+    (assemble_rows's gradient, with the free rows as degrees of freedom.)"""
+    dof = np.where(row >= 0, 3 * row, -1).astype(np.int64)
+    grad = np.zeros(rhs.size)
+    energy = assemble_rows(x, residual, verts, params, target, weight, mode, n_rows, dof,
+                           _NO_SLOTS, _NO_DATA, grad)
+    rhs -= grad.reshape(rhs.shape)
     return energy
+
+
+_NO_SLOTS = np.zeros((0, 1, 1, 3, 3), np.int64)
+_NO_DATA = np.zeros(0)
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)

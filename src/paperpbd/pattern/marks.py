@@ -10,15 +10,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from paperpbd.core.arrays import frozen
+
 #: crease assignments: mountain, valley, unassigned (folds either way, to |angle|),
 #: free (no target and no resistance: the paper turns freely about it)
 CREASE_ASSIGNMENTS = ("M", "V", "U", "F")
 
 
-def _frozen(a, dtype) -> np.ndarray:
-    a = np.ascontiguousarray(a, dtype=dtype)
-    a.flags.writeable = False
-    return a
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,10 +42,10 @@ class Creases:
 
     def __post_init__(self):
         e = np.sort(np.asarray(self.edges, np.int64).reshape(-1, 2), axis=1)
-        object.__setattr__(self, "edges", _frozen(e, np.int64))
-        object.__setattr__(self, "assignment", _frozen(self.assignment, "<U1"))
-        object.__setattr__(self, "angle", _frozen(self.angle, np.float64))
-        object.__setattr__(self, "line", _frozen(self.line, np.int64))
+        object.__setattr__(self, "edges", frozen(e, np.int64))
+        object.__setattr__(self, "assignment", frozen(self.assignment, "<U1"))
+        object.__setattr__(self, "angle", frozen(self.angle, np.float64))
+        object.__setattr__(self, "line", frozen(self.line, np.int64))
         n = len(self.edges)
         if not (len(self.assignment) == len(self.angle) == len(self.line) == n):
             raise ValueError("Creases: edges, assignment, angle and line must have one row "
@@ -73,5 +71,5 @@ class Seam:
     label: str = ""
 
     def __post_init__(self):
-        object.__setattr__(self, "a", _frozen(self.a, np.int64))
-        object.__setattr__(self, "b", _frozen(self.b, np.int64))
+        object.__setattr__(self, "a", frozen(self.a, np.int64))
+        object.__setattr__(self, "b", frozen(self.b, np.int64))

@@ -7,14 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+from paperpbd.core.arrays import frozen
 from paperpbd.pattern.marks import Creases, Seam
 from paperpbd.pattern.validate import cross2, validate_arrays
-
-
-def _frozen(a: np.ndarray) -> np.ndarray:
-    a = np.ascontiguousarray(a)
-    a.flags.writeable = False
-    return a
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,7 +52,7 @@ class Pattern:
         if uv is None:
             uv = normalised_uv(rest)
         tex = Path(texture) if texture is not None else None
-        return cls(_frozen(rest), _frozen(triangles), _frozen(uv), tex, source)
+        return cls(frozen(rest), frozen(triangles), frozen(uv), tex, source)
 
     @property
     def n_vertices(self) -> int:
