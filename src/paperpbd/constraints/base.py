@@ -28,6 +28,8 @@ class RowConstraints:
         mode: constraints.rows.BILATERAL or PUSH_ONLY.
         n_rows: R, the most rows one constraint has.
         residual: the kind's numba residual (see constraints/rows.py).
+        kernels: its cached wrappers of the generic kernels (rows.RowKernels); None
+            (a kind made on the fly, e.g. in a test) calls the generic kernels directly.
         scale: (K,) float64 length that turns a row's residual into a relative error
             (a crease's hinge length: its error in radians); None: the Model uses the
             sheet's mean edge length.
@@ -46,6 +48,7 @@ class RowConstraints:
     mode: int = BILATERAL
     scale: np.ndarray | None = None
     coef: np.ndarray | None = None
+    kernels: Any = None
 
     def __post_init__(self):
         object.__setattr__(self, "verts", frozen(self.verts, np.int64))
@@ -73,33 +76,42 @@ class RowConstraints:
 
     # the four operations every kind offers the solvers (see paperpbd/model.py)
 
+    def _call(self, name: str, *args):
+        if self.kernels is not None:
+            return getattr(self.kernels, name)(*args)
+        generic = {"project": rows.project_rows, "assemble": rows.assemble_rows,
+                   "energy": rows.rows_energy, "error": rows.max_row_error}[name]
+        return generic(args[0], self.residual, *args[1:])
+
+    def _t(self, target):
+        return self.target if target is None else target
+
     def project(self, x, inv_mass, lam, weight, iterations, target=None) -> None:
         """``iterations`` XPBD sweeps over the rows; lam: (K, n_rows) multipliers."""
-        rows.project_rows(x, inv_mass, self.residual, self.verts, self.params,
-                          self.target if target is None else target, self.compliance(weight),
-                          self.mode, lam, self.n_rows, iterations)
+        self._call("project", x, inv_mass, self.verts, self.params, self._t(target),
+                   self.compliance(weight), self.mode, lam, self.n_rows, iterations)
 
     def assemble(self, x, weight, dof, slots, data, grad, target=None) -> float:
-        return rows.assemble_rows(x, self.residual, self.verts, self.params,
-                                  self.target if target is None else target, weight, self.mode,
-                                  self.n_rows, dof, slots, data, grad)
+        return self._call("assemble", x, self.verts, self.params, self._t(target), weight,
+                          self.mode, self.n_rows, dof, slots, data, grad)
 
     def error(self, x, weight, target=None) -> float:
         """max |c| / scale over the rows that are on (see rows.max_row_error)."""
-        return rows.max_row_error(x, self.residual, self.verts, self.params,
-                                  self.target if target is None else target, weight, self.mode,
-                                  self.n_rows, self.scale)
+        return self._call("error", x, self.verts, self.params, self._t(target), weight,
+                          self.mode, self.n_rows, self.scale)
 
     def energy(self, x, weight, target=None) -> float:
-        return rows.rows_energy(x, self.residual, self.verts, self.params,
-                                self.target if target is None else target, weight, self.mode,
-                                self.n_rows)
+        return self._call("energy", x, self.verts, self.params, self._t(target), weight,
+                          self.mode, self.n_rows)
 
     def pd_rhs(self, x, weight, row, rhs, target=None) -> float:
-        """The kind's gradient term of a preconditioned PD step; returns its energy."""
-        return rows.accumulate_row_gradients(x, self.residual, self.verts, self.params,
-                                             self.target if target is None else target,
-                                             weight, self.mode, self.n_rows, row, rhs)
+        """The kind's gradient term of a preconditioned PD step (its Gauss-Newton
+        gradient with the free rows as degrees of freedom); returns its energy."""
+        dof = np.where(row >= 0, 3 * row, -1).astype(np.int64)
+        grad = np.zeros(rhs.size)
+        energy = self.assemble(x, weight, dof, rows.NO_SLOTS, rows.NO_DATA, grad, target)
+        rhs -= grad.reshape(rhs.shape)
+        return energy
 
     @property
     def linear(self) -> bool:

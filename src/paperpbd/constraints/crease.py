@@ -34,8 +34,10 @@ import math
 import numba as nb
 import numpy as np
 
+from paperpbd.constraints import rows
 from paperpbd.constraints.base import RowConstraints
 from paperpbd.core.geometry import fold_angle  # noqa: F401 - the crease API: its angle
+from paperpbd.core.jit import FASTMATH
 from paperpbd.errors import PatternError
 from paperpbd.pattern.marks import Creases
 
@@ -110,6 +112,39 @@ def crease_residual(x, verts, params, target, k, c, g):
     g[0, 1, 1] = -tk * ga1 - tl * gb1
     g[0, 1, 2] = -tk * ga2 - tl * gb2
     return 1
+
+# the kind's cached entry points (constraints/rows.RowKernels): the generic kernels
+# (inlined into each wrapper) with
+# crease_residual as a global, so that numba's cache serves them in every process
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _crease_project(x, inv_mass, verts, params, target, compliance, mode, lam, n_rows,
+                 iterations):
+    rows.project_rows(x, inv_mass, crease_residual, verts, params, target, compliance, mode,
+                      lam, n_rows, iterations)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _crease_assemble(x, verts, params, target, weight, mode, n_rows, dof, slots, data, grad):
+    return rows.assemble_rows(x, crease_residual, verts, params, target, weight, mode, n_rows,
+                              dof, slots, data, grad)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _crease_energy(x, verts, params, target, weight, mode, n_rows):
+    return rows.rows_energy(x, crease_residual, verts, params, target, weight, mode, n_rows)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _crease_error(x, verts, params, target, weight, mode, n_rows, scale):
+    return rows.max_row_error(x, crease_residual, verts, params, target, weight, mode, n_rows,
+                              scale)
+
+
+CREASE_KERNELS = rows.RowKernels(_crease_project, _crease_assemble, _crease_energy,
+                                _crease_error)
+
 
 
 def crease_hinges(triangles: np.ndarray, edges: np.ndarray, names=None,
@@ -187,7 +222,7 @@ def crease_constraints(pattern, creases: Creases | None = None,
     return RowConstraints(
         name="crease", verts=hinges, params=np.stack([lh, unsigned], axis=1),
         target=np.radians(angle), weight=weight[keep], n_rows=1, residual=crease_residual,
-        scale=np.where(lh > 0, lh, 1.0))
+        scale=np.where(lh > 0, lh, 1.0), kernels=CREASE_KERNELS)
 
 
 def crease_line_near(pattern, point, creases: Creases | None = None) -> int:

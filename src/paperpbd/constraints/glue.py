@@ -33,7 +33,9 @@ from collections.abc import Sequence
 import numba as nb
 import numpy as np
 
+from paperpbd.constraints import rows
 from paperpbd.constraints.base import RowConstraints
+from paperpbd.core.jit import FASTMATH
 from paperpbd.errors import PatternError
 from paperpbd.pattern.marks import Seam
 
@@ -75,6 +77,39 @@ def glue_residual(x, verts, params, target, k, c, g):
         for b in range(1, a_count):
             g[s, b, s] -= t * params[k, b - 1]
     return 3
+
+# the kind's cached entry points (constraints/rows.RowKernels): the generic kernels
+# (inlined into each wrapper) with
+# glue_residual as a global, so that numba's cache serves them in every process
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _glue_project(x, inv_mass, verts, params, target, compliance, mode, lam, n_rows,
+                 iterations):
+    rows.project_rows(x, inv_mass, glue_residual, verts, params, target, compliance, mode,
+                      lam, n_rows, iterations)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _glue_assemble(x, verts, params, target, weight, mode, n_rows, dof, slots, data, grad):
+    return rows.assemble_rows(x, glue_residual, verts, params, target, weight, mode, n_rows,
+                              dof, slots, data, grad)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _glue_energy(x, verts, params, target, weight, mode, n_rows):
+    return rows.rows_energy(x, glue_residual, verts, params, target, weight, mode, n_rows)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _glue_error(x, verts, params, target, weight, mode, n_rows, scale):
+    return rows.max_row_error(x, glue_residual, verts, params, target, weight, mode, n_rows,
+                              scale)
+
+
+GLUE_KERNELS = rows.RowKernels(_glue_project, _glue_assemble, _glue_energy,
+                                _glue_error)
+
 
 
 def glue_gaps(x: np.ndarray, glue: RowConstraints) -> np.ndarray:
@@ -288,4 +323,4 @@ def _rows(verts, weights, s, seam_id, weight) -> RowConstraints:
     coef = np.column_stack([np.ones(k), -params[:, :3]])
     return RowConstraints(name="glue", verts=verts, params=params, target=np.ones(k),
                           weight=np.full(k, float(weight)), n_rows=3, residual=glue_residual,
-                          coef=coef)
+                          coef=coef, kernels=GLUE_KERNELS)

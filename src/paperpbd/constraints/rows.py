@@ -14,12 +14,14 @@ angle); ``x`` (N, 3) float64 positions.
 The kernels below turn that one function into the three things every solver needs:
 a position-based projection sweep (``project_rows``), the Gauss-Newton residual
 with its Jacobian rows (``assemble_rows``) and the energy (``rows_energy``), plus
-the gradient term of a projective-dynamics step (``accumulate_row_gradients``, the
-same assembly without its matrix).
+the gradient term of a projective-dynamics step (the assembly without its matrix:
+``NO_SLOTS``).
 ``mode`` is BILATERAL (c = 0) or PUSH_ONLY (c >= 0, active while c < 0).
 """
 
 from __future__ import annotations
+
+from typing import Any, NamedTuple
 
 import numba as nb
 import numpy as np
@@ -30,13 +32,29 @@ BILATERAL = 0
 PUSH_ONLY = 1
 
 
+class RowKernels(NamedTuple):
+    """A kind's own compiled entry points: ``@nb.njit(cache=True)`` wrappers into which
+    the generic kernels below (``inline="always"``) are inlined with the kind's
+    residual as a global.  Numba's cache key of a function that takes a dispatcher as
+    an argument holds the dispatcher's address, so called that way the generic kernels
+    recompile in every process and their cache grows by an entry each time; a wrapper's
+    key does not, so it loads from the cache (measured: the crease energy's first call
+    0.8-1.4 s in every process before, 0.00 s from the second process on).  Each takes
+    the generic kernel's arguments without ``residual``."""
+
+    project: Any
+    assemble: Any
+    energy: Any
+    error: Any
+
+
 @nb.njit(cache=True, inline="always")
 def row_active(mode, c):
     """The one activity rule: a push-only row acts only while it is compressed."""
     return mode == BILATERAL or c < 0.0
 
 
-@nb.njit(cache=True, fastmath=FASTMATH)
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
 def project_rows(x, inv_mass, residual, verts, params, target, compliance, mode, lam,
                  n_rows, iterations):
     """XPBD Gauss-Seidel sweeps over every row of every constraint, in order.
@@ -76,7 +94,7 @@ def project_rows(x, inv_mass, residual, verts, params, target, compliance, mode,
                     r = residual(x, verts, params, target, k, c, g)
 
 
-@nb.njit(cache=True, fastmath=FASTMATH)
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
 def assemble_rows(x, residual, verts, params, target, weight, mode, n_rows, dof, slots,
                   data, grad):
     """Add this kind's Gauss-Newton terms: grad += J^T W c, data += J^T W J.
@@ -118,7 +136,7 @@ def assemble_rows(x, residual, verts, params, target, weight, mode, n_rows, dof,
     return energy
 
 
-@nb.njit(cache=True, fastmath=FASTMATH)
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
 def rows_energy(x, residual, verts, params, target, weight, mode, n_rows):
     """sum 0.5 w c^2 over active rows."""
     c = np.zeros(n_rows)
@@ -134,24 +152,12 @@ def rows_energy(x, residual, verts, params, target, weight, mode, n_rows):
     return energy
 
 
-def accumulate_row_gradients(x, residual, verts, params, target, weight, mode, n_rows, row,
-                             rhs):
-    """rhs[row[v]] -= dE/dx_v for the free vertices (row >= 0): the gradient term this
-    kind adds to a preconditioned projective-dynamics step.  Returns the energy.
-    (assemble_rows's gradient, with the free rows as degrees of freedom.)"""
-    dof = np.where(row >= 0, 3 * row, -1).astype(np.int64)
-    grad = np.zeros(rhs.size)
-    energy = assemble_rows(x, residual, verts, params, target, weight, mode, n_rows, dof,
-                           _NO_SLOTS, _NO_DATA, grad)
-    rhs -= grad.reshape(rhs.shape)
-    return energy
+#: slots and data of an assembly that wants the gradient only (no matrix)
+NO_SLOTS = np.zeros((0, 1, 1, 3, 3), np.int64)
+NO_DATA = np.zeros(0)
 
 
-_NO_SLOTS = np.zeros((0, 1, 1, 3, 3), np.int64)
-_NO_DATA = np.zeros(0)
-
-
-@nb.njit(cache=True, fastmath=FASTMATH)
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
 def max_row_error(x, residual, verts, params, target, weight, mode, n_rows, scale):
     """max |c| / scale[k] over the active rows of constraints with weight > 0: how far
     the kind is from satisfied, in the units of edge strain (a crease's c / l_h is its
