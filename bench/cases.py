@@ -2,6 +2,11 @@
 
 Sizes are named by their vertex count (about 1k, 10k, 100k).  Every method sees the
 same arrays; nothing here depends on a solver.
+
+Cases: ``drag`` (a regular strip carried by its whole end edges), ``drag-irregular``
+(the same on a jittered Delaunay strip), ``point-drag`` (the Delaunay strip held by
+one vertex at each short end, one of them carried: the paper's constraint points),
+``relax`` and ``relax-irregular`` (a square compressed by 20%, regular and Delaunay).
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from paperpbd.pattern.generate import rectangle
+from paperpbd.pattern.pattern import Pattern
 from paperpbd.sheet import SheetModel
 
 #: size label -> (nx, ny) cells of the 1 x 0.25 drag strip
@@ -26,6 +32,11 @@ DRAG_FRAMES = 120
 RELAX_SPAN = 0.8
 RELAX_AMPLITUDE = 0.01
 BEND_STIFFNESS = 0.05
+#: jittered Delaunay patterns: the seed (every run meshes the same sheet) and the
+#: jitter of each grid point, as a fraction of the grid spacing (0.35: irregular,
+#: no two points closer than 0.3 of a spacing, so no degenerate triangles)
+JITTER_SEED = 20261215
+JITTER = 0.35
 
 
 @dataclass
@@ -46,23 +57,70 @@ class Problem:
     targets: Callable[[int], np.ndarray]
     frames: int
     bend_stiffness: float = BEND_STIFFNESS
+    #: (M,) int64 positions in ``grabbed`` of the vertices whose targets move (None: all)
+    moving: np.ndarray | None = None
 
     @property
     def n_vertices(self) -> int:
         return self.sheet.n_vertices
 
 
-def drag(size: str, frames: int = DRAG_FRAMES, run_frames: int | None = None) -> Problem:
+def jittered_rectangle(width: float, height: float, nx: int, ny: int,
+                       seed: int = JITTER_SEED, jitter: float = JITTER) -> Pattern:
+    """A width x height rectangle meshed by scipy's Delaunay triangulation of an
+    (nx+1) x (ny+1) grid whose points are each moved by up to ``jitter`` of a spacing
+    (uniform, seeded): interior points in both directions, points of the bottom and
+    top sides along x only; the left and right sides stay on the grid (so (0, h/2)
+    and (width, h/2) are vertices for even ny, and a strip rolled about y has its
+    ends on rulings); the outline stays the exact rectangle."""
+    from scipy.spatial import Delaunay
+
+    rng = np.random.default_rng(seed)
+    hx, hy = width / nx, height / ny
+    i, j = (a.ravel() for a in np.meshgrid(np.arange(nx + 1), np.arange(ny + 1)))
+    dx = rng.uniform(-jitter, jitter, i.size) * hx
+    dy = rng.uniform(-jitter, jitter, i.size) * hy
+    side = (i == 0) | (i == nx)
+    dx[side], dy[side] = 0.0, 0.0  # left and right sides stay on the grid
+    dy[(j == 0) | (j == ny)] = 0.0  # bottom and top move along x only
+    pts = np.column_stack([i * hx + dx, j * hy + dy])
+    tri = Delaunay(pts).simplices.astype(np.int64)
+    # qhull may leave slivers of collinear points along the straight sides: zero area
+    p = pts[tri]
+    u, v = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    area2 = np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
+    tri = tri[area2 > 1e-9 * hx * hy]
+    used = np.unique(tri)
+    remap = np.full(len(pts), -1, np.int64)
+    remap[used] = np.arange(len(used))
+    return Pattern.from_arrays(pts[used], remap[tri],
+                               source=f"jittered_rectangle({width}, {height}, {nx}, {ny}, "
+                               f"seed={seed})")
+
+
+def _strip(size: str, irregular: bool) -> SheetModel:
+    nx, ny = DRAG_GRIDS[size]
+    return SheetModel(jittered_rectangle(1.0, 0.25, nx, ny) if irregular
+                      else rectangle(1.0, 0.25, nx, ny))
+
+
+def drag(size: str, frames: int = DRAG_FRAMES, run_frames: int | None = None,
+         irregular: bool = False, points: bool = False) -> Problem:
     """A 1 x 0.25 strip held at its x = 0 end; the x = 1 end (all its vertices, kept
     parallel to y) is carried over a half circle in the xz plane, from (1, 0) over
     (0.6, 0.4) to (0.2, 0), in ``frames`` frames, each warm-started from the last;
-    ``run_frames`` runs only the first that many (same motion per frame)."""
-    nx, ny = DRAG_GRIDS[size]
-    sheet = SheetModel(rectangle(1.0, 0.25, nx, ny))
+    ``run_frames`` runs only the first that many (same motion per frame).
+    ``irregular``: the jittered Delaunay strip.  ``points``: only the vertex nearest
+    the middle of each short end is grabbed (the one at x = 1 carried)."""
+    sheet = _strip(size, irregular)
     r = sheet.rest
-    held = np.flatnonzero(r[:, 0] < 1e-9)
-    end = np.flatnonzero(r[:, 0] > 1.0 - 1e-9)
-    grabbed = np.sort(np.r_[held, end])
+    if points:
+        held = [sheet.pattern.nearest_vertex([0.0, 0.125])[0]]
+        end = [sheet.pattern.nearest_vertex([1.0, 0.125])[0]]
+    else:
+        held = np.flatnonzero(r[:, 0] < 1e-9)
+        end = np.flatnonzero(r[:, 0] > 1.0 - 1e-9)
+    grabbed = np.sort(np.r_[held, end]).astype(np.int64)
     is_end = np.isin(grabbed, end)
     start = sheet.flat_positions()
     # the same tiny +z bump the Simulator gives a flat sheet, so compression buckles it
@@ -76,28 +134,35 @@ def drag(size: str, frames: int = DRAG_FRAMES, run_frames: int | None = None) ->
         t[is_end, 2] = DRAG_RADIUS * np.sin(th)
         return t
 
-    return Problem("drag", size, sheet, start, grabbed, targets,
-                   frames if run_frames is None else min(run_frames, frames))
+    name = "point-drag" if points else ("drag-irregular" if irregular else "drag")
+    return Problem(name, size, sheet, start, grabbed, targets,
+                   frames if run_frames is None else min(run_frames, frames),
+                   moving=np.flatnonzero(is_end))
 
 
-def relax(size: str) -> Problem:
+def relax(size: str, irregular: bool = False) -> Problem:
     """A 1 x 1 sheet compressed to 80% along x, both x-edges pinned, from a small
-    sinusoid z = 0.01 sin(pi x): it must buckle into an arch of arc length 1."""
+    sinusoid z = 0.01 sin(pi x): it must buckle into an arch of arc length 1.
+    ``irregular``: the jittered Delaunay square."""
     n = RELAX_GRIDS[size]
-    sheet = SheetModel(rectangle(1.0, 1.0, n, n))
+    sheet = SheetModel(jittered_rectangle(1.0, 1.0, n, n) if irregular
+                       else rectangle(1.0, 1.0, n, n))
     r = sheet.rest
     start = np.column_stack([RELAX_SPAN * r[:, 0], r[:, 1],
                              RELAX_AMPLITUDE * np.sin(np.pi * r[:, 0])])
     grabbed = np.flatnonzero((r[:, 0] < 1e-9) | (r[:, 0] > 1.0 - 1e-9))
     fixed = start[grabbed].copy()
-    return Problem("relax", size, sheet, start, grabbed, lambda f: fixed, 1)
+    return Problem("relax-irregular" if irregular else "relax", size, sheet, start, grabbed,
+                   lambda f: fixed, 1)
 
 
-CASES = {"drag": drag, "relax": relax}
-
-
-def shape_available() -> bool:
-    """The shape case needs the shaping issue's cylinder and cone operations."""
-    from paperpbd.simulator import Simulator
-
-    return hasattr(Simulator, "cylinder") and hasattr(Simulator, "cone")
+#: case name -> problem builder (size, frames, run_frames) for the drags, (size) for relax
+DRAG_CASES: dict[str, Callable[..., Problem]] = {
+    "drag": drag,
+    "drag-irregular": lambda size, *a: drag(size, *a, irregular=True),
+    "point-drag": lambda size, *a: drag(size, *a, irregular=True, points=True),
+}
+RELAX_CASES: dict[str, Callable[[str], Problem]] = {
+    "relax": relax,
+    "relax-irregular": lambda size: relax(size, irregular=True),
+}

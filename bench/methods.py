@@ -1,12 +1,16 @@
 """The methods side by side, behind one interface.
 
-A method is prepared on a Problem (untimed: building solvers, factorising
-nothing yet unless the method itself would do it at its first frame), then
-``frame(targets, budget)`` moves the grabbed vertices to ``targets`` and runs
-``budget`` iterations (timed by the runner), and ``positions()`` returns the
-(N, 3) result (untimed).  ``relax(budget)`` continues the same frame.
+A method is prepared on a Problem with the drag run's per-frame budget and tolerance
+(untimed: building the simulator or solver, factorising nothing yet unless the
+method itself would do it at its first frame); ``set_targets(targets)`` tells it
+where the grabbed vertices go this frame (untimed: the user's input), ``frame()``
+runs one frame (timed by the runner), and ``positions()`` returns the (N, 3) result
+(untimed).  ``relax(budget, tolerance)`` iterates the sheet in place, up to
+``budget`` iterations, stopping early below ``tolerance`` where the method can.
 
-- paperpbd solvers (``gs``, ``newton``, ``chord``, ...) through make_solver;
+- paperpbd methods (``gs``, ``newton``, ``hybrid``, ``auto``) through the public
+  ``Simulator`` API only: a frame is ``Simulator.step()``, what ``run`` and the
+  window execute; relax is ``Simulator.solve``;
 - ``jacobi``: a plain numpy Jacobi position-based baseline (averaged corrections);
 - ``scipy-lsq``: scipy.optimize.least_squares on the same residuals with a sparse
   Jacobian by finite differences (``jac_sparsity``), as a user would write the paper's
@@ -16,10 +20,19 @@ nothing yet unless the method itself would do it at its first frame), then
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 import scipy.sparse as sp
 
 from bench.cases import Problem
+
+#: the stretch weight of scipy-lsq's residuals: newton's (solvers/newton.py), so that
+#: both minimise the same energy; the fallback is its value when this was written
+try:
+    from paperpbd.solvers.newton import STRETCH_PENALTY
+except ImportError:  # the solver internals moved; the value is what matters here
+    STRETCH_PENALTY = 1e7
 
 
 class Method:
@@ -35,57 +48,78 @@ class Method:
     #: below the tolerance: the time a method needs for the issue's 1e-3 every frame
     tolerance_runs: tuple[tuple[int, float], ...] = ()
 
-    def prepare(self, problem: Problem) -> None:
+    def prepare(self, problem: Problem, budget: int = 1, tolerance: float = 0.0) -> None:
         raise NotImplementedError
 
-    def frame(self, targets: np.ndarray, budget: int) -> None:
+    def set_targets(self, targets: np.ndarray) -> None:
+        """(G, 3) where the grabbed vertices go this frame (applied by ``frame``)."""
+        self._targets = targets
+
+    def frame(self) -> None:
         raise NotImplementedError
 
-    def relax(self, budget: int) -> None:
+    def relax(self, budget: int, tolerance: float = 0.0) -> None:
         raise NotImplementedError
 
     def positions(self) -> np.ndarray:
         raise NotImplementedError
 
 
+def simulator_defaults() -> tuple[int, float]:
+    """The Simulator's own per-frame iterations and tolerance (what a scene without
+    solver settings runs), read from its signature so the bench follows them."""
+    from paperpbd.simulator import Simulator
+
+    params = inspect.signature(Simulator).parameters
+    return int(params["iterations"].default), float(params["tolerance"].default)
+
+
 class PaperpbdMethod(Method):
-    """A paperpbd solver as the Simulator runs a frame: the engine's warm start
-    (``start_frame``: the solver's own prediction -- hybrid continues each link's
-    last turn -- or else grabbed moves longer than half an edge spread over the piece
-    by Shepard weights), grabbed vertices set to their targets, then the solver's
-    iterations -- all of it timed.  pypbd gets its own warm start (its
-    inertial prediction), scipy and Jacobi start from the last frame."""
+    """A paperpbd method through its public ``Simulator``: prepared as
+    ``Simulator(sheet, method=..., bend_stiffness=k, iterations=budget,
+    tolerance=tolerance, positions=start)`` with the problem's vertices grabbed;
+    ``set_targets`` calls ``set_target`` for the vertices that move; a frame is one
+    ``sim.step()`` -- the Simulator's warm start, held targets, solver iterations,
+    all of it timed; relax is ``sim.solve(tolerance, max_iterations=budget)``.
+    pypbd gets its own warm start (its inertial prediction), scipy and Jacobi start
+    from the last frame."""
 
     def __init__(self, method: str):
         self.name = method
         if method == "newton":
             self.budgets = (1, 3, 10)
-            self.relax_chunk, self.relax_growth = 1, 1.0
-        elif method == "hybrid":  # a budget counts PD steps and Gauss-Newton steps alike
+            self.relax_chunk, self.relax_growth = 1, 1.5
+        elif method in ("hybrid", "auto"):  # a budget counts PD and Gauss-Newton steps alike
             self.budgets = (3, 10, 30)
-            self.relax_chunk, self.relax_growth = 1, 1.0
+            self.relax_chunk, self.relax_growth = 5, 1.5
             self.tolerance_runs = ((1000, 1e-3),)
+        if method == "auto":  # and what a scene with no solver settings runs
+            self.tolerance_runs = (simulator_defaults(), *self.tolerance_runs)
 
-    def prepare(self, problem: Problem) -> None:
-        from paperpbd.solvers import make_solver
+    def prepare(self, problem: Problem, budget: int = 1, tolerance: float = 0.0) -> None:
+        from paperpbd.simulator import Simulator
 
         self.p = problem
-        self.x = np.ascontiguousarray(problem.start.copy())
-        self.solver = make_solver(self.name, problem.sheet, problem.bend_stiffness)
-        self.solver.set_grabbed(problem.grabbed)
+        self.sim = Simulator(problem.sheet, method=self.name,
+                             bend_stiffness=problem.bend_stiffness, iterations=int(budget),
+                             tolerance=float(tolerance), positions=problem.start)
+        self.sim.grab(problem.grabbed)
+        moving = (np.arange(len(problem.grabbed)) if problem.moving is None
+                  else problem.moving)
+        self.moving = [(int(problem.grabbed[k]), int(k)) for k in moving]
 
-    def frame(self, targets: np.ndarray, budget: int, tolerance: float = 0.0) -> None:
-        from paperpbd.simulator import start_frame
+    def set_targets(self, targets: np.ndarray) -> None:
+        for v, k in self.moving:
+            self.sim.set_target(v, targets[k])
 
-        start_frame(self.p.sheet, self.solver, self.x, self.p.grabbed, targets)
-        self.solver.begin_frame()
-        self.solver.iterate(self.x, budget, tolerance)
+    def frame(self) -> None:
+        self.sim.step()
 
-    def relax(self, budget: int) -> None:
-        self.solver.iterate(self.x, budget, 0.0)
+    def relax(self, budget: int, tolerance: float = 0.0) -> None:
+        self.sim.solve(tolerance=tolerance, max_iterations=int(budget))
 
     def positions(self) -> np.ndarray:
-        return self.x
+        return self.sim.positions
 
 
 class JacobiMethod(Method):
@@ -96,9 +130,9 @@ class JacobiMethod(Method):
     name = "jacobi"
     OMEGA = 1.5
 
-    def prepare(self, problem: Problem) -> None:
+    def prepare(self, problem: Problem, budget: int = 1, tolerance: float = 0.0) -> None:
         s = problem.sheet
-        self.p = problem
+        self.p, self.budget = problem, budget
         self.x = problem.start.copy()
         self.i, self.j = s.links[:, 0], s.links[:, 1]
         self.rest = s.link_rest_length
@@ -129,11 +163,11 @@ class JacobiMethod(Method):
                               - np.bincount(i, s[:, a] * wi, minlength=n))
             x += corr * self.scale[:, None]
 
-    def frame(self, targets: np.ndarray, budget: int) -> None:
-        self.x[self.p.grabbed] = targets
-        self._iterate(budget)
+    def frame(self) -> None:
+        self.x[self.p.grabbed] = self._targets
+        self._iterate(self.budget)
 
-    def relax(self, budget: int) -> None:
+    def relax(self, budget: int, tolerance: float = 0.0) -> None:
         self._iterate(budget)
 
     def positions(self) -> np.ndarray:
@@ -151,11 +185,9 @@ class ScipyLeastSquaresMethod(Method):
     relax_chunk, relax_growth = 2, 2.0
     sizes = ("1k", "10k")
 
-    def prepare(self, problem: Problem) -> None:
-        from paperpbd.solvers.newton import STRETCH_PENALTY
-
+    def prepare(self, problem: Problem, budget: int = 1, tolerance: float = 0.0) -> None:
         s = problem.sheet
-        self.p = problem
+        self.p, self.budget = problem, budget
         self.x = problem.start.copy()
         n = s.n_vertices
         free = np.ones(n, bool)
@@ -193,11 +225,11 @@ class ScipyLeastSquaresMethod(Method):
                             x_scale="jac")
         self.x[self.free] = res.x.reshape(-1, 3)
 
-    def frame(self, targets: np.ndarray, budget: int) -> None:
-        self.x[self.p.grabbed] = targets
-        self._solve(budget)
+    def frame(self) -> None:
+        self.x[self.p.grabbed] = self._targets
+        self._solve(self.budget)
 
-    def relax(self, budget: int) -> None:
+    def relax(self, budget: int, tolerance: float = 0.0) -> None:
         self._solve(budget)
 
     def positions(self) -> np.ndarray:
@@ -226,11 +258,11 @@ class PypbdMethod(Method):
             return False
         return True
 
-    def prepare(self, problem: Problem) -> None:
+    def prepare(self, problem: Problem, budget: int = 1, tolerance: float = 0.0) -> None:
         import pypbd
 
         s = problem.sheet
-        self.p = problem
+        self.p, self.budget = problem, budget
         sim = pypbd.Simulation.getCurrent()
         sim.initDefault()
         model = sim.getModel()
@@ -266,12 +298,12 @@ class PypbdMethod(Method):
             self._budget = budget
         self.ts.step(self.model)
 
-    def frame(self, targets: np.ndarray, budget: int) -> None:
-        for v, t in zip(self.p.grabbed, targets, strict=True):
+    def frame(self) -> None:
+        for v, t in zip(self.p.grabbed, self._targets, strict=True):
             self.particles.setPosition(int(v), t)
-        self._step(budget)
+        self._step(self.budget)
 
-    def relax(self, budget: int) -> None:
+    def relax(self, budget: int, tolerance: float = 0.0) -> None:
         self._step(budget)
 
     def positions(self) -> np.ndarray:
@@ -285,12 +317,12 @@ def _set(obj, pid: int, value: int) -> None:
 
 def all_methods(names: list[str] | None = None) -> tuple[list[Method], list[str]]:
     """The methods to run and the lines saying which were skipped and why."""
-    from paperpbd.solvers import METHODS
+    from paperpbd.solvers import METHOD_NAMES
 
-    wanted = names or [*sorted(METHODS), "jacobi", "scipy-lsq", "pypbd"]
+    wanted = names or [*METHOD_NAMES, "jacobi", "scipy-lsq", "pypbd"]
     methods, skipped = [], []
     for name in wanted:
-        if name in METHODS:
+        if name in METHOD_NAMES:
             methods.append(PaperpbdMethod(name))
         elif name == "jacobi":
             methods.append(JacobiMethod())

@@ -23,29 +23,43 @@ def _e(v: float | None) -> str:
     return "—" if v is None or not math.isfinite(v) else f"{v:.1e}"
 
 
-def drag_table(results: dict) -> str:
+def drag_table(results: dict, case: str = "drag") -> str:
+    """One row per method and budget, one cell per size: p50 / p90 / max frame time,
+    the worst frame's max strain and the frames that ended over 1e-3."""
     sizes = results["settings"]["sizes"]
     rows = {}
     for r in results["drag"]:
-        rows.setdefault((r["method"], r["budget"]), {})[r["size"]] = r
+        if r.get("case", "drag") == case:
+            rows.setdefault((r["method"], r["budget"]), {})[r["size"]] = r
+    if not rows:
+        return "(not run)"
     head = "| method | iterations / frame | " + " | ".join(
-        f"{s}: median frame, worst max strain (frames)" for s in sizes) + " |"
+        f"{s}: frame p50 / p90 / max; worst max strain, frames over 1e-3 (frames run)"
+        for s in sizes) + " |"
     lines = [head, "|" + "---|" * (2 + len(sizes))]
     for (m, b), by in rows.items():
         cells = []
         for s in sizes:
             r = by.get(s)
-            cells.append("—" if r is None else f"{_ms(r['median_frame_s'])}, "
-                         f"{_e(r['max_strain'])} ({r['frames_run']}/{r['frames']})")
+            if r is None:
+                cells.append("—")
+                continue
+            times = (f"{_ms(r['median_frame_s'])} / {_ms(r.get('p90_frame_s'))} / "
+                     f"{_ms(r.get('max_frame_s'))}")
+            cells.append(f"{times}; {_e(r['max_strain'])}, {r.get('frames_over', '?')} "
+                         f"({r['frames_run']}/{r['frames']})")
         lines.append(f"| {m} | {b} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
-def relax_table(results: dict) -> str:
+def relax_table(results: dict, case: str = "relax") -> str:
     sizes = results["settings"]["sizes"]
     rows = {}
     for r in results["relax"]:
-        rows.setdefault(r["method"], {})[r["size"]] = r
+        if r.get("case", "relax") == case:
+            rows.setdefault(r["method"], {})[r["size"]] = r
+    if not rows:
+        return "(not run)"
     head = "| method | " + " | ".join(f"{s}: to 1e-3, to 1e-5, lowest (time run)"
                                      for s in sizes) + " |"
     lines = [head, "|" + "---|" * (1 + len(sizes))]
@@ -64,12 +78,15 @@ def shape_table(results: dict) -> str:
     rows = results.get("shape", [])
     if not rows:
         return "(not run)"
-    lines = ["| shape | size | method | initial shape | time | max strain | shape error rms | "
-             "shape error max | iterations |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| shape | mesh | size (vertices) | method | initial shape | time to 1e-6 | "
+             "max strain | shape error rms | shape error max | iterations |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['shape']} | {r['size']} | {r['method']} | "
+        t = _ms(r["time_s"]) if r.get("converged", True) else f"not reached in {_ms(r['time_s'])}"
+        lines.append(f"| {r['shape']} | {r.get('mesh', 'grid')} | {r['size']} "
+                     f"({r['n_vertices']}) | {r['method']} | "
                      f"{'developable' if r['shaped'] else 'none (B onto A)'} | "
-                     f"{_ms(r['time_s'])} | {_e(r['max_strain'])} | "
+                     f"{t} | {_e(r['max_strain'])} | "
                      f"{_e(r['rms_shape_error'])} | {_e(r['max_shape_error'])} | "
                      f"{r['iterations']} |")
     return "\n".join(lines)
@@ -88,7 +105,8 @@ def relax_ratios(results: dict, ours: str) -> list[dict]:
     The level is 1e-3, or the lowest strain the peer reached when it never got to
     1e-3 (then the peer's time is its time to that lowest strain, and the ratio is
     a lower bound: the peer was stopped at its cap)."""
-    by = {(r["method"], r["size"]): r for r in results["relax"]}
+    by = {(r["method"], r["size"]): r for r in results["relax"]
+          if r.get("case", "relax") == "relax"}
     out = []
     for (m, size), peer in by.items():
         mine = by.get((ours, size))
@@ -110,9 +128,11 @@ def drag_ratios(results: dict, ours: str) -> list[dict]:
         if p["method"] == ours or not math.isfinite(p["max_strain"]):
             continue
         mine = [r for r in results["drag"] if r["method"] == ours and r["size"] == p["size"]
+                and r.get("case") == p.get("case")
                 and math.isfinite(r["max_strain"]) and r["max_strain"] <= p["max_strain"]]
         best = min(mine, key=lambda r: r["median_frame_s"]) if mine else None
-        out.append({"size": p["size"], "peer": p["method"], "peer_budget": p["budget"],
+        out.append({"case": p.get("case", "drag"), "size": p["size"], "peer": p["method"],
+                    "peer_budget": p["budget"],
                     "peer_strain": p["max_strain"], "peer_s": p["median_frame_s"],
                     "ours_budget": best["budget"] if best else None,
                     "ours_s": best["median_frame_s"] if best else None,
@@ -199,38 +219,75 @@ def plot(results: dict, out: Path) -> list[Path]:
     return paths
 
 
-def targets(results: dict, ours: str = "hybrid") -> list[str]:
+DRAG_CASE_NAMES = ("drag", "drag-irregular", "point-drag")
+#: case -> what it is, the section titles of the report
+CASE_TITLES = {
+    "drag": "regular strip, whole end edges held and carried",
+    "drag-irregular": "jittered Delaunay strip, whole end edges held and carried",
+    "point-drag": "jittered Delaunay strip, one vertex held at each short end, one carried",
+    "relax": "regular square compressed by 20%, pinned edges",
+    "relax-irregular": "jittered Delaunay square compressed by 20%, pinned edges",
+}
+#: the issue's point-grab drag target: median frame per size (s), every frame < 1e-3
+POINT_DRAG_TARGET_S = {"10k": 0.010, "100k": 0.100}
+#: the issue's shaped solve to 1e-6: (shape, mesh, size) -> seconds
+SHAPE_TARGET_S = {("cone", "delaunay", "1k"): 0.1, ("cone", "delaunay", "10k"): 0.5,
+                  ("cylinder", "delaunay", "10k"): 0.5}
+
+
+def _drag_target(results: dict, ours: str, case: str, size: str, limit: float) -> str | None:
+    pts = [r for r in results["drag"] if r["method"] == ours and r["size"] == size
+           and r.get("case", "drag") == case
+           and math.isfinite(r["max_strain"]) and r["frames_run"] == r["frames"]]
+    if not pts:
+        return None
+    ok = [r for r in pts if r["max_strain"] <= TARGET_STRAIN]
+    if ok:
+        best = min(ok, key=lambda r: r["median_frame_s"])
+        text = (f"{_ms(best['median_frame_s'])} median frame at worst {_e(best['max_strain'])}"
+                f" ({best['budget']} it)")
+        met = best["median_frame_s"] < limit
+    else:
+        best = min(pts, key=lambda r: r["max_strain"])
+        text = (f"never under 1e-3 every frame; lowest worst {_e(best['max_strain'])} at "
+                f"{_ms(best['median_frame_s'])} ({best['budget']} it, "
+                f"{best.get('frames_over', '?')} frames over)")
+        met = False
+    return (f"| {case} {size}: median frame < {_ms(limit)}, max strain < 1e-3 every "
+            f"frame | {text} | {'met' if met else 'missed'} |")
+
+
+def targets(results: dict, ours: str = "auto") -> list[str]:
     """The issue's targets, each met or missed with the measured figure (markdown rows)."""
     rows = ["| target | measured | |", "|---|---|---|"]
-    for size, limit in DRAG_TARGET_S.items():
-        pts = [r for r in results["drag"] if r["method"] == ours and r["size"] == size
-               and math.isfinite(r["max_strain"]) and r["frames_run"] == r["frames"]]
-        if not pts:
-            continue
-        ok = [r for r in pts if r["max_strain"] <= TARGET_STRAIN]
-        if ok:
-            best = min(ok, key=lambda r: r["median_frame_s"])
-            text = (f"{_ms(best['median_frame_s'])} median frame at worst {_e(best['max_strain'])}"
-                    f" ({best['budget']} it)")
-            met = best["median_frame_s"] < limit
-        else:
-            best = min(pts, key=lambda r: r["max_strain"])
-            text = (f"never under 1e-3 every frame; lowest worst {_e(best['max_strain'])} at "
-                    f"{_ms(best['median_frame_s'])} ({best['budget']} it)")
-            met = False
-        rows.append(f"| drag {size}: median frame < {_ms(limit)}, max strain < 1e-3 every "
-                    f"frame | {text} | {'met' if met else 'missed'} |")
+    for case, table in (("drag", DRAG_TARGET_S), ("point-drag", POINT_DRAG_TARGET_S)):
+        for size, limit in table.items():
+            row = _drag_target(results, ours, case, size, limit)
+            if row:
+                rows.append(row)
     for r in results["relax"]:
         if r["method"] != ours or r["size"] != "10k":
             continue
+        case = r.get("case", "relax")
         for level, limit in ((1e-3, 0.5), (1e-5, 2.0)):
             t = r[f"time_to_{level:g}"]
             text = _ms(t) if t is not None else (f"never; lowest {_e(r['best_strain'])} in "
                                                   f"{_ms(r['total_s'])}")
-            rows.append(f"| relax 10k: max strain < {level:g} within {limit:g} s | {text} | "
+            rows.append(f"| {case} 10k: max strain < {level:g} within {limit:g} s | {text} | "
                         f"{'met' if t is not None and t < limit else 'missed'} |")
+    for r in results.get("shape", []):
+        limit = SHAPE_TARGET_S.get((r["shape"], r.get("mesh"), r["size"]))
+        if r["method"] != ours or not r["shaped"] or limit is None:
+            continue
+        done = r.get("converged", False)
+        text = (_ms(r["time_s"]) if done else
+                f"not reached: {_e(r['max_strain'])} after {_ms(r['time_s'])}")
+        rows.append(f"| shaped {r['shape']} ({r['mesh']}, {r['n_vertices']} vertices): solve "
+                    f"to 1e-6 within {_ms(limit)} | {text} | "
+                    f"{'met' if done and r['time_s'] < limit else 'missed'} |")
     times = sorted((r["n_vertices"], r["time_to_0.001"]) for r in results["relax"]
-                   if r["method"] == ours and r["time_to_0.001"])
+                   if r["method"] == ours and r["time_to_0.001"]
+                   and r.get("case", "relax") == "relax")
     for (n0, t0), (n1, t1) in zip(times, times[1:], strict=False):
         k = math.log(t1 / t0) / math.log(n1 / n0)
         rows.append(f"| growth <= N^1.2 (relax, time to 1e-3), {n0} -> {n1} vertices | "
@@ -238,7 +295,7 @@ def targets(results: dict, ours: str = "hybrid") -> list[str]:
     return rows
 
 
-def markdown(results: dict, ours: str = "hybrid") -> str:
+def markdown(results: dict, ours: str = "auto") -> str:
     cfg, mach = results["settings"], results["machine"]
     parts = [f"# paperpbd benchmark ({'quick' if results['quick'] else 'full'} run)", "",
              f"{mach['date']}, Python {mach['python']}, numpy {mach['numpy']}, scipy "
@@ -249,9 +306,13 @@ def markdown(results: dict, ours: str = "hybrid") -> str:
              f"are shown); a relax run after {cfg['relax_cap']} s.", ""]
     for line in results["skipped"]:
         parts.append(f"- {line}")
-    parts += ["", f"## targets ({ours})", "", *targets(results, ours),
-              "", "## drag", "", drag_table(results), "", "## relax", "", relax_table(results),
-              "", "## shape (closed cylinder, closed cone; shape error relative to the sheet "
+    parts += ["", f"## targets ({ours})", "", *targets(results, ours)]
+    for case, what in CASE_TITLES.items():
+        table = (drag_table(results, case) if case in DRAG_CASE_NAMES
+                 else relax_table(results, case))
+        if table != "(not run)":
+            parts += ["", f"## {case}: {what}", "", table]
+    parts += ["", "## shape (closed cylinder, closed cone; shape error relative to the sheet "
               "size, after the best rigid motion)", "", shape_table(results),
               "", f"## {ours} against the peers at equal max strain", "",
               "| case | size | peer | level | peer | ours | ratio |",
@@ -267,7 +328,7 @@ def markdown(results: dict, ours: str = "hybrid") -> str:
                      f"{_ms(q['peer_s'])} | {_ms(q['ours_s'])} | {ratio} |")
     for q in drag_ratios(results, ours):
         ratio = "— (ours never as low)" if q["ratio"] is None else f"{q['ratio']:.1f}x"
-        parts.append(f"| drag | {q['size']} | {q['peer']} ({q['peer_budget']} it) | "
+        parts.append(f"| {q['case']} | {q['size']} | {q['peer']} ({q['peer_budget']} it) | "
                      f"{q['peer_strain']:.1e} | {_ms(q['peer_s'])} | {_ms(q['ours_s'])} "
                      f"({q['ours_budget']} it) | {ratio} |")
     return "\n".join(parts) + "\n"
@@ -303,7 +364,7 @@ def compact(results: dict) -> dict:
     return rounded(out)
 
 
-def write(results: dict, out: Path, ours: str = "hybrid") -> list[Path]:
+def write(results: dict, out: Path, ours: str = "auto") -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = plot(results, out)
     md = markdown(results, ours)

@@ -1,10 +1,14 @@
 """Run every case for every method, one after the other in one process.
 
-Timing: only the method's own work is timed (``frame`` / ``relax`` calls); strain is
-measured outside the timed region.  Numba kernels are warmed on a small problem first.
-Drag figures are medians over the frames run; relax figures are the first checkpoint
-at which a strain level is reached, so they are upper bounds (checkpoints grow by
-the method's chunk factor; Gauss-Newton methods are checked every iteration).
+Timing: only the method's own work is timed (``frame`` / ``relax`` calls: for the
+paperpbd methods ``Simulator.step`` / ``Simulator.solve``); setting the frame's
+targets and measuring strain happen outside the timed region.  Numba kernels are
+warmed on small problems first.  Drag figures: p50 / p90 / max frame time over the
+frames run, and the max edge strain after every frame (its worst, and how many
+frames ended above 1e-3).  Relax figures: the time at which each strain level is
+first reached; the paperpbd methods are asked to ``solve`` to the next level, so
+theirs are the times a user's ``solve(tolerance)`` takes; the peers are checked
+after chunks of iterations (growing by the method's factor), upper bounds.
 """
 
 from __future__ import annotations
@@ -19,56 +23,79 @@ import numpy as np
 
 from bench import cases
 from bench.methods import Method, PaperpbdMethod, all_methods
-from paperpbd.solvers import kernels
+from paperpbd import metrics
 
 LEVELS = (1e-3, 1e-5)
+#: a drag frame "stays paper" below this max strain (the issue's interactive target)
+FRAME_STRAIN = 1e-3
 
 SETTINGS = {
     # sizes, drag budgets per method (how many of each method's list), caps in seconds
     # quick: the first third of the drag (40 of 120 frames, same per-frame motion)
     # tolerance_cap: solver seconds for a drag run to a tolerance (one slow frame, where
     # the flat strip first buckles, takes seconds at 100k)
-    "quick": {"sizes": ["1k", "10k"], "n_budgets": 2, "drag_cap": 1.5, "relax_cap": 3.0,
-              "tolerance_cap": 10.0,
+    # peer_cases: the cases the peers (jacobi, scipy-lsq, pypbd) run; the paperpbd
+    # methods run every case
+    "quick": {"sizes": ["1k", "10k"], "n_budgets": 2, "drag_cap": 1.0, "relax_cap": 2.0,
+              "tolerance_cap": 4.0,
+              "drag_cases": ["drag", "point-drag"], "relax_cases": ["relax", "relax-irregular"],
+              "peer_cases": ["drag", "relax"],
               "drag_frames": cases.DRAG_FRAMES, "quick_frames": 40, "shape_sizes": ["1k"],
-              "shape_cap": 2.0},
+              "shape_meshes": ["delaunay"], "shape_unshaped": False, "shape_cap": 2.0},
     "full": {"sizes": ["1k", "10k", "100k"], "n_budgets": 3, "drag_cap": 6.0,
-             "tolerance_cap": 60.0,
-             "relax_cap": 15.0, "drag_frames": cases.DRAG_FRAMES, "shape_sizes": ["1k", "10k"],
-             "shape_cap": 5.0},
+             "tolerance_cap": 60.0, "relax_cap": 15.0,
+             "drag_cases": list(cases.DRAG_CASES), "relax_cases": list(cases.RELAX_CASES),
+             "peer_cases": [*cases.DRAG_CASES, *cases.RELAX_CASES],
+             "drag_frames": cases.DRAG_FRAMES, "shape_sizes": ["1k", "10k"],
+             "shape_meshes": ["grid", "delaunay"], "shape_unshaped": True, "shape_cap": 5.0},
 }
 #: relax stops once max strain is below this
 RELAX_STOP = 1e-6
 
 
 def strain_of(problem: cases.Problem, x: np.ndarray) -> float:
-    s = problem.sheet
-    return float(kernels.max_strain(np.ascontiguousarray(x, dtype=np.float64), s.edges,
-                                    s.edge_rest_length))
+    """Max edge strain of positions x (N, 3) (nan where x is not finite)."""
+    x = np.asarray(x, dtype=np.float64)
+    if not np.isfinite(x).all():
+        return float("nan")
+    return float(metrics.edge_strain(problem.sheet, x).max())
+
+
+def frame_stats(times: list[float], strains: list[float]) -> dict:
+    """p50 / p90 / max frame time (s) and the per-frame strain summary of a drag run."""
+    t = np.asarray(times)
+    finite = all(math.isfinite(s) for s in strains)
+    return {"median_frame_s": float(np.median(t)), "p90_frame_s": float(np.percentile(t, 90)),
+            "max_frame_s": float(t.max()),
+            "max_strain": float(max(strains)) if finite else float("nan"),
+            "median_strain": float(np.median(strains)) if finite else float("nan"),
+            "final_strain": float(strains[-1]),
+            "frames_over": int(sum(not s <= FRAME_STRAIN for s in strains))}
 
 
 def run_drag(method: Method, problem: cases.Problem, budget: int, cap: float,
              tolerance: float = 0.0) -> dict:
-    method.prepare(problem)
+    """Run the problem's frames, each ``budget`` iterations (stopping early below
+    ``tolerance`` where > 0), until the frames end or ``cap`` seconds of frame time."""
+    method.prepare(problem, budget, tolerance)
     times, strains = [], []
     for f in range(1, problem.frames + 1):
-        targets = problem.targets(f)
+        method.set_targets(problem.targets(f))
         t0 = time.perf_counter()
-        if tolerance > 0:
-            method.frame(targets, budget, tolerance)
-        else:
-            method.frame(targets, budget)
+        method.frame()
         times.append(time.perf_counter() - t0)
         strains.append(strain_of(problem, method.positions()))
         if not math.isfinite(strains[-1]) or sum(times) > cap:
             break
-    finite = all(math.isfinite(s) for s in strains)
     label = f"{budget} @ {tolerance:g}" if tolerance > 0 else budget
-    return {"method": method.name, "budget": label, "frames_run": len(times),
-            "frames": problem.frames, "median_frame_s": float(np.median(times)),
-            "max_strain": float(max(strains)) if finite else float("nan"),
-            "median_strain": float(np.median(strains)) if finite else float("nan"),
+    return {"case": problem.case, "method": method.name, "budget": label,
+            "frames_run": len(times), "frames": problem.frames, **frame_stats(times, strains),
             "frame_s": times, "frame_strain": strains}
+
+
+def _next_level(strain: float) -> float:
+    """The next strain level a relax run asks for: 1e-3, then 1e-5, then RELAX_STOP."""
+    return next((lv for lv in (*LEVELS, RELAX_STOP) if not strain < lv), RELAX_STOP)
 
 
 def run_relax(method: Method, problem: cases.Problem, cap: float) -> dict:
@@ -80,8 +107,9 @@ def run_relax(method: Method, problem: cases.Problem, cap: float) -> dict:
     # stop before a chunk that would run far past the cap (chunks grow geometrically)
     while t < cap and t + last * method.relax_growth <= 1.5 * cap:
         n = max(1, int(round(chunk)))
+        level = _next_level(traj[-1][2])
         t0 = time.perf_counter()
-        method.relax(n)
+        method.relax(n, level)
         last = time.perf_counter() - t0
         t += last
         iters += n
@@ -89,9 +117,10 @@ def run_relax(method: Method, problem: cases.Problem, cap: float) -> dict:
         traj.append((t, iters, s))
         if not math.isfinite(s) or s < RELAX_STOP:
             break
-        chunk *= method.relax_growth
+        if not s < level:  # the level was not reached in this chunk: a longer one
+            chunk *= method.relax_growth
     finite = [p for p in traj if math.isfinite(p[2])]
-    out = {"method": method.name, "trajectory": traj, "cap_s": cap,
+    out = {"case": problem.case, "method": method.name, "trajectory": traj, "cap_s": cap,
            "best_strain": min(p[2] for p in finite), "total_s": t, "iterations": iters}
     for level in LEVELS:
         hit = [p[0] for p in finite if p[2] <= level]
@@ -116,23 +145,41 @@ def machine() -> dict:
 def warm_up(methods: list[Method]) -> None:
     """Compile every numba kernel before anything is timed."""
     for m in methods:
-        for case in ("drag", "relax"):
-            p = cases.CASES[case]("warmup")
-            if case == "drag":
-                run_drag(m, p, m.budgets[0], cap=1.0)
-            else:
-                run_relax(m, p, cap=0.5)
+        for build in cases.DRAG_CASES.values():
+            p = build("warmup", cases.DRAG_FRAMES, 3)
+            run_drag(m, p, m.budgets[0], cap=1.0)
+        for build in cases.RELAX_CASES.values():
+            run_relax(m, build("warmup"), cap=0.3)
+    if any(isinstance(m, PaperpbdMethod) for m in methods):
+        from bench.shape import run_shape
+
+        for m in methods:
+            if isinstance(m, PaperpbdMethod):
+                run_shape("cone", "warmup", m.name, True, cap=0.5)
+
+
+def _drag_runs(m: Method, n_budgets: int) -> list[tuple[int, float]]:
+    return [(b, 0.0) for b in m.budgets[:n_budgets]] + list(m.tolerance_runs)
 
 
 def run_bench(quick: bool = False, methods: list[str] | None = None,
               sizes: list[str] | None = None, cases_wanted: list[str] | None = None,
               relax_cap: float | None = None, log: Callable[[str], None] = print) -> dict:
+    """Run the benchmark; ``cases_wanted`` names cases (drag, point-drag, drag-irregular,
+    relax, relax-irregular, shape) or the families ``drag`` (every drag case of the
+    settings) and ``relax``."""
     cfg = dict(SETTINGS["quick" if quick else "full"])
     if sizes:
         cfg["sizes"] = sizes
     if relax_cap is not None:
         cfg["relax_cap"] = relax_cap
-    wanted = cases_wanted or ["drag", "relax", "shape"]
+    if cases_wanted:
+        want = set(cases_wanted)
+        cfg["drag_cases"] = [c for c in cases.DRAG_CASES if c in want or
+                             ("drag" in want and c in cfg["drag_cases"])]
+        cfg["relax_cases"] = [c for c in cases.RELAX_CASES if c in want or
+                              ("relax" in want and c in cfg["relax_cases"])]
+    run_shape_case = not cases_wanted or "shape" in cases_wanted
     ms, skipped = all_methods(methods)
     for line in skipped:
         log(line)
@@ -146,22 +193,25 @@ def run_bench(quick: bool = False, methods: list[str] | None = None,
         for m in ms:
             if m.name == "scipy-lsq":
                 m.sizes = ("1k",)
-    if "shape" in wanted and not cases.shape_available():
-        line = "shape: skipped (needs Simulator.cylinder / Simulator.cone from the shaping issue)"
-        skipped.append(line)
-        log(line)
+
+    def runs_case(m: Method, case: str, size: str) -> bool:
+        if size not in m.sizes:
+            skipped.append(f"{case} {size} {m.name}: not run at this size")
+            return False
+        if not isinstance(m, PaperpbdMethod) and case not in cfg["peer_cases"]:
+            return False
+        return True
+
     for size in cfg["sizes"]:
-        if "drag" in wanted:
-            problem = cases.drag(size, cfg["drag_frames"], cfg.get("quick_frames"))
+        for case in cfg["drag_cases"]:
+            problem = cases.DRAG_CASES[case](size, cfg["drag_frames"], cfg.get("quick_frames"))
             for m in ms:
-                if size not in m.sizes:
-                    skipped.append(f"drag {size} {m.name}: not run at this size")
+                if not runs_case(m, case, size):
                     continue
                 slow = False
-                runs = [(b, 0.0) for b in m.budgets[: cfg["n_budgets"]]] + list(m.tolerance_runs)
-                for budget, tolerance in runs:
+                for budget, tolerance in _drag_runs(m, cfg["n_budgets"]):
                     if slow and not tolerance:  # a smaller budget already exceeded the cap
-                        skipped.append(f"drag {size} {m.name} budget {budget}: not run (a "
+                        skipped.append(f"{case} {size} {m.name} budget {budget}: not run (a "
                                        "smaller budget already exceeded the cap in one frame)")
                         continue
                     cap = cfg["tolerance_cap"] if tolerance else cfg["drag_cap"]
@@ -169,35 +219,38 @@ def run_bench(quick: bool = False, methods: list[str] | None = None,
                     slow = r["median_frame_s"] > cfg["drag_cap"]
                     r.update(size=size, n_vertices=problem.n_vertices)
                     results["drag"].append(r)
-                    log(f"drag  {size:>4} {m.name:>10} budget {r['budget']!s:>10}: median frame "
-                        f"{1e3 * r['median_frame_s']:9.2f} ms, max strain {r['max_strain']:.2e}"
-                        f" ({r['frames_run']}/{r['frames']} frames)")
-        if "relax" in wanted:
-            problem = cases.relax(size)
+                    log(f"{case:>14} {size:>4} {m.name:>9} {r['budget']!s:>10}: frame p50 "
+                        f"{1e3 * r['median_frame_s']:8.2f} p90 {1e3 * r['p90_frame_s']:8.2f} "
+                        f"max {1e3 * r['max_frame_s']:8.2f} ms, max strain "
+                        f"{r['max_strain']:.2e}, {r['frames_over']} over 1e-3 "
+                        f"({r['frames_run']}/{r['frames']} frames)")
+        for case in cfg["relax_cases"]:
+            problem = cases.RELAX_CASES[case](size)
             for m in ms:
-                if size not in m.sizes:
-                    skipped.append(f"relax {size} {m.name}: not run at this size")
+                if not runs_case(m, case, size):
                     continue
                 r = run_relax(m, problem, cfg["relax_cap"])
                 r.update(size=size, n_vertices=problem.n_vertices)
                 results["relax"].append(r)
                 t3, t5 = r["time_to_0.001"], r["time_to_1e-05"]
-                log(f"relax {size:>4} {m.name:>10}: to 1e-3 {_fmt_s(t3)}, to 1e-5 {_fmt_s(t5)},"
-                    f" best {r['best_strain']:.2e} in {r['total_s']:.2f} s")
-    if "shape" in wanted and cases.shape_available():
+                log(f"{case:>15} {size:>4} {m.name:>9}: to 1e-3 {_fmt_s(t3)}, to 1e-5 "
+                    f"{_fmt_s(t5)}, best {r['best_strain']:.2e} in {r['total_s']:.2f} s")
+    if run_shape_case:
         from bench.shape import SHAPES, run_shape
 
         solvers = [m.name for m in ms if isinstance(m, PaperpbdMethod)]
         for size in [s for s in cfg["shape_sizes"] if s in cfg["sizes"]]:
             for kind in SHAPES:
-                for name in solvers:
-                    for shaped in (True, False):
-                        r = run_shape(kind, size, name, shaped, cfg["shape_cap"])
-                        results["shape"].append(r)
-                        log(f"shape {size:>4} {kind:>8} {name:>10} "
-                            f"{'shaped' if shaped else 'unshaped':>8}: {r['time_s']:.3f} s, "
-                            f"max strain {r['max_strain']:.1e}, shape error rms "
-                            f"{r['rms_shape_error']:.1e} max {r['max_shape_error']:.1e}")
+                for mesh in cfg["shape_meshes"]:
+                    for name in solvers:
+                        for shaped in (True, False) if cfg["shape_unshaped"] else (True,):
+                            r = run_shape(kind, size, name, shaped, cfg["shape_cap"], mesh)
+                            results["shape"].append(r)
+                            log(f"shape {size:>4} {kind:>8} {mesh:>8} {name:>9} "
+                                f"{'shaped' if shaped else 'unshaped':>8}: {r['time_s']:.3f} s"
+                                f" ({r['iterations']} it), max strain {r['max_strain']:.1e}, "
+                                f"shape error rms {r['rms_shape_error']:.1e} max "
+                                f"{r['max_shape_error']:.1e}")
     results["wall_s"] = time.perf_counter() - t_start
     return results
 

@@ -8,20 +8,65 @@ from bench import cases, report, runner
 from bench.methods import PaperpbdMethod
 
 
-def test_tiny_drag_and_relax_run_for_each_solver():
-    for name in ("gs", "newton", "hybrid"):
+def test_tiny_drag_and_relax_run_for_each_method_through_the_simulator():
+    for name in ("gs", "newton", "hybrid", "auto"):
         m = PaperpbdMethod(name)
-        r = runner.run_drag(m, cases.drag("warmup", run_frames=5), m.budgets[0], cap=30.0)
-        assert r["frames_run"] == 5 and math.isfinite(r["max_strain"])
-        assert len(r["frame_s"]) == 5
+        for build in cases.DRAG_CASES.values():
+            p = build("warmup", cases.DRAG_FRAMES, 5)
+            r = runner.run_drag(m, p, m.budgets[0], cap=30.0)
+            assert r["frames_run"] == 5 and math.isfinite(r["max_strain"])
+            assert len(r["frame_s"]) == 5 and r["case"] == p.case
+            assert r["median_frame_s"] <= r["p90_frame_s"] <= r["max_frame_s"]
+            assert r["frames_over"] == sum(s > 1e-3 for s in r["frame_strain"])
+            # the run went through the Simulator: its grabbed vertices are on the targets
+            np.testing.assert_allclose(m.positions()[p.grabbed], p.targets(5), atol=1e-12)
         r = runner.run_relax(m, cases.relax("warmup"), cap=0.5)
         assert r["best_strain"] < r["trajectory"][0][2]  # it relaxed
 
 
+def test_point_drag_grabs_one_vertex_at_each_short_end_and_moves_one():
+    p = cases.drag("1k", irregular=True, points=True)
+    assert len(p.grabbed) == 2 and len(p.moving) == 1
+    rest = p.sheet.rest[p.grabbed]
+    np.testing.assert_allclose(np.sort(rest[:, 0]), [0.0, 1.0])
+    np.testing.assert_allclose(rest[:, 1], [0.125, 0.125])
+    moved = p.grabbed[p.moving[0]]
+    assert p.sheet.rest[moved, 0] == 1.0
+    np.testing.assert_allclose(p.targets(p.frames)[p.moving[0]], [0.2, 0.125, 0.0], atol=1e-12)
+
+
+def test_jittered_rectangle_is_irregular_with_the_exact_outline():
+    pat = cases.jittered_rectangle(1.0, 0.25, 20, 5)
+    again = cases.jittered_rectangle(1.0, 0.25, 20, 5)
+    np.testing.assert_array_equal(pat.rest, again.rest)  # seeded
+    assert pat.n_vertices == 21 * 6  # every point is used
+    np.testing.assert_allclose(pat.area(), 0.25, rtol=1e-12)  # no hole, no overlap
+    np.testing.assert_allclose(pat.rest.min(0), [0, 0], atol=1e-15)
+    np.testing.assert_allclose(pat.rest.max(0), [1, 0.25], atol=1e-15)
+    sheet = pp_sheet(pat)
+    lengths = sheet.edge_rest_length
+    assert lengths.max() / lengths.min() > 2.0  # irregular, unlike the 0.05 grid
+    assert np.isclose(pat.rest[:, 1] % 0.05, 0).mean() < 0.5
+
+
+def pp_sheet(pattern):
+    from paperpbd.sheet import SheetModel
+
+    return SheetModel(pattern)
+
+
+def test_shaped_delaunay_cone_solves_with_newton_and_reports_time_to_tolerance():
+    from bench.shape import TOLERANCE, run_shape
+
+    r = run_shape("cone", "warmup", "newton", True, cap=20.0, mesh="delaunay")
+    assert r["converged"] and r["max_strain"] < TOLERANCE
+    assert r["rms_shape_error"] < 0.05 and r["time_s"] >= r["shaping_s"]
+
+
 def test_tolerance_run_stops_frames_at_the_tolerance():
     m = PaperpbdMethod("hybrid")
-    r = runner.run_drag(m, cases.drag("warmup", run_frames=5), 200, cap=30.0, tolerance=1e-3)
-    assert r["budget"] == "200 @ 0.001"
+    r = runner.run_drag(m, cases.drag("warmup", run_frames=5), 1000, cap=30.0, tolerance=1e-3)
+    assert r["budget"] == "1000 @ 0.001"
     assert max(r["frame_strain"]) < 1e-3
 
 
@@ -40,7 +85,7 @@ def test_targets_say_met_and_missed_from_the_figures():
                   {"method": "hybrid", "size": "1k", "n_vertices": 1000,
                    "time_to_0.001": 0.02, "time_to_1e-05": 0.1, "best_strain": 1e-7,
                    "total_s": 0.2}]}
-    rows = report.targets(results)
+    rows = report.targets(results, "hybrid")
     text = "\n".join(rows)
     drag10 = next(r for r in rows if r.startswith("| drag 10k"))
     assert "20.0 ms" in drag10 and drag10.endswith("missed |")  # under 1e-3 only at 20 ms
