@@ -36,12 +36,13 @@ SETTINGS = {
     # the flat strip first buckles, takes seconds at 100k)
     # peer_cases: the cases the peers (jacobi, scipy-lsq, pypbd) run; the paperpbd
     # methods run every case
-    "quick": {"sizes": ["1k", "10k"], "n_budgets": 2, "drag_cap": 1.0, "relax_cap": 2.0,
-              "tolerance_cap": 4.0,
+    # tolerance_methods: the methods whose tolerance runs are run (None: all)
+    "quick": {"sizes": ["1k", "10k"], "n_budgets": 2, "drag_cap": 0.75, "relax_cap": 1.0,
+              "tolerance_cap": 2.0, "tolerance_methods": ["auto"],
               "drag_cases": ["drag", "point-drag"], "relax_cases": ["relax", "relax-irregular"],
               "peer_cases": ["drag", "relax"],
               "drag_frames": cases.DRAG_FRAMES, "quick_frames": 40, "shape_sizes": ["1k"],
-              "shape_meshes": ["delaunay"], "shape_unshaped": False, "shape_cap": 2.0},
+              "shape_meshes": ["delaunay"], "shape_unshaped": False, "shape_cap": 1.0},
     "full": {"sizes": ["1k", "10k", "100k"], "n_budgets": 3, "drag_cap": 6.0,
              "tolerance_cap": 60.0, "relax_cap": 15.0,
              "drag_cases": list(cases.DRAG_CASES), "relax_cases": list(cases.RELAX_CASES),
@@ -158,8 +159,10 @@ def warm_up(methods: list[Method]) -> None:
                 run_shape("cone", "warmup", m.name, True, cap=0.5)
 
 
-def _drag_runs(m: Method, n_budgets: int) -> list[tuple[int, float]]:
-    return [(b, 0.0) for b in m.budgets[:n_budgets]] + list(m.tolerance_runs)
+def _drag_runs(m: Method, cfg: dict) -> list[tuple[int, float]]:
+    wanted = cfg.get("tolerance_methods")
+    tol = list(m.tolerance_runs) if wanted is None or m.name in wanted else []
+    return [(b, 0.0) for b in m.budgets[:cfg["n_budgets"]]] + tol
 
 
 def run_bench(quick: bool = False, methods: list[str] | None = None,
@@ -188,6 +191,7 @@ def run_bench(quick: bool = False, methods: list[str] | None = None,
     t_start = time.perf_counter()
     log("warming up the JIT ...")
     warm_up(ms)
+    log(f"(warm-up took {time.perf_counter() - t_start:.0f} s)")
     # scipy's least_squares needs ~6 s a frame at 10k: the quick run keeps it to 1k
     if quick:
         for m in ms:
@@ -209,7 +213,7 @@ def run_bench(quick: bool = False, methods: list[str] | None = None,
                 if not runs_case(m, case, size):
                     continue
                 slow = False
-                for budget, tolerance in _drag_runs(m, cfg["n_budgets"]):
+                for budget, tolerance in _drag_runs(m, cfg):
                     if slow and not tolerance:  # a smaller budget already exceeded the cap
                         skipped.append(f"{case} {size} {m.name} budget {budget}: not run (a "
                                        "smaller budget already exceeded the cap in one frame)")
@@ -235,6 +239,7 @@ def run_bench(quick: bool = False, methods: list[str] | None = None,
                 t3, t5 = r["time_to_0.001"], r["time_to_1e-05"]
                 log(f"{case:>15} {size:>4} {m.name:>9}: to 1e-3 {_fmt_s(t3)}, to 1e-5 "
                     f"{_fmt_s(t5)}, best {r['best_strain']:.2e} in {r['total_s']:.2f} s")
+        log(f"(size {size} done at {time.perf_counter() - t_start:.0f} s)")
     if run_shape_case:
         from bench.shape import SHAPES, run_shape
 
