@@ -149,8 +149,10 @@ def plot(results: dict, out: Path) -> list[Path]:
     paths = []
     methods = sorted({r["method"] for r in results["drag"] + results["relax"]})
     colour = {m: f"C{k}" for k, m in enumerate(methods)}
-    for size in results["settings"]["sizes"]:
-        rows = [r for r in results["drag"] if r["size"] == size]
+    drag_cases = sorted({r.get("case", "drag") for r in results["drag"]})
+    relax_cases = sorted({r.get("case", "relax") for r in results["relax"]})
+    for size, case in [(s, c) for s in results["settings"]["sizes"] for c in drag_cases]:
+        rows = [r for r in results["drag"] if r["size"] == size and r.get("case", "drag") == case]
         if rows:
             fig, ax = plt.subplots(figsize=(6, 4.5))
             for m in methods:
@@ -166,14 +168,15 @@ def plot(results: dict, out: Path) -> list[Path]:
             if size in DRAG_TARGET_S:
                 ax.axvline(DRAG_TARGET_S[size], color="k", ls="--", lw=1)
             ax.set(xlabel="median frame time [s]", ylabel="worst-frame max edge strain",
-                   title=f"drag, {size} vertices ({rows[0]['n_vertices']}); labels: iterations")
+                   title=f"{case}, {size} vertices ({rows[0]['n_vertices']}); labels: iterations")
             ax.legend(fontsize=8)
             fig.tight_layout()
-            p = out / f"drag_{size}.png"
+            p = out / f"{case}_{size}.png"
             fig.savefig(p, dpi=90)
             plt.close(fig)
             paths.append(p)
-        rows = [r for r in results["relax"] if r["size"] == size]
+    for size, case in [(s, c) for s in results["settings"]["sizes"] for c in relax_cases]:
+        rows = [r for r in results["relax"] if r["size"] == size and r.get("case", "relax") == case]
         if rows:
             fig, ax = plt.subplots(figsize=(6, 4.5))
             for r in rows:
@@ -187,10 +190,10 @@ def plot(results: dict, out: Path) -> list[Path]:
                 ax.axvline(0.5, color="k", ls="--", lw=1)
                 ax.axvline(2.0, color="k", ls="--", lw=1)
             ax.set(xlabel="wall time [s]", ylabel="max edge strain",
-                   title=f"relax, {size} vertices ({rows[0]['n_vertices']})")
+                   title=f"{case}, {size} vertices ({rows[0]['n_vertices']})")
             ax.legend(fontsize=8)
             fig.tight_layout()
-            p = out / f"relax_{size}.png"
+            p = out / f"{case}_{size}.png"
             fig.savefig(p, dpi=90)
             plt.close(fig)
             paths.append(p)
@@ -199,7 +202,8 @@ def plot(results: dict, out: Path) -> list[Path]:
     any_line = False
     for m in methods:
         pts = sorted((r["n_vertices"], r["time_to_0.001"]) for r in results["relax"]
-                     if r["method"] == m and r["time_to_0.001"])
+                     if r["method"] == m and r["time_to_0.001"]
+                     and r.get("case", "relax") == "relax")
         if len(pts) >= 1:
             ax.loglog(*zip(*pts, strict=True), "o-", color=colour[m], label=m)
             if len(pts) >= 2 and not any_line:

@@ -1,7 +1,6 @@
 """Run the benchmark suite (bench/ in a source checkout): every case for every method,
 one after the other, JIT warmed first; writes results.md, results.json and
-speed-against-error plots (PNG) to --out.  --quick takes under 2 minutes, the full
-run under 15."""
+speed-against-error plots (PNG) to --out.  --quick takes about 80 s on 2 cores."""
 
 from __future__ import annotations
 
@@ -24,10 +23,13 @@ def add_args(parser: argparse.ArgumentParser) -> None:
                         help="methods to run (default: all solvers, jacobi, scipy-lsq, pypbd)")
     parser.add_argument("--sizes", nargs="+", choices=["1k", "10k", "100k"],
                         help="sheet sizes (default: quick 1k 10k, full 1k 10k 100k)")
-    parser.add_argument("--cases", nargs="+", choices=["drag", "relax", "shape"],
-                        help="cases to run (default: all)")
+    parser.add_argument("--cases", nargs="+",
+                        choices=["drag", "drag-irregular", "point-drag", "relax",
+                                 "relax-irregular", "shape"],
+                        help="cases to run (default: all of the run's; 'drag' and 'relax' "
+                        "also name every drag / relax case of the run)")
     parser.add_argument("--relax-cap", type=float, metavar="S",
-                        help="seconds a relax run may take (default: quick 4, full 15)")
+                        help="seconds a relax run may take (default: quick 1, full 15)")
 
 
 def run(args: argparse.Namespace) -> int:
