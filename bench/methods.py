@@ -33,6 +33,8 @@ try:
     from paperpbd.solvers.newton import STRETCH_PENALTY
 except ImportError:  # the solver internals moved; the value is what matters here
     STRETCH_PENALTY = 1e7
+#: how to install pypbd, as README.md says it (tests/test_docs.py checks they agree)
+PYPBD_INSTALL = 'pip install -e ".[bench]"'
 
 
 class Method:
@@ -332,7 +334,7 @@ def all_methods(names: list[str] | None = None) -> tuple[list[Method], list[str]
             if PypbdMethod.available():
                 methods.append(PypbdMethod())
             else:
-                skipped.append("pypbd: not installed (pip install 'paperpbd[bench]'); skipped")
+                skipped.append(f"pypbd: not installed ({PYPBD_INSTALL}); skipped")
         else:
             skipped.append(f"{name}: unknown method; skipped")
     return methods, skipped

@@ -13,7 +13,7 @@ def test_tiny_drag_and_relax_run_for_each_method_through_the_simulator():
         m = PaperpbdMethod(name)
         for build in cases.DRAG_CASES.values():
             p = build("warmup", cases.DRAG_FRAMES, 5)
-            r = runner.run_drag(m, p, m.budgets[0], cap=30.0)
+            r = runner.run_drag(m, p, m.budgets[0], cap=1e9)  # no cap: a cold JIT may take 30 s
             assert r["frames_run"] == 5 and math.isfinite(r["max_strain"])
             assert len(r["frame_s"]) == 5 and r["case"] == p.case
             assert r["median_frame_s"] <= r["p90_frame_s"] <= r["max_frame_s"]
@@ -65,7 +65,7 @@ def test_shaped_delaunay_cone_solves_with_newton_and_reports_time_to_tolerance()
 
 def test_tolerance_run_stops_frames_at_the_tolerance():
     m = PaperpbdMethod("hybrid")
-    r = runner.run_drag(m, cases.drag("warmup", run_frames=5), 1000, cap=30.0, tolerance=1e-3)
+    r = runner.run_drag(m, cases.drag("warmup", run_frames=5), 1000, cap=1e9, tolerance=1e-3)
     assert r["budget"] == "1000 @ 0.001"
     assert max(r["frame_strain"]) < 1e-3
 

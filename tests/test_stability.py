@@ -7,7 +7,9 @@ import paperpbd as pp
 from paperpbd.errors import SolverError
 from tests.conftest import ends
 
-METHODS = ["newton", "gs"]
+#: hybrid is what "auto" picks above 1000 vertices; on these small sheets it runs its
+#: Gauss-Newton phase, which its own tests (test_solvers_hybrid.py) cover beside PD
+METHODS = ["newton", "gs", "hybrid"]
 
 
 def _frames_to_recover(sim, limit=1e-3, max_frames=20):
@@ -41,7 +43,7 @@ def test_points_pulled_apart_go_taut_and_recover(strip_sheet):
     d = np.linalg.norm(sim.positions[a] - sim.positions[b])
     assert abs(d - 1.0) < 1e-9  # taut: exactly the rest distance apart
     assert sim.max_strain() < 1e-3
-    residual = pp.metrics.grab_residual(sim.positions, sim.state.grabbed, sim.state.targets)
+    residual = pp.metrics.grab_residual(sim.positions, sim.control.grabbed, sim.control.targets)
     assert abs(residual - 0.5) < 1e-9  # each end is 0.5 short of its target
     sim.drag(b, [0.8, 0.125, 0.2], 5)  # back into reach
     assert sim.infeasible_grabs().size == 0
@@ -60,10 +62,20 @@ def test_total_crumple_stays_finite_and_recovers(method):
         sim.set_target(v, centre)
     sim.step()
     assert np.isfinite(sim.positions).all()
+    crushed = sim.max_strain()
+    assert crushed > 0.5  # every boundary vertex on one point: edges crushed to nothing
     sim.release()
-    frames = _frames_to_recover(sim, max_frames=200 if method == "gs" else 20)
-    assert np.isfinite(sim.positions).all()
-    if method == "newton":
+    if method == "gs":
+        # gs is local: it unfolds the crush, then creeps (the error that is left is global);
+        # recovered means every edge back within 3 % of its length in 200 frames
+        for _ in range(200):
+            sim.step()
+        assert np.isfinite(sim.positions).all() and sim.max_strain() < 3e-2
+    else:
+        # global methods: the 1e-3 interactive target within 5 frames (a step each is a
+        # Gauss-Newton solve of the whole sheet)
+        frames = _frames_to_recover(sim)
+        assert np.isfinite(sim.positions).all()
         assert frames is not None and frames <= 5
 
 
@@ -174,11 +186,11 @@ def test_solver_failure_keeps_the_previous_frame(strip_sheet, monkeypatch):
     sim.grab([b])
     before = sim.positions.copy()
 
-    def poison(x, iterations, tolerance=0.0):
-        x[3] = np.nan
+    def poison(state, control, iterations, tolerance=0.0):
+        state.positions[3] = np.nan
         return 1
 
-    monkeypatch.setattr(sim.solver, "iterate", poison)
+    monkeypatch.setattr(sim.solver, "step", poison)
     with pytest.raises(SolverError, match="non-finite positions; the previous frame was kept"):
         sim.step()
     assert np.array_equal(sim.positions, before)

@@ -39,14 +39,16 @@ class LiveWindow:
         save_path: where ``s`` writes the state (any mesh format ``write_mesh`` takes).
         off_screen: draw into an off-screen buffer (tests; no widgets are shown).
         out: where messages go.
+        progress: a progress bar on stderr (a terminal only) while the scene plays.
     """
 
     def __init__(self, scene, view: View | None = None, save_path: Path | None = None,
-                 off_screen: bool = False, out=None):
+                 off_screen: bool = False, out=None, progress: bool = True):
         self.scene = scene
         self.view = view or scene.extras.get("view") or View()
         self.save_path = Path(save_path) if save_path is not None else Path("state.vtu")
         self.off_screen = off_screen
+        self.progress = progress
         self.out = out or sys.stdout
         self.plotter = make_plotter(self.view, off_screen=off_screen)
         self.sim = scene.simulator()
@@ -64,7 +66,7 @@ class LiveWindow:
 
     def redraw(self, handles: bool = True) -> None:
         """Update the sheet (and the drawn handles, where no widgets stand in for them)."""
-        grabbed = self.sim.state.grabbed if handles and not self.widgets else ()
+        grabbed = self.sim.control.grabbed if handles and not self.widgets else ()
         self.sheet_view.update(self.sim.positions, grabbed)
         if self.live:
             self.plotter.update()
@@ -82,13 +84,16 @@ class LiveWindow:
 
     def play(self) -> None:
         """Play the scene's steps frame by frame; the window's simulator is the result."""
+        from paperpbd.progress import FrameBar
         from paperpbd.scene import run_scene
 
-        def on_frame(sim) -> None:
-            self.sim = sim
-            self.redraw()
+        with FrameBar(self.scene, enabled=self.progress, label="playing") as bar:
+            def on_frame(sim) -> None:
+                self.sim = sim
+                self.redraw()
+                bar(sim)
 
-        run = run_scene(self.scene, on_frame=on_frame)
+            run = run_scene(self.scene, on_frame=on_frame)
         self.sim = run.sim
         self.redraw()
 
@@ -97,7 +102,7 @@ class LiveWindow:
     def move_handle(self, vertex: int, centre) -> None:
         """Move a grabbed vertex's target to ``centre`` (3,) and run one frame."""
         centre = np.asarray(centre, dtype=np.float64)
-        g = [int(v) for v in self.sim.state.grabbed]
+        g = [int(v) for v in self.sim.control.grabbed]
         if vertex not in g:
             return
         if self.selected != vertex:
@@ -119,7 +124,8 @@ class LiveWindow:
         if self._base is None:
             self._base = self.sim.positions.copy()
         partner = g[0] if g[1] == vertex else g[1]
-        targets = np.stack([self.sim.state.target_of(partner), self.sim.state.target_of(vertex)])
+        targets = np.stack([self.sim.control.target_of(partner),
+                            self.sim.control.target_of(vertex)])
         try:
             result = shape(self.mode, self.sim.sheet, self._base, partner, vertex,
                            targets=targets, reference=self.sim.positions)
@@ -131,7 +137,7 @@ class LiveWindow:
     def grab_vertex(self, vertex: int) -> None:
         """Grab a vertex where it is now and give it a handle."""
         vertex = int(vertex)
-        if vertex in self.sim.state.grabbed:
+        if vertex in self.sim.control.grabbed:
             self.selected = vertex
             return
         self.sim.grab([vertex])
@@ -152,8 +158,8 @@ class LiveWindow:
     def release_selected(self) -> None:
         """Let go of the selected handle (the last moved or grabbed)."""
         v = self.selected
-        if v is None or v not in self.sim.state.grabbed:
-            g = self.sim.state.grabbed
+        if v is None or v not in self.sim.control.grabbed:
+            g = self.sim.control.grabbed
             if len(g) == 0:
                 self._say("nothing is grabbed")
                 return
@@ -214,11 +220,11 @@ class LiveWindow:
         if self.view.camera is None:
             # the camera followed the flat pattern while the scene played; the user now
             # works on the assembled sheet, so frame that
-            from paperpbd.render.offscreen import auto_camera
+            from paperpbd.render.offscreen import camera_for
 
-            w, h = self.view.window_size
-            self.sheet_view.set_camera(auto_camera(self.sim.positions, self.view, w / h))
-        for v in self.sim.state.grabbed:
+            self.sheet_view.set_camera(camera_for(self.sim.positions, self.view,
+                                                  self.sheet_view.strain_on))
+        for v in self.sim.control.grabbed:
             self._add_widget(int(v))
         self.redraw()
         p.enable_point_picking(lambda point: self.pick(point), show_message=False,
