@@ -46,7 +46,9 @@ SETTINGS = {
     "full": {"sizes": ["1k", "10k", "100k"], "n_budgets": 3, "drag_cap": 6.0,
              "tolerance_cap": 60.0, "relax_cap": 15.0,
              "drag_cases": list(cases.DRAG_CASES), "relax_cases": list(cases.RELAX_CASES),
-             "peer_cases": [*cases.DRAG_CASES, *cases.RELAX_CASES],
+             # the peers skip the irregular edge drag and relax (the point drag is on
+             # the irregular strip): the full run stays near 20 minutes
+             "peer_cases": ["drag", "point-drag", "relax"],
              "drag_frames": cases.DRAG_FRAMES, "shape_sizes": ["1k", "10k"],
              "shape_meshes": ["grid", "delaunay"], "shape_unshaped": True, "shape_cap": 5.0},
 }
