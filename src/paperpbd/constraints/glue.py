@@ -41,8 +41,10 @@ from paperpbd.pattern.marks import Seam
 GLUE_S = 3
 GLUE_SEAM = 4
 
-#: default glue weight (energy 0.5 w |c|^2, c in length units)
-GLUE_WEIGHT = 1e3
+#: default glue weight (energy 0.5 w |c|^2, c in length units): hard, like a stretch
+#: edge (inf: each solver uses its hard weight).  At 1e3 the bend links held a rolled
+#: strip's seam 5e-5 open (of a 0.025 edge) at equilibrium.
+GLUE_WEIGHT = np.inf
 
 #: relative length mismatch above which two seam paths are refused
 SEAM_LENGTH_TOLERANCE = 0.01
@@ -283,6 +285,7 @@ def _rows(verts, weights, s, seam_id, weight) -> RowConstraints:
     verts = np.array(verts, np.int64).reshape(k, 4)
     params = np.column_stack([np.array(weights, np.float64).reshape(k, 3),
                               np.array(s, np.float64), np.array(seam_id, np.float64)])
+    coef = np.column_stack([np.ones(k), -params[:, :3]])
     return RowConstraints(name="glue", verts=verts, params=params, target=np.ones(k),
                           weight=np.full(k, float(weight)), n_rows=3, residual=glue_residual,
-                          linear=True)
+                          coef=coef)
