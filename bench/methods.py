@@ -8,7 +8,7 @@ runs one frame (timed by the runner), and ``positions()`` returns the (N, 3) res
 (untimed).  ``relax(budget, tolerance)`` iterates the sheet in place, up to
 ``budget`` iterations, stopping early below ``tolerance`` where the method can.
 
-- paperpbd methods (``gs``, ``newton``, ``hybrid``, ``auto``) through the public
+- paperpbd methods (``gs``, ``newton``, ``hybrid``, ``pd``, ``auto``) through the public
   ``Simulator`` API only: a frame is ``Simulator.step()``, what ``run`` and the
   window execute; relax is ``Simulator.solve``;
 - ``jacobi``: a plain numpy Jacobi position-based baseline (averaged corrections);
@@ -91,7 +91,7 @@ class PaperpbdMethod(Method):
         if method == "newton":
             self.budgets = (1, 3, 10)
             self.relax_chunk, self.relax_growth = 1, 1.5
-        elif method in ("hybrid", "auto"):  # a budget counts PD and Gauss-Newton steps alike
+        elif method in ("hybrid", "auto", "pd"):  # a budget counts PD and GN steps alike
             self.budgets = (3, 10, 30)
             self.relax_chunk, self.relax_growth = 5, 1.5
             self.tolerance_runs = ((1000, 1e-3),)

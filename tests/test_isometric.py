@@ -78,7 +78,9 @@ def jittered():
 
 def test_kind_shape_and_rows(jittered):
     kind = isometric_bending(jittered, 2.5)
-    assert kind.name == "isometric" and kind.linear and kind.mode == BILATERAL
+    assert kind.name == "isometric" and kind.mode == BILATERAL
+    assert np.isinf(kind.scale).all()  # an energy: never counted as a constraint error
+    assert kind.error(jittered.flat_positions() + 1.0, kind.weight) == 0.0
     assert kind.n_rows == N_ROWS == 3 and kind.arity == ARITY == 4
     assert len(kind) == len(jittered.bend_hinge)
     np.testing.assert_array_equal(kind.weight, 2.5)
@@ -102,6 +104,11 @@ def test_residual_gradient_matches_finite_differences(jittered):
     c, g = np.zeros(3), np.zeros((3, 4, 3))
     cp, gp = np.zeros(3), np.zeros((3, 4, 3))
     eps = 1e-6
+    # linear with a constant gradient: the params are its coefficients (RowConstraints.coef)
+    isometric_residual(x, kind.verts, kind.params, kind.target, 0, c, g)
+    np.testing.assert_allclose(c, kind.params[0] @ x[kind.verts[0]], rtol=1e-12)
+    for a in range(4):
+        np.testing.assert_array_equal(g[:, a, :], kind.params[0, a] * np.eye(3))
     for k in (0, len(kind) // 2, len(kind) - 1):
         assert isometric_residual(x, kind.verts, kind.params, kind.target, k, c, g) == 3
         for a in range(4):

@@ -19,8 +19,14 @@ which approximates 0.5 * integral of (k1 + k2)^2 dA (the squared mean-curvature
 normal, |Laplace x|^2) for isometric deformations of the flat rest state.  K x is
 zero for every affine image of the rest pattern (flat states, rigid motions): the
 cotangent weights reproduce linear functions.  The residual is linear in x with a
-constant gradient (``linear=True``): a global solver may put the rows into its
-matrix once.
+constant gradient: its coefficients are ``params`` (K, 4), in the convention of
+RowConstraints.coef, so a global solver may put the rows into its matrix once.  The
+kind is built without ``coef`` for now: the Simulator starts every kind with
+``coef`` switched off (row scale 0: glue's "nothing glued yet"), which would switch
+the bending off; ``coef=kind.params`` is the one change once that rule is glue's own.
+
+An energy, not a constraint: the rows are never an error to drive to zero, so their
+``scale`` is infinite and a solve's tolerance (solvers.base.residual) ignores them.
 
 Units: c is dimensionless (a curvature times a length), so the weight ``stiffness``
 carries length^2 (scene units) against the stretch links' 0.5 w dL^2;
@@ -104,4 +110,4 @@ def isometric_bending(sheet, stiffness: float) -> RowConstraints:
     n = len(verts)
     return RowConstraints(name="isometric", verts=verts, params=params, target=np.zeros(n),
                           weight=np.full(n, w), n_rows=N_ROWS, residual=isometric_residual,
-                          mode=BILATERAL, linear=True)
+                          mode=BILATERAL, scale=np.full(n, np.inf))
