@@ -29,7 +29,7 @@ def add_args(parser: argparse.ArgumentParser) -> None:
                         help="cases to run (default: all of the run's; 'drag' and 'relax' "
                         "also name every drag / relax case of the run)")
     parser.add_argument("--relax-cap", type=float, metavar="S",
-                        help="seconds a relax run may take (default: quick 1, full 15)")
+                        help="seconds a relax run may take (default: quick 0.75, full 15)")
 
 
 def run(args: argparse.Namespace) -> int:
