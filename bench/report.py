@@ -240,11 +240,17 @@ SHAPE_TARGET_S = {("cone", "delaunay", "1k"): 0.1, ("cone", "delaunay", "10k"): 
 
 
 def _drag_target(results: dict, ours: str, case: str, size: str, limit: float) -> str | None:
-    pts = [r for r in results["drag"] if r["method"] == ours and r["size"] == size
-           and r.get("case", "drag") == case
-           and math.isfinite(r["max_strain"]) and r["frames_run"] == r["frames"]]
-    if not pts:
+    runs = [r for r in results["drag"] if r["method"] == ours and r["size"] == size
+            and r.get("case", "drag") == case]
+    pts = [r for r in runs if math.isfinite(r["max_strain"]) and r["frames_run"] == r["frames"]]
+    if not runs:
         return None
+    if not pts:
+        best = min(runs, key=lambda r: r["median_frame_s"])
+        return (f"| {case} {size}: median frame < {_ms(limit)}, max strain < 1e-3 every "
+                f"frame | no run finished its frames within the cap (fastest: "
+                f"{_ms(best['median_frame_s'])} median, {best['frames_run']}/{best['frames']}"
+                f" frames, worst {_e(best['max_strain'])}) | missed |")
     ok = [r for r in pts if r["max_strain"] <= TARGET_STRAIN]
     if ok:
         best = min(ok, key=lambda r: r["median_frame_s"])

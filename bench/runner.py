@@ -42,7 +42,7 @@ SETTINGS = {
               "drag_cases": ["drag", "point-drag"], "relax_cases": ["relax", "relax-irregular"],
               "peer_cases": ["drag", "relax"],
               "drag_frames": cases.DRAG_FRAMES, "quick_frames": 40, "shape_sizes": ["1k"],
-              "shape_meshes": ["delaunay"], "shape_unshaped": False, "shape_cap": 0.5},
+              "shape_meshes": ["delaunay"], "shape_unshaped": False, "shape_cap": 0.75},
     "full": {"sizes": ["1k", "10k", "100k"], "n_budgets": 3, "drag_cap": 6.0,
              "tolerance_cap": 60.0, "relax_cap": 15.0,
              "drag_cases": list(cases.DRAG_CASES), "relax_cases": list(cases.RELAX_CASES),

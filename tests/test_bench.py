@@ -106,3 +106,10 @@ def test_results_json_is_compacted():
     assert list(got[0]) == [0.0, 0, 1.0] and got[-1][1] == 4999
     assert c["x"] == 1.23457
     assert len(results["relax"][0]["trajectory"]) == 5000  # the results are not changed
+
+
+def test_a_target_whose_runs_all_hit_the_cap_is_missed_not_dropped():
+    capped = dict(_drag("10k", 3, 0.02, 0.1), case="point-drag", frames_run=38)
+    rows = report.targets({"drag": [capped], "relax": []}, "hybrid")
+    row = next(r for r in rows if r.startswith("| point-drag 10k"))
+    assert "no run finished its frames" in row and "38/120" in row and row.endswith("missed |")
