@@ -38,7 +38,7 @@ SETTINGS = {
     # methods run every case
     # tolerance_methods: the methods whose tolerance runs are run (None: all)
     "quick": {"sizes": ["1k", "10k"], "n_budgets": 2, "drag_cap": 0.75, "relax_cap": 0.75,
-              "tolerance_cap": 2.0, "tolerance_methods": ["auto"],
+              "tolerance_cap": 4.0, "tolerance_methods": ["auto"],
               "drag_cases": ["drag", "point-drag"], "relax_cases": ["relax", "relax-irregular"],
               "peer_cases": ["drag", "relax"],
               "drag_frames": cases.DRAG_FRAMES, "quick_frames": 40, "shape_sizes": ["1k"],
