@@ -20,10 +20,8 @@ normal, |Laplace x|^2) for isometric deformations of the flat rest state.  K x i
 zero for every affine image of the rest pattern (flat states, rigid motions): the
 cotangent weights reproduce linear functions.  The residual is linear in x with a
 constant gradient: its coefficients are ``params`` (K, 4), in the convention of
-RowConstraints.coef, so a global solver may put the rows into its matrix once.  The
-kind is built without ``coef`` for now: the Simulator starts every kind with
-``coef`` switched off (row scale 0: glue's "nothing glued yet"), which would switch
-the bending off; ``coef=kind.params`` is the one change once that rule is glue's own.
+RowConstraints.coef, so a global solver puts the rows into its matrix once (pd: a
+gradient term at weight 1 diverged; in the matrix it is a plain quadratic).
 
 An energy, not a constraint: the rows are never an error to drive to zero, so their
 ``scale`` is infinite and a solve's tolerance (solvers.base.residual) ignores them.
@@ -38,8 +36,10 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from paperpbd.constraints import rows
 from paperpbd.constraints.base import RowConstraints
 from paperpbd.constraints.rows import BILATERAL
+from paperpbd.core.jit import FASTMATH
 from paperpbd.errors import SolverError
 
 #: rows per constraint: the three coordinates of the scaled curvature vector
@@ -62,6 +62,39 @@ def isometric_residual(x, verts, params, target, k, c, g):
                 g[s, a, t] = params[k, a] if t == s else 0.0
         c[s] = acc
     return 3
+
+# the kind's cached entry points (constraints/rows.RowKernels): the generic kernels
+# (inlined into each wrapper) with
+# isometric_residual as a global, so that numba's cache serves them in every process
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _isometric_project(x, inv_mass, verts, params, target, compliance, mode, lam, n_rows,
+                 iterations):
+    rows.project_rows(x, inv_mass, isometric_residual, verts, params, target, compliance, mode,
+                      lam, n_rows, iterations)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _isometric_assemble(x, verts, params, target, weight, mode, n_rows, dof, slots, data, grad):
+    return rows.assemble_rows(x, isometric_residual, verts, params, target, weight, mode, n_rows,
+                              dof, slots, data, grad)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _isometric_energy(x, verts, params, target, weight, mode, n_rows):
+    return rows.rows_energy(x, isometric_residual, verts, params, target, weight, mode, n_rows)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _isometric_error(x, verts, params, target, weight, mode, n_rows, scale):
+    return rows.max_row_error(x, isometric_residual, verts, params, target, weight, mode, n_rows,
+                              scale)
+
+
+ISOMETRIC_KERNELS = rows.RowKernels(_isometric_project, _isometric_assemble, _isometric_energy,
+                                _isometric_error)
+
 
 
 def _cot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -110,4 +143,5 @@ def isometric_bending(sheet, stiffness: float) -> RowConstraints:
     n = len(verts)
     return RowConstraints(name="isometric", verts=verts, params=params, target=np.zeros(n),
                           weight=np.full(n, w), n_rows=N_ROWS, residual=isometric_residual,
-                          mode=BILATERAL, scale=np.full(n, np.inf))
+                          mode=BILATERAL, scale=np.full(n, np.inf), coef=params,
+                          kernels=ISOMETRIC_KERNELS)
