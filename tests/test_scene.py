@@ -130,3 +130,29 @@ def test_an_unconverged_solve_says_why(tmp_path):
         {"solve": {"tolerance": 1e-12, "max_iterations": 5}}]}, "s.json", tmp_path))
     s = taut.solves[0]
     assert not s["converged"] and "farther apart than the paper" in s["reason"]
+
+
+def test_material_presets_and_the_isometric_bending_option(tmp_path):
+    """"paper" sets the stiffness from the preset's thickness and modulus (thicker card
+    bends stiffer); "bending": "isometric" replaces the bend links by the quadratic
+    energy; a pattern without units needs "length_unit"."""
+    from paperpbd.material import PRESETS
+
+    base = {"pattern": {"generator": "rectangle", "width": 100.0, "height": 20.0, "nx": 10,
+                        "ny": 2}, "steps": []}
+    ks = [parse_scene({**base, "material": {"paper": name, "length_unit": 1e-3}}, "m.json",
+                      tmp_path).bend_stiffness for name in ("paper-80", "paper-160", "card-300")]
+    assert ks[0] < ks[1] < ks[2]
+    assert ks[1] == pytest.approx(PRESETS["paper-160"].bend_stiffness(
+        1e-3, 0.25 * np.hypot(100, 20), parse_scene(base, "m.json", tmp_path).sheet))
+    iso = parse_scene({**base, "material": {"bending": "isometric", "paper": "card-300",
+                                            "length_unit": 1e-3}}, "m.json", tmp_path)
+    kind = iso.constraints[-1]
+    assert iso.bend_stiffness == 0.0 and kind.name == "isometric"
+    assert kind.weight[0] == pytest.approx(PRESETS["card-300"].isometric_stiffness(
+        1e-3, iso.sheet))
+    with pytest.raises(SceneError, match="material.length_unit: the pattern gives no units"):
+        parse_scene({**base, "material": {"paper": "paper-80"}}, "m.json", tmp_path)
+    with pytest.raises(SceneError, match="material.paper: 'tissue' is not one of"):
+        parse_scene({**base, "material": {"paper": "tissue", "length_unit": 1}}, "m.json",
+                    tmp_path)

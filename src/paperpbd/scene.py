@@ -331,8 +331,11 @@ def parse_scene(raw: Any, source: str = "<scene>", scene_dir: Path | str = ".") 
         texture = scene_dir / c.string(texture, "texture")
     pattern = _load_pattern(raw["pattern"], c, scene_dir, texture)
 
-    mat = c.keys(raw.get("material", {}), "material", optional=("bend_stiffness",))
+    mat = c.keys(raw.get("material", {}), "material",
+                 optional=("bend_stiffness", "bending", "paper", "length_unit",
+                           "isometric_stiffness"))
     bend = c.number(mat.get("bend_stiffness", 0.05), "material.bend_stiffness", 0)
+    bending = c.string(mat.get("bending", "links"), "material.bending", BENDING_MODELS)
     sol = c.keys(raw.get("solver", {}), "solver", optional=("method", "iterations", "tolerance"))
     method = c.string(sol.get("method", "auto"), "solver.method", list(METHOD_NAMES))
     iterations = c.integer(sol.get("iterations", 30), "solver.iterations", 1)
@@ -357,8 +360,50 @@ def parse_scene(raw: Any, source: str = "<scene>", scene_dir: Path | str = ".") 
         constraints = scene_constraints(pattern, sheet, ctx.seams)
     except PaperpbdError as exc:
         c.fail("pattern", str(exc))
+    bend, extra = _material(mat, bend, bending, c, pattern, sheet)
+    constraints = constraints + extra
     return Scene(Path(source), pattern, sheet, method, iterations, tolerance, bend, steps, raw,
                  extras, constraints)
+
+
+#: the bending energies a scene may choose: the paper's compression-only bend links
+#: (its eq. 3, weight ``bend_stiffness``), or the isometric quadratic energy of Bergou
+#: et al. 2006 (constraints/isometric.py) in their place
+BENDING_MODELS = ("links", "isometric")
+
+#: metres per unit of a pattern's coordinates, for the material presets
+UNIT_METRES = {"mm": 1e-3, "cm": 1e-2, "m": 1.0, "in": 0.0254, "pt": 0.0254 / 72,
+               "px": 0.0254 / 96}
+
+
+def _material(mat: dict, bend: float, bending: str, c: Checker, pattern, sheet):
+    """(bend_stiffness, extra row kinds) of the material section: a paper preset
+    (``paperpbd.material``) sets the stiffness of the chosen bending energy from its
+    thickness and modulus; ``isometric`` replaces the bend links."""
+    from paperpbd.constraints.isometric import isometric_bending
+    from paperpbd.material import PRESETS
+
+    paper = None
+    if "paper" in mat:
+        paper = PRESETS[c.string(mat["paper"], "material.paper", list(PRESETS))]
+        if "length_unit" in mat:
+            unit = c.number(mat["length_unit"], "material.length_unit", 0, lo_open=True)
+        elif pattern.units in UNIT_METRES:
+            unit = UNIT_METRES[pattern.units]
+        else:
+            c.fail("material.length_unit", f"the pattern gives no units ('{pattern.units}'): "
+                   "say how many metres one unit of its coordinates is, e.g. 0.001")
+        if "bend_stiffness" in mat or "isometric_stiffness" in mat:
+            c.fail("material", "give either 'paper' or a stiffness, not both")
+    if bending == "links":
+        if paper is not None:  # matched to the plate at a bend radius of a quarter sheet
+            bend = paper.bend_stiffness(unit, 0.25 * pattern.size, sheet)
+        return bend, ()
+    if paper is not None:
+        w = paper.isometric_stiffness(unit, sheet)
+    else:
+        w = c.number(mat.get("isometric_stiffness", 1.0), "material.isometric_stiffness", 0)
+    return 0.0, (isometric_bending(sheet, w),)
 
 
 def _load_pattern(spec: Any, c: Checker, scene_dir: Path, texture: Path | None) -> Pattern:
