@@ -45,3 +45,16 @@ def test_unfolded_nets_assemble_with_the_default_solver(tmp_path, solid):
     m = run.metrics()
     assert m["seams"] > 0 and m["creases"] == len(r["target"]) and m["pieces"] == 1
     assert m["max_seam_gap"] < 1e-5 and m["max_crease_error_deg"] < 0.1
+
+
+def test_a_four_piece_low_poly_model_assembles_through_the_scene(tmp_path):
+    """224 faces, unfolded into 4 pieces laid out apart: the glue step carries each
+    loose piece to its seam, then zips; every vertex ends on the model."""
+    from tests.test_unfold import bumpy_sphere
+
+    points, faces = bumpy_sphere()
+    run, r = assemble(tmp_path, points, faces)
+    assert run.metrics()["pieces"] == 4
+    assert r["position_error"] < 1e-4
+    assert r["seam_gap"] < 1e-5
+    assert r["strain"] < 1e-5

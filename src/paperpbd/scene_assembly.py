@@ -26,7 +26,13 @@ from typing import Any
 import numpy as np
 
 from paperpbd.constraints.crease import crease_constraints, crease_line_near, crease_side
-from paperpbd.constraints.glue import boundary_path, seam_constraints, zip_activation
+from paperpbd.constraints.glue import (
+    GLUE_SEAM,
+    boundary_path,
+    seam_constraints,
+    zip_activation,
+)
+from paperpbd.core.geometry import rigid_align
 from paperpbd.errors import PaperpbdError
 from paperpbd.pattern.marks import Seam
 
@@ -185,8 +191,49 @@ def run_fold(step: Fold, sim, run) -> None:
         run.frame_done(sim)
 
 
+def bring_pieces_together(sim, rows: np.ndarray) -> None:
+    """What a papercrafter does before gluing a loose piece: carry it rigidly to where
+    its seam meets its partner.  Each piece that nothing holds and that the glue rows
+    ``rows`` join to a piece already in place (a grabbed piece, or one carried here
+    before it) moves by the rigid motion that best fits its glued points onto their
+    partner points; pieces are taken outwards from the held ones.  Without it, hard
+    glue rows switched on between pieces laid out apart jump the solver (a 4-piece
+    224-face net: 0.55 edge lengths off after 2000 iterations)."""
+    kind = sim.model.row("glue")
+    piece, x = sim.sheet.piece, sim.positions.copy()
+    v = kind.verts[rows]
+    w = kind.params[rows, :3]
+    own = piece[v[:, 0]]
+    partner_piece = piece[v[:, 1]]
+    placed = set(np.unique(piece[sim.control.grabbed]).tolist())
+    placed |= set(np.unique(own[sim.control.row_scale["glue"][rows] > 0]).tolist())
+    loose = set(np.unique(np.r_[own, partner_piece]).tolist()) - placed
+    moved = False
+    while loose:
+        progress = False
+        for p in sorted(loose):
+            # rows of piece p glued onto a placed piece, in either direction
+            mine = (own == p) & np.isin(partner_piece, list(placed))
+            theirs = (partner_piece == p) & np.isin(own, list(placed))
+            if not (mine.any() or theirs.any()):
+                continue
+            src = np.r_[x[v[mine, 0]], (w[theirs, :, None] * x[v[theirs, 1:]]).sum(1)]
+            dst = np.r_[(w[mine, :, None] * x[v[mine, 1:]]).sum(1), x[v[theirs, 0]]]
+            verts = np.flatnonzero(piece == p)
+            x[verts] = rigid_align(src, dst, x[verts])
+            placed.add(p)
+            loose.discard(p)
+            progress = moved = True
+        if not progress:
+            break
+    if moved:
+        sim.set_positions(x)
+
+
 def run_glue(step: Glue, sim, run) -> None:
     kind = sim.model.row("glue")
+    bring_pieces_together(sim, np.flatnonzero(np.isin(
+        kind.params[:, GLUE_SEAM].astype(np.int64), step.seams)))
     done = sim.control.row_scale["glue"].copy()
     frames = max(step.frames, 1)
     for f in range(1, frames + 1):
