@@ -1,0 +1,418 @@
+"""SVG patterns: crease patterns (Origami Simulator's colours) and printed nets.
+
+Parsing is svgelements' (transforms applied, shapes turned into paths); curves are
+flattened so that no chord is farther than ``tolerance`` from its curve.
+
+Coordinates ("drawing coordinates", the ones ``info`` prints and a scene's ``near`` points
+use): when the document's width and height are physical lengths (mm, cm, in, pt, pc, q)
+they are millimetres on the page; otherwise they are the SVG's user units (the viewBox's
+coordinates).  Nothing is rescaled to fit.  x is as in the file; y is flipped so that
+the pattern is not mirrored (SVG's y points down): ``y = top + bottom - y_svg`` with the
+page box (the viewBox, or 0..height) -- the page maps onto itself, and with a viewBox that
+starts at 0, y is the height above the page's bottom edge.  ``svg_point`` undoes it.
+
+Two conventions, chosen automatically (``convention="auto"``) and overridable:
+
+* ``"origami"`` (Origami Simulator): the stroke colour says what a line is -- boundary
+  black, mountain red, valley blue, cut green, undriven crease magenta (a free crease,
+  assignment F), facet yellow (an ordinary mesh line); a fold's target angle is its
+  opacity x stroke-opacity x 180 degrees (valley +, mountain -).  Chosen when the
+  drawing has no dashed lines and uses these colours.
+* ``"net"`` (printed nets, unfolding tools): solid lines are the outline and cuts,
+  dashed lines are folds; the direction comes from ``mountain`` / ``valley``, each either
+  a dash style (``"dash"``: equal dashes, ``"dash-dot"``: long and short dashes) or a
+  stroke colour (``"#ff0000"``).  A fold that matches neither (or both) is unassigned (U).
+  Printed nets do not say how far to fold: M and V fold to 180 degrees at most, the glue
+  seams decide the shape.  Numbers (SVG text) printed beside two outline edges become a
+  seam between those edges.
+
+Closed outlines enclose pieces, outlines inside pieces are holes (toggling paper /
+background at each outline), open outlines or cut lines inside the paper are slits.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from paperpbd.errors import PatternError
+from paperpbd.pattern.marks import Seam
+from paperpbd.pattern.pattern import Pattern
+from paperpbd.pattern.triangulate import Layout, Line, mesh_lines
+
+#: Origami Simulator's colours (its import help) -> line kind
+ORIGAMI_COLOURS = {"#000000": "outline", "#ff0000": "M", "#0000ff": "V", "#00ff00": "cut",
+                   "#ff00ff": "F", "#ffff00": "facet"}
+ROLE_NAMES = {"boundary": "outline", "outline": "outline", "mountain": "M", "valley": "V",
+              "cut": "cut", "undriven": "F", "free": "F", "facet": "facet",
+              "unassigned": "U"}
+#: a stroke within this RGB distance (max over channels) of a convention colour is that colour
+COLOUR_TOLERANCE = 40
+#: physical units -> millimetres
+MM_PER = {"mm": 1.0, "cm": 10.0, "in": 25.4, "pt": 25.4 / 72, "pc": 25.4 / 6, "q": 0.25}
+PX_PER_MM = 96.0 / 25.4  # svgelements' (and CSS's) 96 px per inch
+CONVENTIONS = ("auto", "origami", "net")
+#: a label that names a glue seam: a short number or code ("12", "3a", "A7")
+LABEL = re.compile(r"^[A-Za-z]?\d{1,4}[A-Za-z]?$")
+
+
+@dataclass
+class SvgDrawing:
+    """What was read from an SVG, before meshing.
+
+    Attributes:
+        lines: drawn lines in drawing coordinates.
+        labels: (text, (x, y)) glue labels found in the drawing.
+        units: "mm" or "px" (user units).
+        page: (x0, y0, x1, y1) the page box in drawing coordinates.
+        flip: y_svg = flip - y (top + bottom of the page box in drawing units).
+        convention: the convention used ("origami" or "net").
+        problems: messages about elements that were skipped.
+    """
+
+    lines: list[Line]
+    labels: list[tuple[str, tuple[float, float]]]
+    units: str
+    page: tuple[float, float, float, float]
+    flip: float
+    convention: str
+    problems: list[str] = field(default_factory=list)
+
+    def svg_point(self, x: float, y: float) -> tuple[float, float]:
+        """The drawing point (x, y) in the SVG's own (y down) coordinates of the same units."""
+        return x, self.flip - y
+
+
+def _hex(colour) -> str | None:
+    if colour is None or getattr(colour, "value", None) is None:
+        return None
+    return f"#{colour.red:02x}{colour.green:02x}{colour.blue:02x}"
+
+
+def _rgb(text: str) -> tuple[int, int, int]:
+    import svgelements as se
+
+    c = se.Color(text)
+    if c.value is None:
+        raise PatternError(f"not a colour: {text!r}")
+    return c.red, c.green, c.blue
+
+
+def _near(hex_a: str, hex_b: str) -> bool:
+    a, b = _rgb(hex_a), _rgb(hex_b)
+    return max(abs(x - y) for x, y in zip(a, b, strict=True)) <= COLOUR_TOLERANCE
+
+
+def _length(text: str | None, what: str, path: Path) -> tuple[float, str] | None:
+    if text is None:
+        return None
+    m = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z%]*)\s*", text)
+    if not m:
+        raise PatternError(f"{path}: cannot read the document {what} {text!r}")
+    unit = m.group(2).lower()
+    if unit not in ("", "px", "%") and unit not in MM_PER:
+        raise PatternError(f"{path}: unknown units '{m.group(2)}' in the document {what} "
+                           f"{text!r} (known: px, mm, cm, in, pt, pc, q, or none)")
+    return float(m.group(1)), unit
+
+
+def _dash_style(values: dict) -> str | None:
+    """None for a solid stroke, "dash" for equal dashes, "dash-dot" for long and short."""
+    raw = values.get("stroke-dasharray")
+    if raw is None or str(raw).strip().lower() in ("none", "", "0"):
+        return None
+    try:
+        nums = [float(x) for x in re.split(r"[\s,]+", str(raw).strip()) if x]
+    except ValueError:
+        return "dash"
+    if not nums or sum(nums) <= 0:
+        return None
+    if len(nums) % 2:
+        nums = nums * 2  # an odd list repeats (SVG rule)
+    on = nums[0::2]
+    return "dash-dot" if min(on) < 0.5 * max(on) else "dash"
+
+
+def _flatten(path, tol: float) -> list[tuple[np.ndarray, bool]]:
+    """svgelements Path -> list of (points (K, 2), closed) in svgelements' px coordinates."""
+    import svgelements as se
+
+    out = []
+    for sub in path.as_subpaths():
+        pts, closed = [], False
+        for seg in se.Path(sub):
+            if isinstance(seg, se.Move):
+                if pts:
+                    out.append((np.array(pts), closed))
+                pts, closed = [(seg.end.x, seg.end.y)], False
+            elif isinstance(seg, se.Close):
+                closed = True
+            elif isinstance(seg, se.Line):
+                pts.append((seg.end.x, seg.end.y))
+            else:  # a curve: subdivide until every chord is within tol
+                if not pts:
+                    pts.append((seg.start.x, seg.start.y))
+                pts += _curve_points(seg, tol)
+        if len(pts) >= 2:
+            out.append((np.array(pts, np.float64), closed))
+    return out
+
+
+def _curve_points(seg, tol: float, depth: int = 14) -> list[tuple[float, float]]:
+    def pt(t):
+        p = seg.point(t)
+        return np.array([p.x, p.y], np.float64)
+
+    out = []
+
+    def rec(t0, p0, t1, p1, d):
+        tm = 0.5 * (t0 + t1)
+        pm = pt(tm)
+        # the chord's distance to the curve at the middle and quarter points
+        q1, q3 = pt(0.5 * (t0 + tm)), pt(0.5 * (tm + t1))
+        chord = p1 - p0
+        ln = np.linalg.norm(chord)
+
+        def dist(q):
+            if ln == 0:
+                return float(np.linalg.norm(q - p0))
+            return abs(chord[0] * (q[1] - p0[1]) - chord[1] * (q[0] - p0[0])) / ln
+
+        if d >= depth or max(dist(pm), dist(q1), dist(q3)) <= tol:
+            out.append((float(p1[0]), float(p1[1])))
+            return
+        rec(t0, p0, tm, pm, d + 1)
+        rec(tm, pm, t1, p1, d + 1)
+
+    rec(0.0, pt(0.0), 1.0, pt(1.0), 0)
+    return out
+
+
+def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = None,
+             mountain: str = "dash-dot", valley: str = "dash",
+             tolerance: float | None = None) -> SvgDrawing:
+    """Read the lines and glue labels of an SVG (see the module docstring).
+
+    Args:
+        convention: "auto", "origami" or "net".
+        colours: origami convention: role -> colour overrides, e.g. {"mountain": "#e00000"}
+            (roles: boundary, mountain, valley, cut, undriven, facet, unassigned).
+        mountain, valley: net convention: how each fold direction is drawn ("dash",
+            "dash-dot" or a colour).
+        tolerance: curve flattening tolerance in drawing units (default 1e-3 of the page's
+            diagonal).
+    """
+    import svgelements as se
+
+    path = Path(path)
+    if not path.exists():
+        raise PatternError(f"{path}: no such file")
+    if convention not in CONVENTIONS:
+        raise PatternError(f"{path}: unknown SVG convention {convention!r} "
+                           f"(valid: {', '.join(CONVENTIONS)})")
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError, UnicodeDecodeError) as exc:
+        raise PatternError(f"{path}: unreadable SVG ({exc})") from None
+    if not root.tag.endswith("svg"):
+        raise PatternError(f"{path}: unreadable SVG (the root element is <{root.tag}>, "
+                           "not <svg>)")
+    width = _length(root.get("width"), "width", path)
+    height = _length(root.get("height"), "height", path)
+    physical = [w for w in (width, height) if w is not None and w[1] in MM_PER]
+    try:
+        svg = se.SVG.parse(str(path), reify=True)
+    except Exception as exc:  # noqa: BLE001 - svgelements raises many kinds on bad input
+        raise PatternError(f"{path}: unreadable SVG ({exc})") from None
+    if physical:
+        units = "mm"
+        to_draw = se.Matrix.scale(1.0 / PX_PER_MM)
+        pw = (svg.width or 0) / PX_PER_MM
+        ph = (svg.height or 0) / PX_PER_MM
+        page = (0.0, 0.0, pw, ph)
+    else:
+        units = "px"
+        vt = svg.viewbox_transform if svg.viewbox is not None else None
+        to_draw = ~se.Matrix(vt) if vt else se.Matrix()
+        if svg.viewbox is not None:
+            vb = svg.viewbox
+            page = (vb.x, vb.y, vb.x + vb.width, vb.y + vb.height)
+        else:
+            page = (0.0, 0.0, float(svg.width or 0), float(svg.height or 0))
+    flip = page[1] + page[3]
+    scale = math.sqrt(abs(to_draw.determinant))
+
+    raw = []  # (points in drawing coords, closed, stroke hex, dash, opacity, name)
+    labels = []
+    problems = []
+    counter: dict[str, int] = {}
+    diag = math.hypot(page[2] - page[0], page[3] - page[1])
+    for el in svg.elements():
+        tag = el.values.get("tag", type(el).__name__.lower()) if hasattr(el, "values") else ""
+        if isinstance(el, se.Text):
+            text = (el.text or "").strip()
+            if LABEL.match(text):
+                x, y = float(el.x or 0), float(el.y or 0)
+                fs = float(el.font_size or 0)
+                anchor = getattr(el, "anchor", "start") or "start"
+                shift = {"start": 0.3, "middle": 0.0, "end": -0.3}.get(anchor, 0.0)
+                # the label's middle, not its baseline start: half a glyph per character
+                px, py = x + shift * fs * len(text), y - 0.35 * fs
+                p = se.Point(px, py) * el.transform * to_draw
+                labels.append((text, (float(p.x), flip - float(p.y))))
+            continue
+        if not isinstance(el, se.Shape):
+            continue
+        counter[tag] = counter.get(tag, 0) + 1
+        name = f"<{tag} id=\"{el.id}\">" if el.id else f"<{tag}> #{counter[tag]}"
+        stroke = _hex(el.stroke)
+        if stroke is None:
+            continue  # unstroked (filled) shapes are not lines
+        try:
+            op = float(el.values.get("opacity", 1) or 1) * float(
+                el.values.get("stroke-opacity", 1) or 1)
+        except ValueError:
+            op = 1.0
+        dash = _dash_style(el.values)
+        tol_px = (tolerance if tolerance is not None else 1e-3 * (diag or 1.0)) / (scale or 1.0)
+        subs = _flatten(se.Path(el), tol_px)
+        for k, (pts, closed) in enumerate(subs):
+            q = np.array([tuple(se.Point(x, y) * to_draw) for x, y in pts], np.float64)
+            q[:, 1] = flip - q[:, 1]
+            if closed and len(q) > 2 and np.allclose(q[0], q[-1]):
+                q = q[:-1]
+            elif not closed and len(q) > 3 and np.array_equal(q[0], q[-1]):
+                q, closed = q[:-1], True
+            sub_name = name if len(subs) == 1 else f"{name} subpath {k + 1}"
+            raw.append((q, closed, stroke, dash, op, sub_name))
+    if not raw:
+        raise PatternError(f"{path}: the SVG has no stroked lines")
+    if convention == "auto":
+        dashed = any(r[3] is not None for r in raw)
+        palette = set(ORIGAMI_COLOURS) - {"#000000"}
+        coloured = any(any(_near(r[2], c) for c in palette) for r in raw)
+        convention = "net" if dashed or labels or not coloured else "origami"
+    lines = []
+    if convention == "origami":
+        table = dict(ORIGAMI_COLOURS)
+        for role, colour in (colours or {}).items():
+            if role not in ROLE_NAMES:
+                raise PatternError(f"{path}: unknown line role {role!r} in colours "
+                                   f"(valid: {', '.join(sorted(ROLE_NAMES))})")
+            kind = ROLE_NAMES[role]
+            table = {c: k for c, k in table.items() if k != kind}
+            table[_hex(se.Color(colour)) or colour] = kind
+        for q, closed, stroke, _dash, op, name in raw:
+            kind = table.get(stroke) or next(
+                (k for c, k in table.items() if _near(stroke, c)), None)
+            if kind is None:
+                problems.append(f"{name}: stroke colour {stroke} is none of the crease "
+                                "pattern colours (ignored)")
+                continue
+            angle = float("nan")
+            if kind in ("M", "V"):
+                angle = (-1.0 if kind == "M" else 1.0) * 180.0 * min(max(op, 0.0), 1.0)
+            lines.append(Line(q, kind, closed, angle, name))
+    else:
+        for q, closed, stroke, dash, _op, name in raw:
+            if dash is None:
+                lines.append(Line(q, "outline", closed, name=name))
+                continue
+            is_m = _matches(mountain, dash, stroke, path)
+            is_v = _matches(valley, dash, stroke, path)
+            kind = "M" if is_m and not is_v else "V" if is_v and not is_m else "U"
+            lines.append(Line(q, kind, closed, name=name))
+    return SvgDrawing(lines, labels, units, page, flip, convention, problems)
+
+
+def _matches(spec: str, dash: str, stroke: str, path: Path) -> bool:
+    if spec in ("dash", "dash-dot"):
+        return dash == spec
+    try:
+        return _near(stroke, _hex(_colour(spec)) or spec)
+    except PatternError:
+        raise PatternError(f"{path}: fold style {spec!r} is neither 'dash', 'dash-dot' "
+                           "nor a colour") from None
+
+
+def _colour(spec: str):
+    import svgelements as se
+
+    c = se.Color(spec)
+    if c.value is None:
+        raise PatternError(spec)
+    return c
+
+
+def layout_svg(path: str | Path, spacing: float | None = None, convention: str = "auto",
+               colours: dict | None = None, mountain: str = "dash-dot", valley: str = "dash",
+               tolerance: float | None = None, min_angle: float = 20.0,
+               snap: float | None = None, strict: bool = True) -> tuple[Layout, SvgDrawing]:
+    """Read and mesh an SVG; the Layout's pattern carries creases, seams and units."""
+    import dataclasses
+
+    drawing = read_svg(path, convention, colours, mountain, valley, tolerance)
+    layout = mesh_lines(drawing.lines, spacing, min_angle, snap, str(path), drawing.units,
+                        drawing.page, strict)
+    layout.problems[:0] = drawing.problems
+    seams, seam_problems = _seams(layout, drawing)
+    layout.problems += seam_problems
+    layout.pattern = dataclasses.replace(layout.pattern, seams=tuple(seams))
+    return layout, drawing
+
+
+def load_svg(path: str | Path, **options) -> Pattern:
+    """An SVG as a Pattern (options as ``layout_svg``)."""
+    return layout_svg(path, **options)[0].pattern
+
+
+def _seams(layout: Layout, drawing: SvgDrawing) -> tuple[list[Seam], list[str]]:
+    """Pair the outline segments nearest to two equal labels."""
+    problems: list[str] = []
+    if not drawing.labels:
+        return [], problems
+    # candidate drawn outline segments: those with boundary edges in the mesh
+    on = layout.edge_line >= 0
+    cand = sorted(set(zip(layout.edge_line[on].tolist(), layout.edge_segment[on].tolist(),
+                          strict=True)))
+    cand = [c for c in cand if layout.lines[c[0]].kind == "outline"]
+    if not cand:
+        return [], problems
+    segs = np.array([layout.lines[li].segments()[si] for li, si in cand])  # (C, 2, 2)
+    groups: dict[str, list[tuple[float, float]]] = {}
+    for text, xy in drawing.labels:
+        groups.setdefault(text, []).append(xy)
+    seams = []
+    for text, points in groups.items():
+        if len(points) != 2:
+            problems.append(f"glue label {text!r} appears {len(points)} time(s), not twice "
+                            "(no seam made)")
+            continue
+        picks = [_nearest_segment(segs, np.array(p)) for p in points]
+        if picks[0] == picks[1]:
+            problems.append(f"glue label {text!r}: both labels are nearest the same edge")
+            continue
+        a = layout.boundary_path(*cand[picks[0]])
+        b = layout.boundary_path(*cand[picks[1]])[::-1]
+        rest = layout.pattern.rest
+        la = np.linalg.norm(np.diff(rest[a], axis=0), axis=1).sum()
+        lb = np.linalg.norm(np.diff(rest[b], axis=0), axis=1).sum()
+        if abs(la - lb) > 0.01 * max(la, lb):
+            problems.append(f"glue label {text!r}: the two edges differ in length "
+                            f"({la:.4g} and {lb:.4g} {drawing.units})")
+        seams.append(Seam(a, b, text))
+    return seams, problems
+
+
+def _nearest_segment(segs: np.ndarray, p: np.ndarray) -> int:
+    a, b = segs[:, 0], segs[:, 1]
+    d = b - a
+    ln2 = np.maximum((d ** 2).sum(1), 1e-300)
+    t = np.clip(((p - a) * d).sum(1) / ln2, 0, 1)
+    dist = np.linalg.norm(a + t[:, None] * d - p, axis=1)
+    return int(np.argmin(dist))

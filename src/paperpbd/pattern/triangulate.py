@@ -1,0 +1,697 @@
+"""Constrained quality triangulation of drawn lines (Shewchuk's Triangle).
+
+A drawing is a list of ``Line``s: outlines (the paper's edge: pieces and holes), cuts
+(slits inside the paper), crease lines (mountain, valley, unassigned, free) and facet
+lines (ordinary mesh lines).  ``mesh_lines`` makes one mesh of all of them:
+
+1. noding: end points closer than ``snap`` are merged (the first one drawn keeps its
+   coordinates, so drawn corners survive exactly), and segments are split where they
+   cross or where an end point lies on another segment;
+2. a first constrained Delaunay triangulation of the noded segments (Triangle ``pc``)
+   tells inside from outside: regions are flooded across every edge that is not an
+   outline, and crossing an outline toggles paper / not paper (so an outline inside a
+   piece is a hole, and a piece inside a hole an island);
+3. a second, quality triangulation (``pq20a...``) of the segments that lie in the paper,
+   with hole points in every region that is not paper;
+4. slits: the vertices along a cut get one copy per side (each fan of triangles around a
+   vertex, joined across edges that are not cuts, gets its own copy), so the two sides are
+   separate boundary; an end of a slit inside the sheet has one fan and stays shared.
+
+Crease lines become mesh edges exactly: every input segment is a union of mesh edges
+(Triangle splits segments but never moves them), and Triangle keeps the input vertices
+first and in order, so a drawn vertex keeps its drawn coordinates bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from paperpbd.errors import PatternError
+from paperpbd.pattern.marks import Creases, Seam
+from paperpbd.pattern.pattern import Pattern
+
+#: kinds of drawn lines, in the order of precedence where two lines overlap
+LINE_KINDS = ("outline", "cut", "M", "V", "U", "F", "facet")
+CREASE_KINDS = ("M", "V", "U", "F")
+#: default minimum angle of the quality triangulation, degrees (Triangle's q switch)
+MIN_ANGLE = 20.0
+#: default end-point merge distance, as a fraction of the drawing's diagonal
+SNAP = 1e-5
+#: a crease end this close (fraction of the diagonal) to another line is a drawing slip
+JOIN = 2e-3
+#: default spacing, as a fraction of the drawing's diagonal, when none is given
+DEFAULT_SPACING_FRACTION = 1.0 / 40.0
+
+
+@dataclass
+class Line:
+    """One drawn line.
+
+    Attributes:
+        points: (K, 2) float64 polyline vertices in drawing coordinates.
+        kind: one of LINE_KINDS.
+        closed: the last point joins the first.
+        angle: target fold angle in degrees (FOLD sign: valley > 0) for creases; NaN else.
+        name: how messages name it (an SVG element id, "FOLD edge 3", ...).
+    """
+
+    points: np.ndarray
+    kind: str
+    closed: bool = False
+    angle: float = float("nan")
+    name: str = ""
+
+    def __post_init__(self):
+        self.points = np.asarray(self.points, dtype=np.float64).reshape(-1, 2)
+        if self.kind not in LINE_KINDS:
+            raise ValueError(f"line kind must be one of {LINE_KINDS}, got {self.kind!r}")
+
+    def segments(self) -> np.ndarray:
+        """(S, 2, 2) the straight segments of the polyline (closing one included)."""
+        p = self.points
+        if self.closed and len(p) > 2:
+            p = np.vstack([p, p[:1]])
+        return np.stack([p[:-1], p[1:]], axis=1)
+
+
+@dataclass
+class Layout:
+    """A meshed drawing and what was found in it.
+
+    Attributes:
+        pattern: the Pattern (creases filled; seams empty: the readers add them).
+        lines: the input lines.
+        problems: messages about the drawing, each naming its line (empty when clean).
+        pieces, holes: counts in the final mesh / in the drawing.
+        slit_lines: indices of lines that cut the paper (both sides paper).
+        crease_lines: indices of crease lines that lie in the paper.
+        facet_lines: indices of facet lines that lie in the paper.
+        edge_line, edge_segment: (E,) for each boundary edge of the pattern (``boundary``,
+            (E, 2) int64 directed so that the paper is on the left) the line and the
+            line's segment it lies on (-1 where none).
+    """
+
+    pattern: Pattern
+    lines: list[Line]
+    problems: list[str] = field(default_factory=list)
+    pieces: int = 0
+    holes: int = 0
+    slit_lines: list[int] = field(default_factory=list)
+    crease_lines: list[int] = field(default_factory=list)
+    facet_lines: list[int] = field(default_factory=list)
+    boundary: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
+    edge_line: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    edge_segment: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+
+    def crease_counts(self) -> dict[str, int]:
+        """Crease lines as drawn: mountain, valley, unassigned (U and free F), facet,
+        and free (the F lines among the unassigned)."""
+        kinds = [self.lines[i].kind for i in self.crease_lines]
+        return {"mountain": kinds.count("M"), "valley": kinds.count("V"),
+                "unassigned": kinds.count("U") + kinds.count("F"),
+                "facet": len(self.facet_lines), "free": kinds.count("F")}
+
+    def boundary_path(self, line: int, segment: int) -> np.ndarray:
+        """(n,) int64 pattern vertices along one drawn outline segment, in the boundary's
+        direction (paper on the left); empty when the segment is not on the boundary."""
+        sel = np.flatnonzero((self.edge_line == line) & (self.edge_segment == segment))
+        if not sel.size:
+            return np.zeros(0, np.int64)
+        e = self.boundary[sel]
+        nxt = dict(zip(e[:, 0].tolist(), e[:, 1].tolist(), strict=True))
+        starts = set(nxt) - set(nxt.values())
+        v = starts.pop() if starts else int(e[0, 0])
+        path = [v]
+        while v in nxt and len(path) <= len(e):
+            v = nxt[v]
+            path.append(v)
+        return np.array(path, np.int64)
+
+
+class _Problems:
+    def __init__(self, source: str, strict: bool):
+        self.source, self.strict, self.messages = source, strict, []
+
+    def add(self, msg: str, fatal: bool = True):
+        if fatal and self.strict:
+            raise PatternError(f"{self.source}: {msg}")
+        self.messages.append(msg)
+
+
+def _name(line: Line, i: int) -> str:
+    return line.name or f"line {i}"
+
+
+def _fmt(p) -> str:
+    return f"({p[0]:.6g}, {p[1]:.6g})"
+
+
+# ---------------------------------------------------------------------------- noding
+
+
+def _components(n: int, pairs: np.ndarray) -> np.ndarray:
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    pairs = np.asarray(pairs, np.int64).reshape(-1, 2)
+    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    return connected_components(g, directed=False)[1]
+
+
+def _merge_points(points: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Cluster points closer than ``tol``; returns (node coordinates (U, 2): the first
+    point of each cluster, node of each point (P,))."""
+    from scipy.spatial import cKDTree
+
+    if len(points) == 0:
+        return np.zeros((0, 2)), np.zeros(0, np.int64)
+    pairs = cKDTree(points).query_pairs(tol, output_type="ndarray") if tol > 0 else \
+        np.zeros((0, 2), np.int64)
+    label = _components(len(points), pairs)
+    # number clusters in order of first appearance, represented by their first point
+    _, first = np.unique(label, return_index=True)
+    order = np.argsort(first)
+    rank = np.empty(len(order), np.int64)
+    rank[order] = np.arange(len(order))
+    return points[np.sort(first)], rank[label]
+
+
+def _node(segs: np.ndarray, tol: float):
+    """Split segments (S, 2, 2) at crossings and at end points lying on them.
+
+    Returns (nodes (U, 2), edges (E, 2) node pairs, parent (E,) index of the input
+    segment each edge comes from, crossings: list of (i, j, point) proper crossings).
+    """
+    from scipy.spatial import cKDTree
+
+    s = len(segs)
+    nodes, idx = _merge_points(segs.reshape(-1, 2), tol)
+    ends = idx.reshape(s, 2)
+    p, d = segs[:, 0], segs[:, 1] - segs[:, 0]
+    length = np.linalg.norm(d, axis=1)
+    splits: list[list[tuple[float, int]]] = [[] for _ in range(s)]
+    # end points (nodes) lying on the interior of another segment
+    tree = cKDTree(nodes)
+    mid = p + 0.5 * d
+    cand = tree.query_ball_point(mid, 0.5 * length + tol)
+    for i, js in enumerate(cand):
+        if not js or length[i] == 0:
+            continue
+        js = np.array([j for j in js if j != ends[i, 0] and j != ends[i, 1]], np.int64)
+        if not js.size:
+            continue
+        q = nodes[js] - p[i]
+        t = q @ d[i] / length[i] ** 2
+        dist = np.abs(q[:, 0] * d[i, 1] - q[:, 1] * d[i, 0]) / length[i]
+        ok = (dist <= tol) & (t * length[i] > tol) & ((1 - t) * length[i] > tol)
+        splits[i] += list(zip(t[ok].tolist(), js[ok].tolist(), strict=True))
+    # proper crossings, pairs found by bounding-box overlap in chunks
+    lo, hi = np.minimum(segs[:, 0], segs[:, 1]), np.maximum(segs[:, 0], segs[:, 1])
+    new_pts, new_ij, crossings = [], [], []
+    chunk = 256
+    for a in range(0, s, chunk):
+        b = min(a + chunk, s)
+        ov = ((lo[a:b, None, 0] <= hi[None, :, 0] + tol)
+              & (hi[a:b, None, 0] + tol >= lo[None, :, 0])
+              & (lo[a:b, None, 1] <= hi[None, :, 1] + tol)
+              & (hi[a:b, None, 1] + tol >= lo[None, :, 1]))
+        ii, jj = np.nonzero(ov)
+        ii += a
+        keep = jj > ii
+        ii, jj = ii[keep], jj[keep]
+        shared = ((ends[ii, 0] == ends[jj, 0]) | (ends[ii, 0] == ends[jj, 1])
+                  | (ends[ii, 1] == ends[jj, 0]) | (ends[ii, 1] == ends[jj, 1]))
+        ii, jj = ii[~shared], jj[~shared]
+        r, q = d[ii], d[jj]
+        den = r[:, 0] * q[:, 1] - r[:, 1] * q[:, 0]
+        w = p[jj] - p[ii]
+        par = np.abs(den) <= 1e-12 * length[ii] * length[jj]
+        den = np.where(par, 1.0, den)
+        t = (w[:, 0] * q[:, 1] - w[:, 1] * q[:, 0]) / den
+        u = (w[:, 0] * r[:, 1] - w[:, 1] * r[:, 0]) / den
+        ok = (~par & (t * length[ii] > tol) & ((1 - t) * length[ii] > tol)
+              & (u * length[jj] > tol) & ((1 - u) * length[jj] > tol))
+        for i, j, ti, uj in zip(ii[ok], jj[ok], t[ok], u[ok], strict=True):
+            x = p[i] + ti * d[i]
+            new_pts.append(x)
+            new_ij.append((int(i), int(j), float(ti), float(uj)))
+            crossings.append((int(i), int(j), x))
+    if new_pts:
+        new_pts = np.array(new_pts)
+        near_d, near_i = tree.query(new_pts)
+        extra, extra_idx = _merge_points(new_pts, tol)
+        base = len(nodes)
+        ids = np.where(near_d <= tol, near_i, base + extra_idx)
+        nodes = np.vstack([nodes, extra])
+        for (i, j, ti, uj), n in zip(new_ij, ids.tolist(), strict=True):
+            splits[i].append((ti, n))
+            splits[j].append((uj, n))
+    edges, parent = [], []
+    for i in range(s):
+        chain = [ends[i, 0]] + [n for _, n in sorted(splits[i])] + [ends[i, 1]]
+        for u, v in zip(chain[:-1], chain[1:], strict=True):
+            if u != v:
+                edges.append((u, v))
+                parent.append(i)
+    return nodes, np.array(edges, np.int64).reshape(-1, 2), np.array(parent, np.int64), crossings
+
+
+# ---------------------------------------------------------------------------- meshing
+
+
+def _edge_keys(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
+    return np.minimum(a, b) * n + np.maximum(a, b)
+
+
+def _lookup(keys_sorted: np.ndarray, values: np.ndarray, query: np.ndarray, missing=-1):
+    if not len(keys_sorted):
+        return np.full(len(query), missing, np.int64)
+    pos = np.clip(np.searchsorted(keys_sorted, query), 0, len(keys_sorted) - 1)
+    return np.where(keys_sorted[pos] == query, values[pos], missing)
+
+
+def _tri_edges(tri: np.ndarray):
+    """(3M,) first and second vertex of each triangle's edges: edge k of triangle t is
+    opposite corner k (Triangle's neighbour order)."""
+    a = tri[:, [1, 2, 0]].T.ravel()
+    b = tri[:, [2, 0, 1]].T.ravel()
+    return a, b
+
+
+def _triangulate(vertices, segments, markers, opts, holes=None) -> dict:
+    import triangle
+
+    data = {"vertices": vertices, "segments": segments,
+            "segment_markers": markers.reshape(-1, 1).astype(np.int32)}
+    if holes is not None and len(holes):
+        data["holes"] = np.asarray(holes, np.float64)
+    out = triangle.triangulate(data, opts)
+    if "triangles" not in out or len(out["triangles"]) == 0:
+        raise PatternError("the triangulation is empty (is the drawing degenerate?)")
+    return out
+
+
+def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float = MIN_ANGLE,
+               snap: float | None = None, source: str = "<lines>", units: str = "",
+               page: tuple[float, float, float, float] | None = None,
+               strict: bool = True) -> Layout:
+    """Mesh a drawing (see the module docstring).
+
+    Args:
+        lines: the drawn lines.
+        spacing: longest wanted triangle edge, in drawing units (Triangle's area bound
+            a = sqrt(3)/4 spacing^2, the area of an equilateral triangle of that side;
+            segments are split to at most this length first); default 1/40 of the
+            drawing's diagonal.
+        min_angle: smallest triangle angle in degrees (Triangle's ``q``); Triangle keeps
+            it everywhere except near input angles that are smaller.
+        snap: end points closer than this merge; default 1e-5 of the diagonal.
+        page: (x0, y0, x1, y1) the box that maps onto uv [0, 1]^2; default the drawing's.
+        strict: raise PatternError at the first problem that makes the drawing ambiguous
+            (open outline, crossing outlines, a fold line ending inside the paper);
+            otherwise carry on and list it in ``problems``.
+    """
+    probs = _Problems(source, strict)
+    lines = [ln for ln in lines if len(ln.points)]
+    segs_l, seg_line, seg_index = [], [], []
+    for i, ln in enumerate(lines):
+        sg = ln.segments()
+        segs_l.append(sg)
+        seg_line += [i] * len(sg)
+        seg_index += list(range(len(sg)))
+    if not segs_l or not sum(len(s) for s in segs_l):
+        raise PatternError(f"{source}: the drawing has no lines")
+    segs = np.concatenate(segs_l)
+    seg_line, seg_index = np.array(seg_line, np.int64), np.array(seg_index, np.int64)
+    allp = segs.reshape(-1, 2)
+    if not np.isfinite(allp).all():
+        raise PatternError(f"{source}: {_name(lines[seg_line[0]], 0)} has a non-finite point")
+    size = float(np.linalg.norm(allp.max(0) - allp.min(0)))
+    if size == 0:
+        raise PatternError(f"{source}: the drawing has no extent")
+    tol = SNAP * size if snap is None else float(snap)
+    spacing = DEFAULT_SPACING_FRACTION * size if spacing is None else float(spacing)
+    if not spacing > 0:
+        raise PatternError(f"{source}: spacing must be > 0, got {spacing}")
+    if not 0 < min_angle <= 34:
+        raise PatternError(f"{source}: min_angle must be in (0, 34] degrees (Triangle's "
+                           f"limit), got {min_angle}")
+    kind_rank = np.array([LINE_KINDS.index(ln.kind) for ln in lines], np.int64)
+
+    nodes, edges, parent, crossings = _node(segs, tol)
+    for i, j, x in crossings:
+        li, lj = seg_line[i], seg_line[j]
+        if lines[li].kind == "outline" and lines[lj].kind == "outline":
+            if li == lj:
+                probs.add(f"outline {_name(lines[li], li)} crosses itself at {_fmt(x)}")
+            else:
+                probs.add(f"overlapping pieces: outline {_name(lines[li], li)} crosses "
+                          f"outline {_name(lines[lj], lj)} at {_fmt(x)}")
+    # one edge per node pair: the line of highest precedence owns it
+    nn = len(nodes)
+    key = _edge_keys(edges[:, 0], edges[:, 1], nn)
+    order = np.lexsort((parent, kind_rank[seg_line[parent]], key))
+    key, edges, parent = key[order], edges[order], parent[order]
+    first = np.r_[True, key[1:] != key[:-1]]
+    key, edges, parent = key[first], edges[first], parent[first]
+    ekind = np.array([lines[seg_line[q]].kind for q in parent])
+    outline = ekind == "outline"
+
+    # pass 1: which regions are paper
+    t1 = _triangulate(nodes, edges, np.arange(len(edges)) + 2, "pcnQ")
+    tri1, nb1 = t1["triangles"].astype(np.int64), t1["neighbors"].astype(np.int64)
+    v1 = t1["vertices"]
+    if len(v1) != nn:  # Triangle split a segment: noding missed a crossing
+        probs.add(f"the drawing has {len(v1) - nn} crossing(s) the noding missed", fatal=False)
+    # edge of each (triangle, side) -> noded edge index, via the sorted keys of pass-1
+    # segments (Triangle may have split some; they keep their marker)
+    s1, m1 = t1["segments"].astype(np.int64), t1["segment_markers"].ravel().astype(np.int64) - 2
+    k1 = _edge_keys(s1[:, 0], s1[:, 1], len(v1))
+    o1 = np.argsort(k1)
+    k1, m1 = k1[o1], m1[o1]
+    m = len(tri1)
+    ea, eb = _tri_edges(tri1)
+    owner = np.tile(np.arange(m), 3)
+    other = nb1.T.ravel()
+    eidx = _lookup(k1, m1, _edge_keys(ea, eb, len(v1)))
+    is_out = (eidx >= 0) & np.where(eidx >= 0, outline[np.maximum(eidx, 0)], False)
+    inner = other >= 0
+    join = inner & ~is_out
+    region = _components(m, np.stack([owner[join], other[join]], 1))
+    nreg = int(region.max()) + 1
+    outside = nreg  # a virtual region beyond the convex hull
+    ra = region[owner]
+    rb = np.where(inner, region[np.maximum(other, 0)], outside)
+    # parity by a breadth-first walk over the region graph: +1 across an outline
+    rel = (ra != rb)
+    pa, pb, toggle = ra[rel], rb[rel], is_out[rel].astype(np.int64)
+    parity = _parity(nreg + 1, pa, pb, toggle, outside)
+    if parity is None:
+        bad = np.flatnonzero(rel & is_out)[0]
+        x = 0.5 * (v1[ea[bad]] + v1[eb[bad]])
+        q = eidx[bad]
+        probs.add(f"cannot tell paper from background near {_fmt(x)}: outlines touch "
+                  f"along an edge (outline {_name(lines[seg_line[parent[q]]], 0)})")
+        parity = _parity(nreg + 1, pa, pb, toggle, outside, force=True)
+    paper_reg = parity[:nreg] == 1
+    if not paper_reg.any():
+        deg_o = np.bincount(edges[outline].ravel(), minlength=nn)
+        loose = [q for q in np.flatnonzero(outline) if (deg_o[edges[q]] == 1).any()]
+        if loose:
+            q = loose[0]
+            li = int(seg_line[parent[q]])
+            v = edges[q][deg_o[edges[q]] == 1][0]
+            what = (f"outline {_name(lines[li], li)} does not close (loose end at "
+                    f"{_fmt(nodes[v])})")
+        else:
+            what = "no closed outline encloses any paper"
+        raise PatternError(f"{source}: {what}; nothing to mesh")
+    # sides of every noded edge
+    paper_side = np.concatenate([paper_reg, [False]])
+    ne = len(edges)
+    left = np.zeros(ne, np.int64)  # number of paper sides
+    sides = np.zeros(ne, np.int64)
+    on = eidx >= 0
+    np.add.at(left, eidx[on], paper_side[ra[on]].astype(np.int64))
+    np.add.at(sides, eidx[on], 1)
+    # an outline edge with paper on one side is boundary, with paper on both a slit
+    # (an open outline drawn inside a piece cuts it), with paper on neither it is loose
+    paper_sides = left
+    keep = paper_sides == 2
+    keep |= outline & (paper_sides == 1)
+    role = np.where(outline & (paper_sides == 1), "boundary",
+                    np.where(np.isin(ekind, ["outline", "cut"]), "slit", ekind)).astype(object)
+    role[~keep] = ""
+    loose = outline & (paper_sides == 0)
+    if loose.any():
+        deg_o = np.bincount(edges[outline].ravel(), minlength=nn)
+        for li in dict.fromkeys(seg_line[parent[loose]].tolist()):
+            mine = np.unique(edges[loose & (seg_line[parent] == li)])
+            ends = [v for v in mine if deg_o[v] == 1]
+            where = f" (loose end at {_fmt(nodes[ends[0]])})" if ends else ""
+            probs.add(f"outline {_name(lines[li], li)} does not close{where}")
+    dropped = sorted({int(seg_line[parent[q]]) for q in range(ne)
+                      if not keep[q] and ekind[q] != "outline"})
+    kept_lines = {int(seg_line[parent[q]]) for q in np.flatnonzero(keep)}
+    for li in dropped:
+        if li not in kept_lines:
+            probs.add(f"{lines[li].kind} line {_name(lines[li], li)} lies outside the paper "
+                      "(ignored)", fatal=False)
+    # dangling fold lines: a crease end that meets nothing else inside the paper.  Drawn
+    # crease patterns often miss a junction by a hair (or carry a stub): an end within
+    # JOIN x diagonal of another line is only reported; farther away it is an error
+    ke = edges[keep]
+    deg = np.bincount(ke.ravel(), minlength=nn)
+    crease_e = np.flatnonzero(keep & np.isin(ekind, CREASE_KINDS))
+    for q in crease_e:
+        for v in edges[q]:
+            if deg[v] != 1:
+                continue
+            li = int(seg_line[parent[q]])
+            others = ke[(seg_line[parent[keep]] != li)]
+            gap = _point_segments_distance(nodes[v], nodes[others[:, 0]], nodes[others[:, 1]])
+            msg = (f"fold line {_name(lines[li], li)} ends inside the paper at "
+                   f"{_fmt(nodes[v])}")
+            if gap <= JOIN * size:
+                probs.add(f"{msg}, {gap:.3g} from the nearest line (kept as drawn)",
+                          fatal=False)
+            else:
+                probs.add(f"{msg} (a crease must end on the outline, a cut or another "
+                          "crease)")
+    # pass 2: quality mesh of the kept edges, split to the spacing first
+    kq = np.flatnonzero(keep)
+    verts = [nodes]
+    seg2, mark2 = [], []
+    nxt = nn
+    for q in kq:
+        a, b = edges[q]
+        ln = np.linalg.norm(nodes[b] - nodes[a])
+        k = max(int(math.ceil(ln / spacing - 1e-9)), 1)
+        if k == 1:
+            seg2.append((a, b))
+        else:
+            t = np.arange(1, k)[:, None] / k
+            verts.append(nodes[a] + t * (nodes[b] - nodes[a]))
+            chain = [a] + list(range(nxt, nxt + k - 1)) + [b]
+            nxt += k - 1
+            seg2 += list(zip(chain[:-1], chain[1:], strict=True))
+        mark2 += [q] * k
+    verts = np.concatenate(verts)
+    seg2 = np.array(seg2, np.int64).reshape(-1, 2)
+    mark2 = np.array(mark2, np.int64)
+    # a point inside every background region (its largest pass-1 triangle's centroid)
+    pts1 = v1[tri1]
+    area1 = 0.5 * np.abs((pts1[:, 1, 0] - pts1[:, 0, 0]) * (pts1[:, 2, 1] - pts1[:, 0, 1])
+                         - (pts1[:, 1, 1] - pts1[:, 0, 1]) * (pts1[:, 2, 0] - pts1[:, 0, 0]))
+    holes = []
+    hole_regions = 0
+    touches_out = np.zeros(nreg, bool)
+    touches_out[ra[(rb == outside) & ~is_out]] = True
+    for r in np.flatnonzero(~paper_reg):
+        sel = np.flatnonzero(region == r)
+        holes.append(pts1[sel[np.argmax(area1[sel])]].mean(axis=0))
+        if not touches_out[r]:
+            hole_regions += 1
+    area = math.sqrt(3.0) / 4.0 * spacing ** 2
+    t2 = _triangulate(verts, seg2, mark2 + 2, f"pq{min_angle:g}a{area:.17g}Q", holes)
+    v2, tri2 = t2["vertices"], t2["triangles"].astype(np.int64)
+    s2 = t2["segments"].astype(np.int64)
+    sm2 = t2["segment_markers"].ravel().astype(np.int64) - 2
+    n2 = len(v2)
+    k2 = _edge_keys(s2[:, 0], s2[:, 1], n2)
+    o2 = np.argsort(k2)
+    k2, sm2 = k2[o2], sm2[o2]
+    # the noded edge of every triangle side
+    ea2, eb2 = _tri_edges(tri2)
+    side_edge = _lookup(k2, sm2, _edge_keys(ea2, eb2, n2))
+    role_arr = np.array(list(role) + [""], dtype=object)
+    side_role = role_arr[np.where(side_edge >= 0, side_edge, -1)]
+    is_slit = (side_role == "slit").reshape(3, -1).T  # (M, 3) side k opposite corner k
+    tri2, origin = _split_fans(tri2, is_slit)
+    rest = v2[origin]
+    tri_sides = side_edge.reshape(3, -1).T  # (M, 3), unchanged by relabelling
+    # compact: drop vertices no triangle uses (Triangle keeps duplicates unused)
+    used = np.unique(tri2)
+    remap = np.full(len(rest), -1, np.int64)
+    remap[used] = np.arange(len(used))
+    tri2, rest = remap[tri2], rest[used]
+    if page is None:
+        lo, hi = rest.min(0), rest.max(0)
+    else:
+        lo, hi = np.array(page[:2], float), np.array(page[2:], float)
+    span = np.where(hi - lo > 0, hi - lo, 1.0)
+    uv = (rest - lo) / span
+    pattern = Pattern.from_arrays(rest, tri2, uv, source=source)
+    tri = pattern.triangles
+    # from_arrays may flip windings: recompute the side -> noded edge map per triangle
+    flipped = ~np.all(tri == tri2, axis=1)
+    sides_now = tri_sides.copy()
+    # flipping corners 1 and 2 swaps sides 1 and 2 (side k is opposite corner k)
+    sides_now[flipped] = tri_sides[flipped][:, [0, 2, 1]]
+    a3, b3 = tri[:, [1, 2, 0]], tri[:, [2, 0, 1]]
+    flat_a, flat_b, flat_s = a3.ravel(), b3.ravel(), sides_now.ravel()
+    # creases: one row per mesh edge on a crease line
+    crease_role = np.isin(role_arr[np.where(flat_s >= 0, flat_s, -1)], CREASE_KINDS)
+    ck = np.unique(np.stack([np.minimum(flat_a, flat_b)[crease_role],
+                             np.maximum(flat_a, flat_b)[crease_role],
+                             flat_s[crease_role]], 1), axis=0)
+    cl = seg_line[parent[ck[:, 2]]] if len(ck) else np.zeros(0, np.int64)
+    crease_lines = sorted({int(x) for x in cl})
+    line_pos = {li: k for k, li in enumerate(crease_lines)}
+    creases = Creases(
+        edges=ck[:, :2] if len(ck) else np.zeros((0, 2), np.int64),
+        assignment=np.array([lines[li].kind for li in cl], "<U1"),
+        angle=np.array([_crease_angle(lines[li]) for li in cl], np.float64),
+        line=np.array([line_pos[int(li)] for li in cl], np.int64),
+        line_names=tuple(_name(lines[li], li) for li in crease_lines))
+    # boundary edges, directed with the paper on the left (triangles are CCW)
+    dk = _edge_keys(flat_a, flat_b, len(rest))
+    _, inv, cnt = np.unique(dk, return_inverse=True, return_counts=True)
+    bsel = cnt[inv.ravel()] == 1
+    boundary = np.stack([flat_a[bsel], flat_b[bsel]], 1)
+    bq = flat_s[bsel]
+    edge_line = np.where(bq >= 0, seg_line[parent[np.maximum(bq, 0)]], -1)
+    edge_seg = np.where(bq >= 0, seg_index[parent[np.maximum(bq, 0)]], -1)
+    pieces = int(_components(len(tri), _adjacent_triangles(tri)).max()) + 1
+    slit_lines = sorted({int(seg_line[parent[q]]) for q in kq if role[q] == "slit"})
+    facet_lines = sorted({int(seg_line[parent[q]]) for q in kq if role[q] == "facet"})
+    pattern = dataclasses.replace(pattern, creases=creases, units=units)
+    return Layout(pattern, lines, probs.messages, pieces, hole_regions, slit_lines,
+                  crease_lines, facet_lines, boundary, edge_line, edge_seg)
+
+
+def _point_segments_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Distance from a point (2,) to the nearest of the segments a-b ((S, 2) each)."""
+    if not len(a):
+        return math.inf
+    d = b - a
+    t = np.clip(((p - a) * d).sum(1) / np.maximum((d ** 2).sum(1), 1e-300), 0.0, 1.0)
+    return float(np.linalg.norm(a + t[:, None] * d - p, axis=1).min())
+
+
+def _crease_angle(line: Line) -> float:
+    if line.kind == "F":
+        return float("nan")
+    if not math.isnan(line.angle):
+        return float(line.angle)
+    return {"M": -180.0, "V": 180.0, "U": 180.0}[line.kind]
+
+
+def _parity(n, pa, pb, toggle, root, force=False):
+    """2-colour the region graph (edges pa-pb, toggle 1 = different colours); None on a
+    conflict (unless force: then the first colour found wins)."""
+    from collections import deque
+
+    adj: list[list[tuple[int, int]]] = [[] for _ in range(n)]
+    for a, b, t in zip(pa.tolist(), pb.tolist(), toggle.tolist(), strict=True):
+        adj[a].append((b, t))
+        adj[b].append((a, t))
+    col = np.full(n, -1, np.int64)
+    col[root] = 0
+    todo = deque([root])
+    while todo:
+        a = todo.popleft()
+        for b, t in adj[a]:
+            c = col[a] ^ t
+            if col[b] < 0:
+                col[b] = c
+                todo.append(b)
+            elif col[b] != c and not force:
+                return None
+    col[col < 0] = 0
+    return col
+
+
+def _adjacent_triangles(tri: np.ndarray) -> np.ndarray:
+    m = len(tri)
+    a, b = tri[:, [0, 1, 2]].ravel(), tri[:, [1, 2, 0]].ravel()
+    key = _edge_keys(a, b, int(tri.max()) + 1)
+    owner = np.repeat(np.arange(m), 3)
+    o = np.argsort(key, kind="stable")
+    ks = key[o]
+    same = np.flatnonzero(ks[1:] == ks[:-1])
+    return np.stack([owner[o[same]], owner[o[same + 1]]], 1)
+
+
+def _split_fans(tri: np.ndarray, cut: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Give each fan of triangles around a vertex (joined across sides that are not
+    cut) its own copy of the vertex.
+
+    Args:
+        tri: (M, 3) int64 triangles.
+        cut: (M, 3) bool, side k of triangle t (opposite corner k) is a cut.
+
+    Returns: (M, 3) int64 renumbered triangles and (N',) int64 the original vertex of
+    each new vertex (new vertices keep the order of the originals).
+    """
+    m = len(tri)
+    if not cut.any():
+        return tri, np.arange(int(tri.max()) + 1)
+    t = np.arange(m)
+    rows, cols = [], []
+    # side k joins corners (k+1)%3 and (k+2)%3
+    a_loc = np.array([1, 2, 0])
+    b_loc = np.array([2, 0, 1])
+    va = tri[:, a_loc].T.ravel()  # (3M,) side-major
+    vb = tri[:, b_loc].T.ravel()
+    ca = (3 * t[None, :] + a_loc[:, None]).ravel()
+    cb = (3 * t[None, :] + b_loc[:, None]).ravel()
+    iscut = cut.T.ravel()
+    key = _edge_keys(va, vb, int(tri.max()) + 1)
+    o = np.argsort(key, kind="stable")
+    ks = key[o]
+    same = np.flatnonzero(ks[1:] == ks[:-1])
+    p, q = o[same], o[same + 1]
+    ok = ~(iscut[p] | iscut[q])
+    p, q = p[ok], q[ok]
+    # the shared edge is traversed in opposite directions: va[p] == vb[q]
+    aligned = va[p] == va[q]
+    rows = np.concatenate([ca[p], cb[p]])
+    cols = np.concatenate([np.where(aligned, ca[q], cb[q]), np.where(aligned, cb[q], ca[q])])
+    label = _components(3 * m, np.stack([rows, cols], 1))
+    corner_v = tri.ravel()
+    pairs, new = np.unique(np.stack([corner_v, label], 1), axis=0, return_inverse=True)
+    return new.reshape(m, 3).astype(np.int64), pairs[:, 0].astype(np.int64)
+
+
+# ---------------------------------------------------------------------------- simple API
+
+
+@dataclass
+class CreaseLine:
+    """A crease polyline for ``triangulate``: points (K, 2), assignment M/V/U/F or
+    "facet" (an ordinary mesh line), target angle in degrees (FOLD sign; NaN: +-180)."""
+
+    points: np.ndarray
+    assignment: str = "U"
+    angle: float = float("nan")
+    name: str = ""
+
+
+def triangulate(pieces, holes=(), slits=(), creases=(), spacing: float | None = None,
+                min_angle: float = MIN_ANGLE, units: str = "", source: str = "<triangulate>",
+                snap: float | None = None) -> Pattern:
+    """Quality-mesh pieces (closed outer polygons (K, 2)) with holes (closed polygons),
+    slits (open polylines cut into a piece) and crease polylines (``CreaseLine`` or
+    (points, assignment[, angle]) tuples) that become mesh edges exactly."""
+    lines = [Line(p, "outline", True, name=f"piece {i}") for i, p in enumerate(pieces)]
+    lines += [Line(h, "outline", True, name=f"hole {i}") for i, h in enumerate(holes)]
+    lines += [Line(s, "cut", False, name=f"slit {i}") for i, s in enumerate(slits)]
+    for i, c in enumerate(creases):
+        if not isinstance(c, CreaseLine):
+            c = CreaseLine(*c)
+        kind = "facet" if c.assignment == "facet" else c.assignment
+        lines.append(Line(c.points, kind, False, c.angle, c.name or f"crease {i}"))
+    layout = mesh_lines(lines, spacing, min_angle, snap, source, units)
+    if layout.pieces < len(pieces) or layout.holes != len(holes):
+        raise PatternError(f"{source}: overlapping pieces: {len(pieces)} pieces and "
+                           f"{len(holes)} holes given, the outlines enclose "
+                           f"{layout.pieces} pieces and {layout.holes} holes")
+    return layout.pattern
+
+
+__all__ = ["CreaseLine", "Layout", "Line", "Seam", "mesh_lines", "triangulate"]
