@@ -330,6 +330,11 @@ def _load_pattern(spec: Any, c: Checker, scene_dir: Path, texture: Path | None) 
     try:
         if isinstance(spec, str):
             return load_pattern(scene_dir / spec, texture=texture)
+        if isinstance(spec, dict) and "file" in spec:
+            # a drawn pattern with reader options: {"file": "net.svg", "spacing": 2.0, ...}
+            name = c.string(spec["file"], "pattern.file")
+            options = {k: v for k, v in spec.items() if k != "file"}
+            return load_pattern(scene_dir / name, texture=texture, **options)
         if isinstance(spec, dict) and "generator" in spec:
             name = c.string(spec["generator"], "pattern.generator", sorted(GENERATORS))
             params = {k: v for k, v in spec.items() if k != "generator"}
@@ -349,7 +354,8 @@ def _load_pattern(spec: Any, c: Checker, scene_dir: Path, texture: Path | None) 
         c.fail("pattern", str(exc))
     except TypeError as exc:
         c.fail("pattern", f"bad generator parameters ({exc})")
-    c.fail("pattern", "expected a file name or {\"generator\": NAME, ...parameters}")
+    c.fail("pattern", "expected a file name, {\"file\": NAME, ...options} or "
+           "{\"generator\": NAME, ...parameters}")
 
 
 # ---------------------------------------------------------------------------- running

@@ -1,8 +1,18 @@
-"""Describe a pattern file: size, pieces, boundary loops, and problems (slivers, tiny edges)."""
+"""Describe a pattern file: size, pieces, holes, slits, creases by type, seams, units, and
+problems (slivers, tiny edges; for drawings also open outlines, overlapping pieces and
+fold lines that end inside the paper, each naming its SVG element or FOLD edge).
+
+Coordinates are the pattern's own (drawing) coordinates, the ones a scene's ``near``
+points use: for an SVG, x as in the file and y measured up (y = top + bottom - y_svg of
+the page box), in mm when the document's size is in physical units, else user units.
+``--json`` prints one JSON object with the keys pieces, holes, slits, creases (mountain,
+valley, unassigned, facet), seams, units, size, vertices, triangles, problems, and more."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import time
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +26,12 @@ TINY_EDGE = 1e-6
 
 
 def add_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("pattern", type=Path, help="pattern mesh file")
+    p.add_argument("pattern", type=Path, help="pattern file (mesh, .svg drawing, .fold)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--spacing", type=float,
+                   help="drawings: mesh spacing in drawing units (default: diagonal / 40)")
+    p.add_argument("--convention", choices=("auto", "origami", "net"), default="auto",
+                   help="SVG line convention (default: chosen from the drawing)")
 
 
 def problems(sheet: SheetModel) -> list[str]:
@@ -41,21 +56,97 @@ def problems(sheet: SheetModel) -> list[str]:
     return out
 
 
-def run(args: argparse.Namespace) -> int:
-    pattern = load_pattern(args.pattern)
+def _crease_lines(pattern) -> dict[str, int]:
+    cr = pattern.creases
+    kinds = {}
+    for li, a in zip(cr.line.tolist(), cr.assignment.tolist(), strict=True):
+        kinds.setdefault(li, a)
+    v = list(kinds.values())
+    return {"mountain": v.count("M"), "valley": v.count("V"),
+            "unassigned": v.count("U") + v.count("F"), "facet": 0, "free": v.count("F")}
+
+
+def describe(path: Path, spacing: float | None = None, convention: str = "auto") -> dict:
+    """Everything ``info`` prints, as a dict (see the module docstring)."""
+    t0 = time.perf_counter()
+    ext = path.suffix.lower()
+    extra: dict = {}
+    if ext == ".svg":
+        from paperpbd.pattern.svg import layout_svg
+
+        layout, drawing = layout_svg(path, spacing=spacing, convention=convention,
+                                     strict=False)
+        pattern = layout.pattern
+        found = list(layout.problems)
+        counts = {"pieces": layout.pieces, "holes": layout.holes,
+                  "slits": len(layout.slit_lines), "creases": layout.crease_counts()}
+        extra = {"convention": drawing.convention, "page": list(drawing.page),
+                 "svg_y": f"y_svg = {drawing.flip:.9g} - y"}
+    elif ext == ".fold":
+        from paperpbd.pattern.fold import layout_fold
+
+        pattern, summ = layout_fold(path, spacing=spacing, strict=False)
+        asg = summ["assignments"]
+        found = list(summ["problems"])
+        counts = {"pieces": summ["pieces"], "holes": None, "slits": asg["C"],
+                  "creases": {"mountain": asg["M"], "valley": asg["V"],
+                              "unassigned": asg["U"], "facet": asg["F"] + asg["J"]}}
+    else:
+        pattern = load_pattern(path)
+        found = []
+        counts = {"pieces": None, "holes": None, "slits": 0,
+                  "creases": _crease_lines(pattern)}
+    seconds = time.perf_counter() - t0
     sheet = SheetModel(pattern)
+    loops = len(sheet.boundary_loops)
+    if counts["pieces"] is None:
+        counts["pieces"] = sheet.n_pieces
+    if counts["holes"] is None:
+        # every piece has one outer loop; the other loops are holes (or slits)
+        counts["holes"] = max(loops - sheet.n_pieces - counts["slits"], 0)
     lo, hi = pattern.rest.min(0), pattern.rest.max(0)
+    found += problems(sheet)
+    return {
+        "file": str(path), **counts, "seams": len(pattern.seams),
+        "seam_labels": [s.label for s in pattern.seams],
+        "units": pattern.units, "size": [float(hi[0] - lo[0]), float(hi[1] - lo[1])],
+        "extent": [float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])],
+        "area": pattern.area(), "vertices": pattern.n_vertices,
+        "triangles": pattern.n_triangles, "edges": sheet.n_edges,
+        "bend_edges": len(sheet.bend_edges), "boundary_loops": loops,
+        "boundary_loop_sizes": [len(loop) for loop in sheet.boundary_loops],
+        "crease_edges": len(pattern.creases), "texture": str(pattern.texture or ""),
+        "edge_length": [float(sheet.edge_rest_length.min()),
+                        float(sheet.edge_rest_length.max())],
+        "read_seconds": seconds, **extra, "problems": found,
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    d = describe(args.pattern, args.spacing, args.convention)
+    if args.json:
+        print(json.dumps(d))
+        return 0
+    u = f" {d['units']}" if d["units"] else ""
+    lo0, lo1, hi0, hi1 = d["extent"]
+    c = d["creases"]
     print(f"{args.pattern}")
-    print(f"  vertices: {pattern.n_vertices}, triangles: {pattern.n_triangles}, "
-          f"edges: {sheet.n_edges}, bend edges: {len(sheet.bend_edges)}")
-    print(f"  extent: [{lo[0]:.4g}, {hi[0]:.4g}] x [{lo[1]:.4g}, {hi[1]:.4g}], "
-          f"area {pattern.area():.4g}")
-    print(f"  pieces: {sheet.n_pieces}; boundary loops: {len(sheet.boundary_loops)} "
-          f"({', '.join(str(len(loop)) for loop in sheet.boundary_loops)} vertices)")
-    print(f"  texture: {pattern.texture or 'none'}; "
-          f"edge length: {sheet.edge_rest_length.min():.3g} .. {sheet.edge_rest_length.max():.3g}")
-    found = problems(sheet)
-    print("  problems: " + ("none" if not found else ""))
-    for line in found:
+    print(f"  vertices: {d['vertices']}, triangles: {d['triangles']}, "
+          f"edges: {d['edges']}, bend edges: {d['bend_edges']}")
+    print(f"  extent: [{lo0:.4g}, {hi0:.4g}] x [{lo1:.4g}, {hi1:.4g}]{u}, "
+          f"area {d['area']:.4g}; size {d['size'][0]:.4g} x {d['size'][1]:.4g}{u}")
+    print(f"  units: {d['units'] or 'none given'}"
+          + (f"; SVG coordinates: x as drawn, {d['svg_y']}" if "svg_y" in d else ""))
+    print(f"  pieces: {d['pieces']}; boundary loops: {d['boundary_loops']} "
+          f"({', '.join(str(n) for n in d['boundary_loop_sizes'])} vertices)")
+    print(f"  holes: {d['holes']}, slits: {d['slits']}, seams: {d['seams']}"
+          + (f" ({', '.join(d['seam_labels'])})" if d["seam_labels"] else ""))
+    print(f"  crease lines: {c['mountain']} mountain, {c['valley']} valley, "
+          f"{c['unassigned']} unassigned, {c['facet']} facet; {d['crease_edges']} crease "
+          "edges" + (f"; convention: {d['convention']}" if "convention" in d else ""))
+    print(f"  texture: {d['texture'] or 'none'}; "
+          f"edge length: {d['edge_length'][0]:.3g} .. {d['edge_length'][1]:.3g}")
+    print("  problems: " + ("none" if not d["problems"] else ""))
+    for line in d["problems"]:
         print(f"    - {line}")
     return 0

@@ -14,14 +14,22 @@ from paperpbd.pattern.pattern import Pattern
 #: extensions meshio reads that we accept for patterns (OBJ is read by our own parser)
 PATTERN_EXTENSIONS = (".obj", ".ply", ".vtk", ".vtu", ".stl", ".off", ".msh", ".xdmf", ".mesh")
 IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
+#: drawn patterns, meshed on reading, and the options each reader takes
+DRAWING_OPTIONS = {
+    ".svg": ("spacing", "convention", "colours", "mountain", "valley", "tolerance",
+             "min_angle", "snap"),
+    ".fold": ("spacing", "faces_from_edges", "min_angle"),
+}
 
 
-def load_pattern(path: str | Path, texture: str | Path | None = None) -> Pattern:
-    """Load a flat triangle mesh as a Pattern.
+def load_pattern(path: str | Path, texture: str | Path | None = None, **options) -> Pattern:
+    """Load a pattern file as a Pattern.
 
-    z = 0 or constant-z input is taken as 2D; tilted planar input is rotated flat;
-    non-planar input is an error, except a paperpbd result mesh, whose point data
-    ``rest`` holds the flat pattern.
+    Triangle meshes (OBJ, PLY, VTK, ...): z = 0 or constant-z input is taken as 2D;
+    tilted planar input is rotated flat; non-planar input is an error, except a paperpbd
+    result mesh, whose point data ``rest`` holds the flat pattern.  Drawings (.svg, .fold)
+    are meshed on reading with ``options`` (DRAWING_OPTIONS; see pattern/svg.py and
+    pattern/fold.py), keeping their units and coordinates.
     """
     path = Path(path)
     if not path.exists():
@@ -29,9 +37,15 @@ def load_pattern(path: str | Path, texture: str | Path | None = None) -> Pattern
     if path.is_dir():
         raise PatternError(f"{path}: is a directory, not a mesh file")
     ext = path.suffix.lower()
+    if ext in DRAWING_OPTIONS:
+        return _load_drawing(path, ext, texture, options)
+    if options:
+        raise PatternError(f"{path}: options {', '.join(sorted(options))} apply to drawn "
+                           f"patterns ({', '.join(DRAWING_OPTIONS)}) only")
     if ext not in PATTERN_EXTENSIONS:
         raise PatternError(f"{path}: cannot read pattern format '{ext or '(none)'}'; "
-                           f"valid extensions: {', '.join(PATTERN_EXTENSIONS)}")
+                           f"valid extensions: "
+                           f"{', '.join(PATTERN_EXTENSIONS + tuple(DRAWING_OPTIONS))}")
     if ext == ".obj":
         points, tri, uv, tex = _read_obj(path)
     else:
@@ -44,6 +58,27 @@ def load_pattern(path: str | Path, texture: str | Path | None = None) -> Pattern
         check_texture(tex, f"{path}")
     rest2d = _flatten(points, path)
     return Pattern.from_arrays(rest2d, tri, uv, texture=tex, source=str(path))
+
+
+def _load_drawing(path: Path, ext: str, texture, options: dict) -> Pattern:
+    import dataclasses
+
+    unknown = sorted(set(options) - set(DRAWING_OPTIONS[ext]))
+    if unknown:
+        raise PatternError(f"{path}: unknown option(s) {', '.join(unknown)} for {ext} files "
+                           f"(valid: {', '.join(DRAWING_OPTIONS[ext])})")
+    if ext == ".svg":
+        from paperpbd.pattern.svg import load_svg
+
+        pattern = load_svg(path, **options)
+    else:
+        from paperpbd.pattern.fold import load_fold
+
+        pattern = load_fold(path, **options)
+    if texture is not None:
+        check_texture(Path(texture), f"{path}")
+        pattern = dataclasses.replace(pattern, texture=Path(texture))
+    return pattern
 
 
 def check_texture(tex: Path, where: str) -> None:
