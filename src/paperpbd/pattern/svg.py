@@ -229,18 +229,28 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
         svg = se.SVG.parse(str(path), reify=True)
     except Exception as exc:  # noqa: BLE001 - svgelements raises many kinds on bad input
         raise PatternError(f"{path}: unreadable SVG ({exc})") from None
+    # svgelements maps the viewBox onto the viewport in px; undo that exactly to get user
+    # units, then (physical documents) scale user units to mm ourselves, so that no
+    # rounded px-per-mm constant enters the coordinates
+    vt = svg.viewbox_transform if svg.viewbox is not None else None
+    to_user = ~se.Matrix(vt) if vt else se.Matrix()
+    vb = svg.viewbox
     if physical:
         units = "mm"
-        to_draw = se.Matrix.scale(1.0 / PX_PER_MM)
-        pw = (svg.width or 0) / PX_PER_MM
-        ph = (svg.height or 0) / PX_PER_MM
-        page = (0.0, 0.0, pw, ph)
+        mm = [w[0] * MM_PER[w[1]] if w is not None and w[1] in MM_PER else None
+              for w in (width, height)]
+        mm = [m if m is not None else next(x for x in mm if x is not None) for m in mm]
+        if vb is not None:
+            sx, sy = mm[0] / vb.width, mm[1] / vb.height
+            to_draw = to_user * se.Matrix(f"translate({-vb.x},{-vb.y})") * \
+                se.Matrix(f"scale({sx},{sy})")
+        else:
+            to_draw = to_user * se.Matrix(f"scale({1 / PX_PER_MM})")
+        page = (0.0, 0.0, mm[0], mm[1])
     else:
         units = "px"
-        vt = svg.viewbox_transform if svg.viewbox is not None else None
-        to_draw = ~se.Matrix(vt) if vt else se.Matrix()
-        if svg.viewbox is not None:
-            vb = svg.viewbox
+        to_draw = to_user
+        if vb is not None:
             page = (vb.x, vb.y, vb.x + vb.width, vb.y + vb.height)
         else:
             page = (0.0, 0.0, float(svg.width or 0), float(svg.height or 0))
@@ -280,7 +290,9 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
             op = 1.0
         dash = _dash_style(el.values)
         tol_px = (tolerance if tolerance is not None else 1e-3 * (diag or 1.0)) / (scale or 1.0)
-        subs = _flatten(se.Path(el), tol_px)
+        shape = se.Path(el)
+        shape.reify()  # a rotated rect or ellipse keeps its transform until reified
+        subs = _flatten(shape, tol_px)
         for k, (pts, closed) in enumerate(subs):
             q = np.array([tuple(se.Point(x, y) * to_draw) for x, y in pts], np.float64)
             q[:, 1] = flip - q[:, 1]

@@ -394,8 +394,18 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
         bad = np.flatnonzero(rel & is_out)[0]
         x = 0.5 * (v1[ea[bad]] + v1[eb[bad]])
         q = eidx[bad]
-        probs.add(f"cannot tell paper from background near {_fmt(x)}: outlines touch "
-                  f"along an edge (outline {_name(lines[seg_line[parent[q]]], 0)})")
+        # usually an outline with a gap: inside and outside are one region
+        deg_o = np.bincount(edges[outline].ravel(), minlength=nn)
+        loose = [q for q in np.flatnonzero(outline) if (deg_o[edges[q]] == 1).any()]
+        if loose:
+            li = int(seg_line[parent[loose[0]]])
+            v = edges[loose[0]][deg_o[edges[loose[0]]] == 1][0]
+            probs.add(f"outline {_name(lines[li], li)} does not close (loose end at "
+                      f"{_fmt(nodes[v])})")
+        else:
+            li = int(seg_line[parent[q]])
+            probs.add(f"cannot tell paper from background near {_fmt(x)}: outlines touch "
+                      f"along an edge (outline {_name(lines[li], li)})")
         parity = _parity(nreg + 1, pa, pb, toggle, outside, force=True)
     paper_reg = parity[:nreg] == 1
     if not paper_reg.any():

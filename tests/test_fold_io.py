@@ -1,0 +1,117 @@
+"""FOLD files: the shared examples (counts from the JSON, read here on its own), cuts,
+re-meshing with a spacing, writing (with a folded frame), and bad input one line each."""
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from paperpbd.errors import PatternError
+from paperpbd.pattern import load_pattern
+from paperpbd.pattern.fold import layout_fold, write_fold
+
+DATA = Path(os.environ.get("PAPERPBD_SHARED_DATA",
+                           Path(__file__).resolve().parents[1].parent / "shared" / "data"))
+FOLD_DIR = DATA / "fold"
+needs_data = pytest.mark.skipif(not FOLD_DIR.is_dir(), reason=f"{FOLD_DIR} is absent")
+
+
+def _is_flat_cp(data) -> bool:
+    xyz = np.array(data["vertices_coords"], float)
+    return xyz.shape[1] == 2 or np.ptp(xyz[:, 2]) == 0 or "vertices_flatUnfoldCoords" in data
+
+
+@needs_data
+@pytest.mark.parametrize("path", sorted(FOLD_DIR.glob("*.fold")) if FOLD_DIR.is_dir() else [],
+                         ids=lambda p: p.name)
+def test_shared_fold_files(path):
+    data = json.loads(path.read_text())
+    if not _is_flat_cp(data):  # a 3D folded form without its crease pattern
+        with pytest.raises(PatternError, match=rf"{path.name}: the FOLD faces are not planar"):
+            load_pattern(path)
+        return
+    asg = data["edges_assignment"]
+    p, summary = layout_fold(path)
+    for kind in "MVU":
+        assert int(np.sum(p.creases.assignment == kind)) == asg.count(kind)
+    assert summary["pieces"] == 1
+    assert p.n_triangles == sum(len(f) - 2 for f in data["faces_vertices"])
+    coords = np.array(data.get("vertices_flatUnfoldCoords", data["vertices_coords"]), float)
+    assert np.array_equal(p.rest, coords[:, :2])  # FOLD vertex ids and coordinates kept
+    rows = [i for i, a in enumerate(asg) if a in "MVU"]
+    want = {tuple(sorted(data["edges_vertices"][i])): data["edges_foldAngle"][i] for i in rows}
+    got = {tuple(e): a for e, a in zip(p.creases.edges.tolist(), p.creases.angle.tolist(),
+                                       strict=True)}
+    assert got == want
+
+
+@needs_data
+def test_shared_fold_remeshed_with_spacing():
+    p = load_pattern(FOLD_DIR / "diagonal-cp.fold", spacing=0.1)
+    assert p.n_vertices > 50
+    e = p.creases.edges
+    # the valley diagonal from (1, 0) to (0, 1) is a chain of mesh edges summing to sqrt(2)
+    a, b = p.rest[e[:, 0]], p.rest[e[:, 1]]
+    assert np.abs(a.sum(1) - 1).max() <= 1e-12 and np.abs(b.sum(1) - 1).max() <= 1e-12
+    assert abs(np.linalg.norm(a - b, axis=1).sum() - np.sqrt(2)) <= 1e-12
+    assert np.all(p.creases.assignment == "V") and np.all(p.creases.angle == 180)
+
+
+def _square_fold(tmp_path, assignment, extra=None, name="sq.fold"):
+    data = {"file_spec": 1.1, "frame_unit": "mm",
+            "vertices_coords": [[0, 0], [2, 0], [2, 2], [0, 2], [1, 0], [1, 1]],
+            "faces_vertices": [[0, 4, 5, 3], [4, 1, 2, 5], [3, 5, 2]],
+            "edges_vertices": [[0, 4], [4, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 3],
+                               [5, 2]],
+            "edges_assignment": ["B", "B", "B", "B", "B", assignment, "M", "F"],
+            "edges_foldAngle": [0, 0, 0, 0, 0, 90, -45, 0]}
+    data.update(extra or {})
+    path = tmp_path / name
+    path.write_text(json.dumps(data))
+    return path
+
+
+def test_fold_polygons_cuts_units_and_round_trip(tmp_path):
+    p, _ = layout_fold(_square_fold(tmp_path, "V"))
+    assert p.units == "mm" and p.n_triangles == 5
+    assert sorted(p.creases.assignment.tolist()) == ["M", "V"]
+    assert sorted(p.creases.angle.tolist()) == [-45.0, 90.0]
+    # a cut from the boundary (4) to the middle (5): vertex 4 splits in two, 5 stays shared
+    c, _ = layout_fold(_square_fold(tmp_path, "C", name="cut.fold"))
+    assert c.n_vertices == 7 and list(c.creases.assignment) == ["M"]
+    assert np.sum(np.all(c.rest == [1, 0], axis=1)) == 2
+    assert np.sum(np.all(c.rest == [1, 1], axis=1)) == 1
+    # written back and read again: same vertices, faces and creases; a folded frame
+    out = write_fold(tmp_path / "out.fold", p, positions=np.c_[p.rest, np.zeros(6)])
+    q = load_pattern(out)
+    assert np.array_equal(q.rest, p.rest) and np.array_equal(q.triangles, p.triangles)
+    assert {tuple(e): a for e, a in zip(q.creases.edges.tolist(), q.creases.angle.tolist(),
+                                        strict=True)} == \
+        {tuple(e): a for e, a in zip(p.creases.edges.tolist(), p.creases.angle.tolist(),
+                                     strict=True)}
+    frame = json.loads(out.read_text())["file_frames"][0]
+    assert frame["frame_classes"] == ["foldedForm"] and len(frame["vertices_coords"][0]) == 3
+
+
+@pytest.mark.parametrize("extra, match", [
+    ({"vertices_coords": [[0, 0, 0], [2, 0, 0], [2, 2, 1], [0, 2, 0], [1, 0, 0], [1, 1, 0]]},
+     r"sq.fold: the FOLD faces are not planar in 2D: vertex 2 has z = 1"),
+    ({"faces_vertices": []}, r"sq.fold: the FOLD file has no faces_vertices"),
+    ({"edges_assignment": ["B", "B", "B", "B", "B", "X", "M", "F"]},
+     r"FOLD edge 5 has unknown assignment 'X'"),
+    ({"edges_vertices": [[0, 4], [4, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 3], [0, 2]]},
+     r"FOLD edge 7 \(0, 2\) is not an edge of any face"),
+])
+def test_bad_fold_one_line(tmp_path, extra, match):
+    with pytest.raises(PatternError, match=match) as err:
+        load_pattern(_square_fold(tmp_path, "V", extra))
+    assert "\n" not in str(err.value)
+
+
+def test_unreadable_fold(tmp_path):
+    bad = tmp_path / "bad.fold"
+    bad.write_text("{not json")
+    with pytest.raises(PatternError, match=r"bad.fold: unreadable FOLD file"):
+        load_pattern(bad)

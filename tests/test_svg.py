@@ -1,0 +1,299 @@
+"""SVG patterns: the shared Origami Simulator files (counts from the XML, parsed here on
+its own), a printed net drawn here with known geometry (exact round trip, creases as mesh
+edges, glue seams), units, transforms, curves, and bad input one line each."""
+
+import json
+import os
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from paperpbd.cli.main import main
+from paperpbd.errors import PatternError
+from paperpbd.pattern import load_pattern
+from paperpbd.pattern.svg import layout_svg, read_svg
+
+DATA = Path(os.environ.get("PAPERPBD_SHARED_DATA",
+                           Path(__file__).resolve().parents[1].parent / "shared" / "data"))
+SVG_DIR = DATA / "svg"
+SVG_FILES = sorted(SVG_DIR.glob("*.svg")) if SVG_DIR.is_dir() else []
+needs_data = pytest.mark.skipif(not SVG_DIR.is_dir(), reason=f"{SVG_DIR} is absent")
+
+# Origami Simulator's colours (shared/data/svg/README.md)
+COLOURS = {"#000000": "boundary", "#FF0000": "mountain", "#0000FF": "valley",
+           "#00FF00": "cut", "#FF00FF": "undriven", "#FFFF00": "facet"}
+
+
+def count_strokes(path: Path) -> dict[str, int]:
+    """Lines per role, from the XML alone: one per <line>, one per subpath (M/m) of a
+    <path>, one per <polyline>/<polygon>/<rect>."""
+    out = dict.fromkeys(COLOURS.values(), 0)
+    for el in ET.parse(path).getroot().iter():
+        tag = el.tag.split("}")[-1]
+        stroke = (el.get("stroke") or "").upper()
+        if stroke not in COLOURS:
+            continue
+        n = len(re.findall(r"[Mm]", el.get("d", ""))) if tag == "path" else 1
+        out[COLOURS[stroke]] += n
+    return out
+
+
+@needs_data
+@pytest.mark.parametrize("path", SVG_FILES, ids=lambda p: p.name)
+def test_shared_svg_counts(path):
+    want = count_strokes(path)
+    layout, drawing = layout_svg(path)
+    assert drawing.convention == "origami" and drawing.units == "px"
+    got = layout.crease_counts()
+    assert got["mountain"] == want["mountain"]
+    assert got["valley"] == want["valley"]
+    assert got["free"] == got["unassigned"] == want["undriven"]
+    assert got["facet"] == want["facet"]
+    assert len(layout.slit_lines) == want["cut"]
+    # every file in the folder is one sheet without holes (README: each is one pattern)
+    assert layout.pieces == 1 and layout.holes == 0
+    p = layout.pattern
+    # crease rows name real mesh edges (final vertex ids)
+    mesh_edges = {tuple(sorted(e)) for t in p.triangles.tolist()
+                  for e in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))}
+    assert all(tuple(e) in mesh_edges for e in p.creases.edges.tolist())
+    assert set(p.creases.assignment.tolist()) <= {"M", "V", "F"}
+
+
+@needs_data
+def test_shared_svg_fold_angle_from_opacity():
+    # cubeunwrapping: the red path has opacity 0.5 -> mountain folds of -90 degrees
+    p = load_pattern(SVG_DIR / "cubeunwrapping.svg")
+    assert np.all(p.creases.assignment == "M")
+    assert np.allclose(p.creases.angle, -90.0, rtol=0, atol=1e-12)
+
+
+@needs_data
+def test_shared_svg_coordinates_are_the_files():
+    # simpleVertex: outline M2545.941,2362.354 H493 V309.412 ... in a 3456 x 6912 page
+    p = load_pattern(SVG_DIR / "simpleVertex.svg")
+    for x, y in [(2545.941, 2362.354), (493, 2362.354), (493, 309.412), (2545.941, 309.412)]:
+        i, d = p.nearest_vertex([x, 6912 - y])
+        assert d == 0.0
+    assert p.units == "px"
+
+
+# ---------------------------------------------------------------------------- a drawn net
+
+# piece A: a 40 x 30 mm rectangle with a glue tab on its right; a square hole and a slit;
+# piece B: a triangle.  SVG coordinates, y down, page 200 x 100 mm.
+A = [(10, 10), (50, 10), (50, 40), (10, 40)]
+TAB = [(50, 10), (58, 16), (58, 34), (50, 40)]
+HOLE = [(20, 20), (26, 20), (26, 26), (20, 26)]
+SLIT = [(35, 18), (35, 32)]
+VALLEY = [(10, 15), (50, 15)]  # across A (clear of the hole and the slit): dashed
+MOUNTAIN = [(50, 10), (50, 40)]  # A | tab: dash-dot
+B = [(100, 40), (140, 40), (120, 10)]
+
+
+def _poly(pts, closed=True):
+    d = "M" + " L".join(f"{x},{y}" for x, y in pts)
+    return d + (" Z" if closed else "")
+
+
+def net_svg(tmp_path, extra="") -> Path:
+    outline_a = _poly([A[0], (50, 10), (58, 16), (58, 34), (50, 40), A[3]])
+    text = f"""<svg xmlns="http://www.w3.org/2000/svg" width="200mm" height="100mm"
+ viewBox="0 0 200 100">
+<path id="pieceA" d="{outline_a}" fill="none" stroke="black"/>
+<path id="hole" d="{_poly(HOLE)}" fill="none" stroke="black"/>
+<path id="slit" d="{_poly(SLIT, False)}" fill="none" stroke="black"/>
+<path id="valley" d="{_poly(VALLEY, False)}" stroke="black" stroke-dasharray="3 2"/>
+<path id="mountain" d="{_poly(MOUNTAIN, False)}" stroke="black"
+ stroke-dasharray="4 1 1 1"/>
+<path id="pieceB" d="{_poly(B)}" fill="none" stroke="black"/>
+<text x="30" y="39" font-size="3" text-anchor="middle">7</text>
+<text x="56" y="26" font-size="3" text-anchor="middle">5</text>
+<text x="120" y="39" font-size="3" text-anchor="middle">7</text>
+<text x="113" y="28" font-size="3" text-anchor="middle">5</text>
+{extra}</svg>"""
+    path = tmp_path / "net.svg"
+    path.write_text(text)
+    return path
+
+
+def flipped(pts):
+    return np.array([(x, 100.0 - y) for x, y in pts], np.float64)
+
+
+def on_segment(p, a, b, tol=1e-9):
+    d = b - a
+    t = np.clip((p - a) @ d / (d @ d), 0, 1)
+    return np.linalg.norm(a + t[:, None] * d - p, axis=1) <= tol
+
+
+def test_net_round_trip_exact(tmp_path):
+    layout, drawing = layout_svg(net_svg(tmp_path), spacing=2.0)
+    p = layout.pattern
+    assert drawing.convention == "net" and p.units == "mm"
+    assert (layout.pieces, layout.holes, len(layout.slit_lines)) == (2, 1, 1)
+    c = layout.crease_counts()
+    assert (c["mountain"], c["valley"], c["unassigned"]) == (1, 1, 0)
+    # every drawn corner is a vertex, to 1e-9 mm
+    for pt in flipped(A + TAB + HOLE + SLIT + VALLEY + B):
+        assert p.nearest_vertex(pt)[1] <= 1e-9
+    # every boundary vertex lies on a drawn outline or slit segment
+    outline_a = [A[0], (50, 10), (58, 16), (58, 34), (50, 40), A[3], A[0]]
+    drawn = [outline_a, HOLE + [HOLE[0]], SLIT, B + [B[0]]]
+    segs = [(a, b) for poly in drawn for a, b in zip(flipped(poly)[:-1], flipped(poly)[1:],
+                                                     strict=True)]
+    bverts = np.unique(layout.boundary)
+    hit = np.zeros(len(bverts), bool)
+    for a, b in segs:
+        hit |= on_segment(p.rest[bverts], a, b)
+    assert hit.all()
+    # crease lines are mesh edges exactly: their edges lie on the line and sum to its length
+    for name, line, sign in (("valley", VALLEY, 1), ("mountain", MOUNTAIN, -1)):
+        k = p.creases.line_names.index(f'<path id="{name}">')
+        rows = p.creases.line == k
+        e = p.creases.edges[rows]
+        a, b = flipped(line)
+        assert on_segment(p.rest[e[:, 0]], a, b).all() and on_segment(p.rest[e[:, 1]], a, b).all()
+        total = np.linalg.norm(p.rest[e[:, 0]] - p.rest[e[:, 1]], axis=1).sum()
+        assert abs(total - np.linalg.norm(b - a)) <= 1e-9
+        assert np.all(p.creases.angle[rows] == sign * 180.0)
+    # uv: the page maps onto [0, 1]^2
+    assert np.allclose(p.uv, p.rest / [200.0, 100.0], rtol=0, atol=1e-12)
+
+
+def test_net_glue_labels_become_seams(tmp_path):
+    layout, _ = layout_svg(net_svg(tmp_path), spacing=2.0)
+    p = layout.pattern
+    seams = {s.label: s for s in p.seams}
+    assert set(seams) == {"5", "7"}
+    # each label pairs the outline edge it is printed beside (see net_svg)
+    want = {"7": ([(50, 40), (10, 40)], [(100, 40), (140, 40)]),
+            "5": ([(58, 16), (58, 34)], [(100, 40), (120, 10)])}
+    directed = {tuple(e) for e in layout.boundary.tolist()}
+    for label, (edge_a, edge_b) in want.items():
+        s = seams[label]
+        for path, edge in ((s.a, edge_a), (s.b, edge_b)):
+            ends = p.rest[[path[0], path[-1]]]
+            e = flipped(edge)
+            assert (np.abs(ends - e).max() <= 1e-9 or np.abs(ends - e[::-1]).max() <= 1e-9)
+            assert on_segment(p.rest[path], *e).all() and len(path) >= 2
+        # a runs with its piece on the left, b against its own: a[0] meets b[0]
+        assert all((u, v) in directed for u, v in zip(s.a[:-1], s.a[1:], strict=True))
+        assert all((v, u) in directed for u, v in zip(s.b[:-1], s.b[1:], strict=True))
+
+
+def test_net_fold_direction_by_colour(tmp_path):
+    path = net_svg(tmp_path, extra='<path id="red" d="M10,36 L50,36" stroke="#ff0000" '
+                   'stroke-dasharray="2 2"/>')
+    layout, _ = layout_svg(path, spacing=2.0, mountain="#ff0000", valley="#000000")
+    p = layout.pattern
+    k = p.creases.line_names.index('<path id="red">')
+    assert set(p.creases.assignment[p.creases.line == k]) == {"M"}
+    # the dash-dot mountain fold is drawn in black: by colour it is a valley now
+    k = p.creases.line_names.index('<path id="mountain">')
+    assert set(p.creases.assignment[p.creases.line == k]) == {"V"}
+
+
+def test_user_units_are_not_rescaled(tmp_path):
+    path = tmp_path / "u.svg"
+    path.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="100" height="50" '
+                    'viewBox="0 0 1000 500"><g transform="translate(100,50) rotate(90)">'
+                    '<rect x="0" y="0" width="200" height="300" stroke="#000" fill="none"/>'
+                    '</g></svg>')
+    p = load_pattern(path, spacing=20.0)
+    assert p.units == "px"
+    # rotate(90): (x, y) -> (-y, x); then translate; then flip y about the 500 page
+    for x, y in [(0, 0), (200, 0), (200, 300), (0, 300)]:
+        sx, sy = 100 - y, 50 + x
+        assert p.nearest_vertex([sx, 500 - sy])[1] <= 1e-9
+    assert abs(p.area() - 200 * 300) <= 1e-6
+
+
+def test_curves_are_flattened_to_the_tolerance(tmp_path):
+    path = tmp_path / "c.svg"
+    path.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" '
+                    'viewBox="0 0 100 100"><circle cx="50" cy="50" r="40" stroke="#000" '
+                    'fill="none"/></svg>')
+    p = load_pattern(path, spacing=5.0, tolerance=0.01)
+    r = np.linalg.norm(p.rest - [50, 50], axis=1)
+    assert r.max() <= 40 + 1e-9 and r.max() >= 40 - 1e-9
+    # the polygon's area is the circle's within the chord error (2 pi r tol)
+    assert abs(p.area() - np.pi * 40 ** 2) <= 2 * np.pi * 40 * 0.01
+
+
+@pytest.mark.parametrize("body, match", [
+    ('<path id="open" d="M0,0 L10,0 L10,10 L0,10" stroke="#000" fill="none"/>',
+     r'<path id="open"> does not close'),
+    ('<path id="sheet" d="M0,0 H10 V10 H0 Z" stroke="#000" fill="none"/>'
+     '<path id="stub" d="M2,5 L5,5" stroke="#f00"/>',
+     r'fold line <path id="stub"> ends inside the paper'),
+    ('<rect id="r1" x="0" y="0" width="10" height="10" stroke="#000" fill="none"/>'
+     '<rect id="r2" x="5" y="5" width="10" height="10" stroke="#000" fill="none"/>',
+     r'overlapping pieces: outline <rect id="r1"> crosses outline <rect id="r2">'),
+])
+def test_bad_drawings_one_line(tmp_path, body, match):
+    path = tmp_path / "bad.svg"
+    path.write_text(f'<svg xmlns="http://www.w3.org/2000/svg" width="20" height="20">{body}'
+                    '</svg>')
+    with pytest.raises(PatternError, match=match) as err:
+        load_pattern(path)
+    assert "\n" not in str(err.value) and str(path) in str(err.value)
+
+
+def test_unreadable_svg_and_unknown_units(tmp_path):
+    bad = tmp_path / "broken.svg"
+    bad.write_text("<svg xmlns='http://www.w3.org/2000/svg'><path d='M0,0")
+    with pytest.raises(PatternError, match=r"broken.svg: unreadable SVG"):
+        load_pattern(bad)
+    units = tmp_path / "units.svg"
+    units.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="10furlong" height="5">'
+                     '<rect width="4" height="4" stroke="#000"/></svg>')
+    with pytest.raises(PatternError, match=r"unknown units 'furlong' in the document width"):
+        load_pattern(units)
+    with pytest.raises(PatternError, match=r"unknown option\(s\) colour"):
+        load_pattern(net_svg(tmp_path), colour="red")
+
+
+def test_info_json_on_a_net(tmp_path, capsys):
+    assert main(["info", str(net_svg(tmp_path)), "--json", "--spacing", "2"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert (d["pieces"], d["holes"], d["slits"], d["seams"]) == (2, 1, 1, 2)
+    assert d["creases"] == {"mountain": 1, "valley": 1, "unassigned": 0, "facet": 0,
+                            "free": 0}
+    # label 5 pairs the 18 mm tab edge with a 36.06 mm edge of B: reported, not hidden
+    assert d["units"] == "mm"
+    assert d["problems"] == ["glue label '5': the two edges differ in length (18 and 36.06 mm)"]
+    assert d["size"] == [130.0, 30.0]
+    assert d["vertices"] > 0 and d["triangles"] > 0
+
+
+def test_info_lists_problems_by_element(tmp_path, capsys):
+    path = tmp_path / "p.svg"
+    path.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="20" height="20">'
+                    '<path id="sheet" d="M0,0 H10 V10 H0 Z" stroke="#000" fill="none"/>'
+                    '<path id="stub" d="M2,5 L5,5" stroke="#f00"/></svg>')
+    assert main(["info", str(path), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert any('<path id="stub">' in s and "ends inside the paper" in s for s in d["problems"])
+
+
+def test_scene_pattern_object_form(tmp_path):
+    from paperpbd.scene import parse_scene
+
+    net_svg(tmp_path)
+    scene = parse_scene({"pattern": {"file": "net.svg", "spacing": 2.0}, "steps": []},
+                        "s.json", tmp_path)
+    assert scene.pattern.units == "mm" and len(scene.pattern.seams) == 2
+    from paperpbd.errors import SceneError
+
+    with pytest.raises(SceneError, match=r"unknown option\(s\) spacng"):
+        parse_scene({"pattern": {"file": "net.svg", "spacng": 2.0}, "steps": []}, "s.json",
+                    tmp_path)
+
+
+def test_read_svg_keeps_the_flip_reversible(tmp_path):
+    d = read_svg(net_svg(tmp_path))
+    assert d.flip == 100.0 and d.svg_point(10.0, 90.0) == (10.0, 10.0)

@@ -1,0 +1,104 @@
+"""The constrained quality triangulation: creases are mesh edges exactly, drawn vertices
+keep their coordinates, minimum angle, holes and slits, and bad input."""
+
+import numpy as np
+import pytest
+
+from paperpbd.errors import PatternError
+from paperpbd.pattern.triangulate import CreaseLine, triangulate
+from paperpbd.sheet import SheetModel
+
+SQ = np.array([[0, 0], [10, 0], [10, 10], [0, 10.0]])
+
+
+def min_angles(p):
+    """(M,) smallest angle of each triangle, degrees."""
+    r = p.rest[p.triangles]
+    out = []
+    for k in range(3):
+        a, b = r[:, (k + 1) % 3] - r[:, k], r[:, (k + 2) % 3] - r[:, k]
+        cos = (a * b).sum(1) / np.linalg.norm(a, axis=1) / np.linalg.norm(b, axis=1)
+        out.append(np.degrees(np.arccos(np.clip(cos, -1, 1))))
+    return np.min(out, axis=0)
+
+
+def edge_set(p):
+    t = p.triangles.tolist()
+    return {tuple(sorted(e)) for a, b, c in t for e in ((a, b), (b, c), (c, a))}
+
+
+def test_creases_are_mesh_edges_and_angles_hold():
+    creases = [CreaseLine(np.array([[0, 0], [10, 10]]), "V", 120.0, "diag"),
+               CreaseLine(np.array([[0, 5], [3, 5], [10, 7]]), "M"),
+               (np.array([[5, 0], [5, 10]]), "facet")]
+    p = triangulate([SQ], creases=creases, spacing=0.7, units="cm")
+    assert p.units == "cm"
+    assert abs(p.area() - 100.0) <= 1e-9
+    assert min_angles(p).min() >= 20.0 - 1e-9
+    # longest edge bounded by the spacing's equilateral area: no edge far beyond it
+    e = np.array(sorted(edge_set(p)))
+    assert np.linalg.norm(p.rest[e[:, 0]] - p.rest[e[:, 1]], axis=1).max() <= 2 * 0.7
+    cr = p.creases
+    assert edge_set(p) >= {tuple(x) for x in cr.edges.tolist()}
+    assert cr.line_names == ("diag", "crease 1")  # the facet line is no crease
+    # per line: edges on the drawn polyline, lengths summing to the polyline's
+    for k, poly, ang in ((0, [[0, 0], [10, 10]], 120.0), (1, [[0, 5], [3, 5], [10, 7]], -180.0)):
+        rows = cr.line == k
+        poly = np.array(poly, float)
+        ends = p.rest[cr.edges[rows]]  # (R, 2, 2)
+        seglen = sum(np.linalg.norm(b - a) for a, b in zip(poly[:-1], poly[1:], strict=True))
+        assert abs(np.linalg.norm(ends[:, 0] - ends[:, 1], axis=1).sum() - seglen) <= 1e-12
+        for pt in poly:
+            assert p.nearest_vertex(pt)[1] == 0.0
+        assert np.all(cr.angle[rows] == ang)
+    # the crease crossing makes a vertex at the intersection (5, 5) and (5, 5.571428...)
+    assert p.nearest_vertex([5, 5])[1] <= 1e-12
+    assert p.nearest_vertex([5, 5 + 2 * 2 / 7])[1] <= 1e-12
+
+
+def test_min_angle_away_from_a_small_input_angle():
+    t = np.tan(np.radians(10))
+    p = triangulate([SQ], creases=[(np.array([[0, 0], [10, 10 * t]]), "V")], spacing=0.5)
+    m = min_angles(p)
+    centre = p.rest[p.triangles].mean(axis=1)
+    far = np.linalg.norm(centre, axis=1) > 1.0  # a spacing or two from the 10 degree corner
+    assert m[far].min() >= 20.0 - 1e-9
+    assert m.min() >= 10.0 - 1e-9  # the input angle itself is the floor
+
+
+def test_holes_and_slits():
+    hole = np.array([[6, 6], [8, 6], [8, 8], [6, 8.0]])
+    slit = np.array([[2, 2], [2, 8.0]])
+    edge_slit = np.array([[4, 0], [4, 3.0]])
+    p = triangulate([SQ], [hole], [slit, edge_slit], spacing=0.5)
+    assert abs(p.area() - 96.0) <= 1e-9
+    sheet = SheetModel(p)
+    assert sheet.n_pieces == 1
+    # outer loop (with the edge slit's two sides), the hole, the inner slit's two sides
+    loops = sorted(len(loop) for loop in sheet.boundary_loops)
+    assert loops == [8 / 0.5, 2 * 6 / 0.5, 40 / 0.5 + 2 * 3 / 0.5]
+    # the inner slit: its interior vertices come twice, its two ends once
+    on = np.abs(p.rest[:, 0] - 2) <= 1e-12
+    ys = np.sort(p.rest[on & (p.rest[:, 1] >= 2) & (p.rest[:, 1] <= 8), 1])
+    assert ys[0] == 2 and ys[-1] == 8 and np.sum(ys == 2) == 1 and np.sum(ys == 8) == 1
+    assert np.all(np.unique(ys[1:-1], return_counts=True)[1] == 2)
+    # the slit from the edge: its boundary end (4, 0) splits, its inner end (4, 3) does not
+    assert np.sum(np.all(p.rest == [4, 0], axis=1)) == 2
+    assert np.sum(np.all(p.rest == [4, 3], axis=1)) == 1
+
+
+def test_two_pieces_and_overlap_errors():
+    other = SQ + [20, 0]
+    p = triangulate([SQ, other], spacing=2.0)
+    assert SheetModel(p).n_pieces == 2
+    with pytest.raises(PatternError, match=r"overlapping pieces: outline piece 0 crosses "
+                                           r"outline piece 1 at \(10, 5\)"):
+        triangulate([SQ, SQ + [5, 5]], spacing=2.0)
+    with pytest.raises(PatternError, match=r"overlapping pieces: 2 pieces and 0 holes given"):
+        triangulate([SQ, SQ * 0.2 + 4], spacing=2.0)
+
+
+def test_dangling_crease_is_an_error():
+    with pytest.raises(PatternError, match=r"fold line crease 0 ends inside the paper at "
+                                           r"\(5, 5\)"):
+        triangulate([SQ], creases=[(np.array([[0, 5], [5, 5.0]]), "M")], spacing=2.0)
