@@ -266,3 +266,50 @@ def test_warns_about_triangles_that_straddle_the_outline(square_png):
     pts = np.delete(_corner_points(), [1, 2, 3, 4], axis=0)
     r = mesh_from_image(square_png, pts)
     assert any("lie partly outside the shape" in n for n in r.notes)
+
+
+# ---------------------------------------------------------------------------- line art
+
+LINE_ART_POLY = [(60, 80), (420, 60), (460, 300), (300, 440), (120, 380)]
+
+
+def _polygon_area(p):
+    p = np.array(p, float)
+    return 0.5 * abs(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
+
+
+def _line_art(path, ink=3):
+    """A printed net as a scanner sees it: black outline, a grey fold line, white paper."""
+    from PIL import ImageDraw
+
+    im = Image.new("RGB", (500, 500), "white")
+    d = ImageDraw.Draw(im)
+    d.line(LINE_ART_POLY + [LINE_ART_POLY[0]], fill="black", width=ink, joint="curve")
+    d.line([LINE_ART_POLY[0], LINE_ART_POLY[3]], fill=(40, 40, 40), width=ink)
+    im.save(path)
+    return path
+
+
+@pytest.mark.parametrize("ink", [2, 3, 5])
+def test_line_art_meshes_the_paper_not_the_ink(tmp_path, ink):
+    r = mesh_from_image(_line_art(tmp_path / "net.png", ink), width=500, spacing=15)
+    assert any(n.startswith("line art") for n in r.notes)
+    assert SheetModel(r.pattern).n_pieces == 1
+    assert r.pattern.area() == pytest.approx(_polygon_area(LINE_ART_POLY), rel=0.01)
+    # forced off, the ink itself is meshed: a thin band of a few percent of the area
+    ink_only = mesh_from_image(tmp_path / "net.png", width=500, spacing=4, line_art=False)
+    assert ink_only.pattern.area() < 0.2 * _polygon_area(LINE_ART_POLY)
+
+
+def test_mesh_cli_line_art_with_real_width(tmp_path, capsys):
+    img = _line_art(tmp_path / "net.png")
+    out = tmp_path / "net.obj"
+    assert main(["mesh", str(img), "-o", str(out), "--width", "210mm", "--spacing", "15"]) == 0
+    assert "mm^2" in capsys.readouterr().out
+    p = pp.load_pattern(out)
+    assert p.units == "mm"
+    k = 210 / 500  # mm per pixel
+    assert p.area() == pytest.approx(_polygon_area(LINE_ART_POLY) * k * k, rel=0.01)
+    lo, hi = p.rest.min(0), p.rest.max(0)
+    # the outline spans x = 60..460 px: the middle of its ink, in mm
+    assert lo[0] == pytest.approx(60 * k, abs=2 * k) and hi[0] == pytest.approx(460 * k, abs=2 * k)

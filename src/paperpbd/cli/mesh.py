@@ -30,6 +30,15 @@ def _colour(text: str) -> tuple[int, int, int]:
     return rgb
 
 
+def _width(text: str) -> tuple[float, str]:
+    import re
+
+    m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*([A-Za-z]*)\s*", text)
+    if not m:
+        raise argparse.ArgumentTypeError(f"expected a width like 1.5 or 210mm, got {text!r}")
+    return float(m.group(1)), m.group(2)
+
+
 def _indices(text: str) -> list[int]:
     try:
         return [int(t) for t in text.replace(" ", ",").split(",") if t]
@@ -51,8 +60,12 @@ def add_args(p: argparse.ArgumentParser) -> None:
                    help="background colour (default: alpha channel, else the border colour)")
     p.add_argument("--tolerance", type=float, default=40,
                    help="colour distance (0..255) that counts as different from the background")
-    p.add_argument("--width", type=float, default=1.0,
-                   help="width of the image in pattern units (default 1)")
+    p.add_argument("--width", type=_width, default=(1.0, ""), metavar="W[UNIT]",
+                   help="width of the image in pattern units, optionally with a unit kept in "
+                   "the pattern, e.g. 210mm (default 1)")
+    p.add_argument("--line-art", choices=("auto", "yes", "no"), default="auto",
+                   help="mesh the paper inside the outermost ink outline of a line drawing "
+                   "(dark lines on a light background) instead of the ink (default: auto)")
     p.add_argument("--keep-outside", action="store_true",
                    help="do not remove triangles outside the shape automatically")
     p.add_argument("--preview", type=Path,
@@ -69,12 +82,15 @@ def run(args: argparse.Namespace) -> int:
         if out is not None and out.exists() and out.resolve() in (
                 args.image.resolve(), args.points.resolve() if args.points else None):
             raise PaperpbdError(f"{out}: refusing to overwrite an input file")
-    if args.width <= 0:
-        raise PaperpbdError(f"--width must be > 0, got {args.width}")
+    width, units = args.width
+    if width <= 0:
+        raise PaperpbdError(f"--width must be > 0, got {width}")
     points = read_points_csv(args.points) if args.points is not None else None
     delete = [i for group in args.delete for i in group]
     result = mesh_from_image(args.image, points, delete, args.spacing, args.background,
-                             args.tolerance, args.width, auto_remove=not args.keep_outside)
+                             args.tolerance, width, auto_remove=not args.keep_outside,
+                             line_art={"auto": None, "yes": True, "no": False}[args.line_art],
+                             units=units)
     write_textured_obj(args.output, result.pattern)
     if args.preview is not None:
         preview(args.preview, result)
@@ -82,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
         pat = result.pattern
         print(f"{args.image}: {len(result.points)} points, {len(result.delaunay)} Delaunay "
               f"triangles -> {pat.n_vertices} vertices, {pat.n_triangles} triangles, "
-              f"area {pat.area():.4g}")
+              f"area {pat.area():.4g}{' ' + pat.units + '^2' if pat.units else ''}")
         for note in result.notes:
             print(f"  {note}")
         print(f"  wrote {args.output} (+ {args.output.with_suffix('.mtl').name})")

@@ -32,6 +32,11 @@ OUTLINE_TOLERANCE = 0.75
 #: background colour distance (max over RGB channels, 0..255) above which a pixel is shape
 DEFAULT_COLOUR_TOLERANCE = 40
 ALPHA_THRESHOLD = 128
+#: line art: ink darker than this (median luminance, 0..255) on paper lighter than
+#: PAPER_LIGHT, covering less than LINE_ART_FILL of the area its outlines enclose
+INK_DARK = 110
+PAPER_LIGHT = 170
+LINE_ART_FILL = 0.5
 
 
 @dataclass
@@ -97,6 +102,43 @@ def shape_mask(rgba: np.ndarray, background=None,
         how = f"background colour {tuple(int(c) for c in background)}"
     diff = np.abs(rgb - np.asarray(background, dtype=np.int32)).max(axis=2)
     return (diff > tolerance) & (alpha >= ALPHA_THRESHOLD), how
+
+
+def line_art_paper(rgba: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """The paper of a line-art image, or None when the image is not line art.
+
+    Line art is dark ink on a plain light background whose ink covers little of the area
+    its outlines enclose (a printed net: outline and fold lines, not a filled shape).  The
+    paper is everything inside the outermost ink outlines, up to the middle of the
+    outline's ink (an outline ``w`` px wide is paper from ``w / 2`` px inside its outer
+    edge, ``w`` = ink area / half the ink's perimeter); interior ink lines are paper too.
+
+    Args:
+        rgba: (H, W, 4) uint8 pixels.
+        mask: (H, W) bool the ink (pixels that differ from the background).
+
+    Returns: ((H, W) bool paper, ink width in px) or None.
+    """
+    from scipy.ndimage import binary_fill_holes, distance_transform_edt
+
+    if not mask.any() or mask.all():
+        return None
+    lum = rgba[..., :3].astype(np.float64) @ np.array([0.299, 0.587, 0.114])
+    if np.median(lum[mask]) > INK_DARK or np.median(lum[~mask]) < PAPER_LIGHT:
+        return None
+    filled = binary_fill_holes(mask)
+    if mask.sum() >= LINE_ART_FILL * filled.sum():
+        return None
+    perimeter = sum(float(np.linalg.norm(np.diff(np.vstack([ln, ln[:1]]), axis=0),
+                                         axis=1).sum()) for ln in outline_polylines(mask))
+    width = 2.0 * float(mask.sum()) / max(perimeter, 1.0)
+    # distance of each pixel centre to the nearest pixel outside the outline: the outer
+    # ink edge lies half a pixel out, so the middle of the ink is at w / 2 + 1/2 from it
+    dist = distance_transform_edt(np.pad(filled, 1))[1:-1, 1:-1]
+    paper = dist >= 0.5 * width + 0.5
+    if not paper.any():
+        return None
+    return paper, width
 
 
 def read_points_csv(path: str | Path) -> np.ndarray:
@@ -353,7 +395,8 @@ def split_bowties(triangles: np.ndarray, n_vertices: int) -> tuple[np.ndarray, n
 def mesh_from_image(image: str | Path, points: np.ndarray | None = None, delete=(),
                     spacing: float | None = None, background=None,
                     tolerance: float = DEFAULT_COLOUR_TOLERANCE, width: float = 1.0,
-                    auto_remove: bool = True) -> ImageMesh:
+                    auto_remove: bool = True, line_art: bool | None = None,
+                    units: str = "") -> ImageMesh:
     """Build a Pattern from a texture image.
 
     Args:
@@ -365,12 +408,25 @@ def mesh_from_image(image: str | Path, points: np.ndarray | None = None, delete=
         tolerance: colour distance above which a pixel differs from the background.
         width: the image's width in pattern units (rest = pixels * width / W).
         auto_remove: remove triangles outside the shape as the image shows it.
+        line_art: mesh the paper inside the outermost ink outline (``line_art_paper``)
+            instead of the ink; None: when the image looks like line art (never when the
+            alpha channel gives the shape).
+        units: the unit of ``width`` ("mm", ...), kept in the Pattern.
     """
     image = Path(image)
     rgba = load_image(image)
     h, w = rgba.shape[:2]
     mask, how = shape_mask(rgba, background, tolerance)
     notes = [f"shape from the {how}: {int(mask.sum())} of {mask.size} pixels"]
+    if line_art is not False and how != "alpha channel":
+        art = line_art_paper(rgba, mask)
+        if art is not None:
+            mask, ink = art
+            notes.append(f"line art: the paper inside the outermost outline, to the middle "
+                         f"of its ink ({ink:.2g} px wide): {int(mask.sum())} pixels")
+        elif line_art:
+            raise PatternError(f"{image}: not line art (no dark ink outline on a light "
+                               "background found)")
     if not mask.any() and (auto_remove or points is None):
         raise PatternError(f"{image}: no shape found ({how}: every pixel is background)")
     if points is None:
@@ -441,6 +497,10 @@ def mesh_from_image(image: str | Path, points: np.ndarray | None = None, delete=
               - (q[:, 1, 1] - q[:, 0, 1]) * (q[:, 2, 0] - q[:, 0, 0]))
     sub = np.where((signed < 0)[:, None], sub[:, [0, 2, 1]], sub)
     pattern = Pattern.from_arrays(rest, sub, uv, texture=image, source=str(image))
+    if units:
+        import dataclasses
+
+        pattern = dataclasses.replace(pattern, units=units)
     return ImageMesh(pattern, points, tri, kept, frac, mask, scale, notes)
 
 
@@ -457,6 +517,8 @@ def write_textured_obj(path: str | Path, pattern: Pattern) -> Path:
         raise PatternError(f"{path}: the pattern is written as OBJ (with an MTL file for its "
                            f"texture); use a .obj name")
     lines = [f"# paperpbd pattern from {pattern.source}"]
+    if pattern.units:
+        lines.append(f"# paperpbd units: {pattern.units}")
     if pattern.texture is not None:
         mtl = path.with_suffix(".mtl")
         tex = os.path.relpath(Path(pattern.texture).resolve(), path.parent.resolve())

@@ -46,8 +46,10 @@ def load_pattern(path: str | Path, texture: str | Path | None = None, **options)
         raise PatternError(f"{path}: cannot read pattern format '{ext or '(none)'}'; "
                            f"valid extensions: "
                            f"{', '.join(PATTERN_EXTENSIONS + tuple(DRAWING_OPTIONS))}")
+    units = ""
     if ext == ".obj":
         points, tri, uv, tex = _read_obj(path)
+        units = _obj_units(path)
     else:
         points, tri, uv, tex, rest = _read_meshio(path)
         if rest is not None:
@@ -57,7 +59,21 @@ def load_pattern(path: str | Path, texture: str | Path | None = None, **options)
     if tex is not None:
         check_texture(tex, f"{path}")
     rest2d = _flatten(points, path)
-    return Pattern.from_arrays(rest2d, tri, uv, texture=tex, source=str(path))
+    pattern = Pattern.from_arrays(rest2d, tri, uv, texture=tex, source=str(path))
+    if units:
+        import dataclasses
+
+        pattern = dataclasses.replace(pattern, units=units)
+    return pattern
+
+
+def _obj_units(path: Path) -> str:
+    """The unit a paperpbd OBJ names in its header comment ("# paperpbd units: mm")."""
+    with open(path, errors="replace") as f:
+        for _, line in zip(range(5), f, strict=False):
+            if line.startswith("# paperpbd units:"):
+                return line.split(":", 1)[1].strip()
+    return ""
 
 
 def _load_drawing(path: Path, ext: str, texture, options: dict) -> Pattern:
