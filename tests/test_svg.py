@@ -297,3 +297,27 @@ def test_scene_pattern_object_form(tmp_path):
 def test_read_svg_keeps_the_flip_reversible(tmp_path):
     d = read_svg(net_svg(tmp_path))
     assert d.flip == 100.0 and d.svg_point(10.0, 90.0) == (10.0, 10.0)
+
+
+GALLERY = Path(__file__).resolve().parents[1] / "assets" / "gallery"
+
+
+@pytest.mark.parametrize("path", sorted(GALLERY.glob("*.svg")), ids=lambda p: p.name)
+def test_gallery_nets(path):
+    """Each gallery net loads clean; seams = labels printed exactly twice, mountain and
+    valley lines counted from the XML (dash-dot / dashed, or red / blue)."""
+    root = ET.parse(path).getroot()
+    texts = [el.text.strip() for el in root.iter() if el.tag.endswith("text")]
+    dashes = [el.get("stroke-dasharray", "") for el in root.iter() if el.tag.endswith("path")]
+    strokes = [el.get("stroke", "") for el in root.iter() if el.tag.endswith("path")]
+    layout, _ = layout_svg(path, spacing=10.0)
+    c = layout.crease_counts()
+    assert layout.problems == []
+    assert len(layout.pattern.seams) == sum(texts.count(t) == 2 for t in set(texts))
+    assert c["mountain"] == dashes.count("4 1 1 1") + strokes.count("#ff0000")
+    assert c["valley"] == dashes.count("2 1") + strokes.count("#0000ff")
+    for s in layout.pattern.seams:  # glued edges are equally long
+        r = layout.pattern.rest
+        la = np.linalg.norm(np.diff(r[s.a], axis=0), axis=1).sum()
+        lb = np.linalg.norm(np.diff(r[s.b], axis=0), axis=1).sum()
+        assert abs(la - lb) <= 1e-9 * la
