@@ -209,20 +209,16 @@ def _node(segs: np.ndarray, tol: float):
         dist = np.abs(q[:, 0] * d[i, 1] - q[:, 1] * d[i, 0]) / length[i]
         ok = (dist <= tol) & (t * length[i] > tol) & ((1 - t) * length[i] > tol)
         splits[i] += list(zip(t[ok].tolist(), js[ok].tolist(), strict=True))
-    # proper crossings, pairs found by bounding-box overlap in chunks
-    lo, hi = np.minimum(segs[:, 0], segs[:, 1]), np.maximum(segs[:, 0], segs[:, 1])
+    # proper crossings, among pairs of segments whose boxes share a grid cell
+    lo, hi = np.minimum(segs[:, 0], segs[:, 1]) - tol, np.maximum(segs[:, 0], segs[:, 1]) + tol
     new_pts, new_ij, crossings = [], [], []
-    chunk = 256
-    for a in range(0, s, chunk):
-        b = min(a + chunk, s)
-        ov = ((lo[a:b, None, 0] <= hi[None, :, 0] + tol)
-              & (hi[a:b, None, 0] + tol >= lo[None, :, 0])
-              & (lo[a:b, None, 1] <= hi[None, :, 1] + tol)
-              & (hi[a:b, None, 1] + tol >= lo[None, :, 1]))
-        ii, jj = np.nonzero(ov)
-        ii += a
-        keep = jj > ii
-        ii, jj = ii[keep], jj[keep]
+    ii_all, jj_all = _candidate_pairs(lo, hi)
+    chunk = 1 << 20
+    for a in range(0, len(ii_all), chunk):
+        ii, jj = ii_all[a:a + chunk], jj_all[a:a + chunk]
+        ov = ((lo[ii, 0] <= hi[jj, 0]) & (hi[ii, 0] >= lo[jj, 0])
+              & (lo[ii, 1] <= hi[jj, 1]) & (hi[ii, 1] >= lo[jj, 1]))
+        ii, jj = ii[ov], jj[ov]
         shared = ((ends[ii, 0] == ends[jj, 0]) | (ends[ii, 0] == ends[jj, 1])
                   | (ends[ii, 1] == ends[jj, 0]) | (ends[ii, 1] == ends[jj, 1]))
         ii, jj = ii[~shared], jj[~shared]
@@ -258,6 +254,44 @@ def _node(segs: np.ndarray, tol: float):
                 edges.append((u, v))
                 parent.append(i)
     return nodes, np.array(edges, np.int64).reshape(-1, 2), np.array(parent, np.int64), crossings
+
+
+def _candidate_pairs(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i < j) of boxes (S, 2) lo/hi that share a cell of a uniform grid (cells of
+    about twice the median box size): every overlapping pair is among them."""
+    s = len(lo)
+    if s < 2:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    ext = hi - lo
+    span = float(np.max(hi.max(0) - lo.min(0)))
+    h = max(2.0 * float(np.median(ext.max(1))), span / 4096.0, 1e-300)
+    c0 = np.floor((lo - lo.min(0)) / h).astype(np.int64)
+    c1 = np.floor((hi - lo.min(0)) / h).astype(np.int64)
+    w = c1[:, 0] - c0[:, 0] + 1
+    n = w * (c1[:, 1] - c0[:, 1] + 1)
+    seg = np.repeat(np.arange(s), n)
+    local = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+    cx = c0[seg, 0] + local % w[seg]
+    cy = c0[seg, 1] + local // w[seg]
+    key = cx * (int(c1[:, 1].max()) + 1) + cy
+    o = np.argsort(key, kind="stable")
+    key, seg = key[o], seg[o]
+    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    sizes = np.diff(np.r_[starts, len(key)])
+    ii, jj = [], []
+    # all pairs within each cell, grouped by cell size so that each group is one array op
+    for g in np.unique(sizes[sizes > 1]):
+        st = starts[sizes == g]
+        a, b = np.triu_indices(int(g), 1)
+        ii.append(seg[st[:, None] + a[None, :]].ravel())
+        jj.append(seg[st[:, None] + b[None, :]].ravel())
+    if not ii:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    ii, jj = np.concatenate(ii), np.concatenate(jj)
+    lo_ij, hi_ij = np.minimum(ii, jj), np.maximum(ii, jj)
+    keep = lo_ij != hi_ij
+    pair = np.unique(lo_ij[keep] * s + hi_ij[keep])
+    return pair // s, pair % s
 
 
 # ---------------------------------------------------------------------------- meshing
