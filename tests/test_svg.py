@@ -195,6 +195,14 @@ def test_net_fold_direction_by_colour(tmp_path):
     # the dash-dot mountain fold is drawn in black: by colour it is a valley now
     k = p.creases.line_names.index('<path id="mountain">')
     assert set(p.creases.assignment[p.creases.line == k]) == {"V"}
+    # by dash array: "3 2" is the valley, nothing is a mountain; others are unassigned
+    layout, _ = layout_svg(path, spacing=2.0, mountain="9 9", valley="3 2")
+    cr = layout.pattern.creases
+    got = {cr.line_names[k]: set(cr.assignment[cr.line == k]) for k in range(len(cr.line_names))}
+    assert got == {'<path id="valley">': {"V"}, '<path id="mountain">': {"U"},
+                   '<path id="red">': {"U"}}
+    with pytest.raises(PatternError, match=r"fold style 'wiggly' is neither"):
+        layout_svg(path, mountain="wiggly")
 
 
 def test_user_units_are_not_rescaled(tmp_path):

@@ -20,8 +20,9 @@ Two conventions, chosen automatically (``convention="auto"``) and overridable:
   drawing has no dashed lines and uses these colours.
 * ``"net"`` (printed nets, unfolding tools): solid lines are the outline and cuts,
   dashed lines are folds; the direction comes from ``mountain`` / ``valley``, each either
-  a dash style (``"dash"``: equal dashes, ``"dash-dot"``: long and short dashes) or a
-  stroke colour (``"#ff0000"``).  A fold that matches neither (or both) is unassigned (U).
+  a dash style (``"dash"``: equal dashes, ``"dash-dot"``: long and short dashes), a dash
+  array (``"4 1 1 1"``) or a stroke colour (``"#ff0000"``).  A fold that matches neither
+  (or both) is unassigned (U).
   Printed nets do not say how far to fold: M and V fold to 180 degrees at most, the glue
   seams decide the shape.  Numbers (SVG text) printed beside two outline edges become a
   seam between those edges.
@@ -121,21 +122,27 @@ def _length(text: str | None, what: str, path: Path) -> tuple[float, str] | None
     return float(m.group(1)), unit
 
 
-def _dash_style(values: dict) -> str | None:
-    """None for a solid stroke, "dash" for equal dashes, "dash-dot" for long and short."""
+def _dash_numbers(text) -> tuple[float, ...] | None:
+    try:
+        nums = [float(x) for x in re.split(r"[\s,]+", str(text).strip()) if x]
+    except ValueError:
+        return None
+    if not nums or sum(nums) <= 0 or min(nums) < 0:
+        return None
+    return tuple(nums * 2 if len(nums) % 2 else nums)  # an odd list repeats (SVG rule)
+
+
+def _dash_style(values: dict) -> tuple[str, tuple[float, ...]] | None:
+    """None for a solid stroke, else ("dash" (equal dashes) or "dash-dot" (long and short
+    dashes), the dash array)."""
     raw = values.get("stroke-dasharray")
     if raw is None or str(raw).strip().lower() in ("none", "", "0"):
         return None
-    try:
-        nums = [float(x) for x in re.split(r"[\s,]+", str(raw).strip()) if x]
-    except ValueError:
-        return "dash"
-    if not nums or sum(nums) <= 0:
-        return None
-    if len(nums) % 2:
-        nums = nums * 2  # an odd list repeats (SVG rule)
+    nums = _dash_numbers(raw)
+    if nums is None:
+        return ("dash", ())
     on = nums[0::2]
-    return "dash-dot" if min(on) < 0.5 * max(on) else "dash"
+    return ("dash-dot" if min(on) < 0.5 * max(on) else "dash"), nums
 
 
 def _flatten(path, tol: float) -> list[tuple[np.ndarray, bool]]:
@@ -203,7 +210,7 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
         colours: origami convention: role -> colour overrides, e.g. {"mountain": "#e00000"}
             (roles: boundary, mountain, valley, cut, undriven, facet, unassigned).
         mountain, valley: net convention: how each fold direction is drawn ("dash",
-            "dash-dot" or a colour).
+            "dash-dot", a dash array such as "4 1 1 1", or a colour).
         tolerance: curve flattening tolerance in drawing units (default 1e-3 of the page's
             diagonal).
     """
@@ -318,7 +325,11 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
                                    f"(valid: {', '.join(sorted(ROLE_NAMES))})")
             kind = ROLE_NAMES[role]
             table = {c: k for c, k in table.items() if k != kind}
-            table[_hex(se.Color(colour)) or colour] = kind
+            try:
+                table[_hex(_colour(colour))] = kind
+            except PatternError:
+                raise PatternError(f"{path}: colours.{role}: {colour!r} is not a colour") \
+                    from None
         for q, closed, stroke, _dash, op, name in raw:
             kind = table.get(stroke) or next(
                 (k for c, k in table.items() if _near(stroke, c)), None)
@@ -342,21 +353,31 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
     return SvgDrawing(lines, labels, units, page, flip, convention, problems)
 
 
-def _matches(spec: str, dash: str, stroke: str, path: Path) -> bool:
+def _matches(spec: str, dash: tuple, stroke: str, path: Path) -> bool:
+    """Whether a dashed line (dash = (style, dash array)) of this stroke colour is drawn
+    as ``spec``: "dash", "dash-dot", a dash array ("4 1 1 1", equal within 1%) or a colour."""
     if spec in ("dash", "dash-dot"):
-        return dash == spec
+        return dash[0] == spec
+    nums = _dash_numbers(spec) if re.fullmatch(r"[\d.\s,]+", spec) else None
+    if nums is not None:
+        have = dash[1]
+        return len(have) == len(nums) and all(
+            abs(a - b) <= 0.01 * max(nums) for a, b in zip(have, nums, strict=True))
     try:
         return _near(stroke, _hex(_colour(spec)) or spec)
     except PatternError:
-        raise PatternError(f"{path}: fold style {spec!r} is neither 'dash', 'dash-dot' "
-                           "nor a colour") from None
+        raise PatternError(f"{path}: fold style {spec!r} is neither 'dash', 'dash-dot', "
+                           "a dash array nor a colour") from None
 
 
 def _colour(spec: str):
     import svgelements as se
 
     c = se.Color(spec)
-    if c.value is None:
+    # svgelements reads an unknown colour name as black: tell real black from it
+    black = re.fullmatch(r"\s*(black|#0{3}|#0{6}|rgb\(\s*0+\s*,\s*0+\s*,\s*0+\s*\))\s*",
+                         str(spec), re.IGNORECASE)
+    if c.value is None or (c.value == 0xFF and not black):
         raise PatternError(spec)
     return c
 
