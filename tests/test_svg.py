@@ -329,3 +329,25 @@ def test_gallery_nets(path):
         la = np.linalg.norm(np.diff(r[s.a], axis=0), axis=1).sum()
         lb = np.linalg.norm(np.diff(r[s.b], axis=0), axis=1).sum()
         assert abs(la - lb) <= 1e-9 * la
+
+
+def test_mesh_command_on_a_drawing_renders_its_texture(tmp_path, capsys):
+    from PIL import Image
+
+    out = tmp_path / "net.obj"
+    assert main(["mesh", str(net_svg(tmp_path)), "-o", str(out), "--spacing", "2"]) == 0
+    assert "7 seams" not in capsys.readouterr().out  # the net has 2
+    p = load_pattern(out)
+    assert p.units == "mm" and p.texture == out.with_suffix(".png")
+    img = np.asarray(Image.open(p.texture).convert("L"), float)
+    h, w = img.shape
+
+    def pixel(x, y):  # drawing point -> texture pixel, through the pattern's uv rule
+        u, v = x / 200.0, y / 100.0
+        return img[min(int((1 - v) * h), h - 1), min(int(u * w), w - 1)]
+
+    # the outline is inked all along; the dashed valley (y_svg = 15) has gaps; paper white
+    assert all(pixel(x, 90.0) < 100 for x in np.linspace(11, 49, 39))
+    valley = [pixel(x, 85.0) for x in np.linspace(11, 49, 400)]
+    assert min(valley) < 100 and max(valley) > 200
+    assert pixel(30.0, 80.0) > 250

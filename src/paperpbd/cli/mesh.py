@@ -76,6 +76,9 @@ def add_args(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from paperpbd.pattern.image import mesh_from_image, preview, read_points_csv, write_textured_obj
 
+    if args.image.suffix.lower() in (".svg", ".fold"):
+        return _mesh_drawing(args)
+
     if args.output.suffix.lower() != ".obj":
         raise PaperpbdError(f"{args.output}: the pattern is written as OBJ; use a .obj name")
     for out in (args.output, args.output.with_suffix(".mtl"), args.preview):
@@ -104,4 +107,41 @@ def run(args: argparse.Namespace) -> int:
         print(f"  wrote {args.output} (+ {args.output.with_suffix('.mtl').name})")
         if args.preview is not None:
             print(f"  wrote {args.preview}")
+    return 0
+
+
+def _mesh_drawing(args: argparse.Namespace) -> int:
+    """An SVG or FOLD drawing: the quality mesh of its lines as OBJ (spacing in drawing
+    units), with the drawing rendered as its texture (SVG)."""
+    import dataclasses
+
+    from paperpbd.pattern.image import write_textured_obj
+    from paperpbd.pattern.io import load_pattern
+
+    if args.points is not None or args.delete or args.preview is not None:
+        raise PaperpbdError(f"{args.image}: --points, --delete and --preview apply to images; "
+                            "a drawing is meshed from its lines")
+    if args.output.suffix.lower() != ".obj":
+        raise PaperpbdError(f"{args.output}: the pattern is written as OBJ; use a .obj name")
+    opts = {} if args.spacing is None else {"spacing": args.spacing}
+    texture = None
+    if args.image.suffix.lower() == ".svg":
+        from paperpbd.pattern.svg import layout_svg, render_drawing
+
+        layout, drawing = layout_svg(args.image, **opts)
+        pattern = layout.pattern
+        texture = render_drawing(drawing, args.output.with_suffix(".png"))
+        pattern = dataclasses.replace(pattern, texture=texture)
+    else:
+        pattern = load_pattern(args.image, **opts)
+    write_textured_obj(args.output, pattern)
+    if not args.quiet:
+        u = f" {pattern.units}" if pattern.units else ""
+        print(f"{args.image}: {pattern.n_vertices} vertices, {pattern.n_triangles} triangles, "
+              f"area {pattern.area():.4g}{u + '^2' if u else ''}, {len(pattern.creases)} crease "
+              f"edges, {len(pattern.seams)} seams")
+        print(f"  wrote {args.output}" + (f" (+ {args.output.with_suffix('.mtl').name}, "
+                                          f"{texture.name})" if texture else ""))
+        print("  (the OBJ keeps no creases or seams: use the drawing itself as a scene's "
+              "pattern, and this PNG as its texture)")
     return 0

@@ -449,3 +449,78 @@ def _nearest_segment(segs: np.ndarray, p: np.ndarray) -> int:
     t = np.clip(((p - a) * d).sum(1) / ln2, 0, 1)
     dist = np.linalg.norm(a + t[:, None] * d - p, axis=1)
     return int(np.argmin(dist))
+
+
+#: how render_drawing draws each kind of line: (RGB, width in px, dash pattern in px)
+DRAW_STYLES = {"outline": ((0, 0, 0), 3, ()), "cut": ((0, 150, 0), 3, ()),
+               "M": ((210, 0, 0), 3, (18, 6, 4, 6)), "V": ((0, 0, 210), 3, (12, 8)),
+               "U": ((130, 0, 160), 3, (12, 8)), "F": ((220, 0, 220), 2, (6, 6)),
+               "facet": ((200, 200, 120), 1, ())}
+
+
+def render_drawing(drawing: SvgDrawing, path: str | Path, px_per_unit: float | None = None,
+                   max_px: int = 2048) -> Path:
+    """Draw the parsed lines (and glue labels) of a drawing as a PNG of its page box, the
+    printed texture of a pattern read from it (the pattern's uv map the page onto the
+    image).  Folds are drawn dashed (mountain dash-dot), coloured by kind."""
+    from PIL import Image, ImageDraw
+
+    from paperpbd.pattern.io import atomic_write
+
+    x0, y0, x1, y1 = drawing.page
+    if not (x1 > x0 and y1 > y0):
+        pts = np.concatenate([ln.points for ln in drawing.lines])
+        (x0, y0), (x1, y1) = pts.min(0), pts.max(0)
+    ppu = px_per_unit or max_px / max(x1 - x0, y1 - y0)
+    w, h = max(int(round((x1 - x0) * ppu)), 1), max(int(round((y1 - y0) * ppu)), 1)
+    im = Image.new("RGB", (w, h), (255, 255, 255))
+    draw = ImageDraw.Draw(im)
+
+    def px(p):
+        return [((x - x0) * ppu, (y1 - y) * ppu) for x, y in p]
+
+    for kind in reversed(list(DRAW_STYLES)):  # outlines last, on top
+        colour, width, dash = DRAW_STYLES[kind]
+        for ln in drawing.lines:
+            if ln.kind != kind:
+                continue
+            p = np.array(px(np.vstack([ln.points, ln.points[:1]]) if ln.closed else ln.points))
+            for a, b in _dashes(p, dash):
+                draw.line([tuple(a), tuple(b)], fill=colour, width=width)
+    size = max(12, int(0.012 * max(w, h)))
+    try:
+        from PIL import ImageFont
+
+        font = ImageFont.load_default(size)
+    except (TypeError, OSError):  # older Pillow: a fixed bitmap font
+        font = None
+    for text, (x, y) in drawing.labels:
+        (u, v), = px([(x, y)])
+        draw.text((u, v), text, fill=(0, 0, 0), font=font, anchor="mm")
+    path = Path(path)
+    return atomic_write(path, lambda tmp: im.save(tmp, format="PNG"))
+
+
+def _dashes(p: np.ndarray, dash: tuple) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Pieces (a, b) of the polyline p (K, 2) that are inked with the dash pattern."""
+    segs = list(zip(p[:-1], p[1:], strict=True))
+    if not dash:
+        return segs
+    out = []
+    period = float(sum(dash))
+    bounds = np.cumsum((0.0,) + tuple(dash))  # on/off intervals within one period
+    s0 = 0.0
+    for a, b in segs:
+        ln = float(np.linalg.norm(b - a))
+        if ln == 0:
+            continue
+        k = np.floor(s0 / period)
+        while k * period < s0 + ln:
+            for i in range(0, len(dash), 2):
+                lo, hi = k * period + bounds[i], k * period + bounds[i + 1]
+                lo, hi = max(lo, s0), min(hi, s0 + ln)
+                if hi > lo:
+                    out.append((a + (lo - s0) / ln * (b - a), a + (hi - s0) / ln * (b - a)))
+            k += 1
+        s0 += ln
+    return out
