@@ -115,3 +115,15 @@ def test_unreadable_fold(tmp_path):
     bad.write_text("{not json")
     with pytest.raises(PatternError, match=r"bad.fold: unreadable FOLD file"):
         load_pattern(bad)
+
+
+def test_fold_faces_from_edges(tmp_path):
+    # the square of _square_fold without faces: meshed from its edges on request
+    path = _square_fold(tmp_path, "V", {"faces_vertices": []}, name="edges.fold")
+    p = load_pattern(path, faces_from_edges=True)
+    assert abs(p.area() - 4.0) <= 1e-12 and p.units == "mm"
+    assert sorted(set(p.creases.line_names)) == ["FOLD edge 5", "FOLD edge 6"]
+    # the V from (1, 0) to (1, 1) at 90 degrees, as mesh edges along x = 1
+    v = p.creases.assignment == "V"
+    assert np.all(p.creases.angle[v] == 90.0)
+    assert np.abs(p.rest[p.creases.edges[v]][..., 0] - 1.0).max() <= 1e-12

@@ -278,14 +278,25 @@ def test_info_json_on_a_net(tmp_path, capsys):
     assert d["vertices"] > 0 and d["triangles"] > 0
 
 
-def test_info_lists_problems_by_element(tmp_path, capsys):
+SHEET = '<path id="sheet" d="M0,0 H10 V10 H0 Z" stroke="#000" fill="none"/>'
+
+
+@pytest.mark.parametrize("body, words", [
+    (SHEET + '<path id="stub" d="M2,5 L5,5" stroke="#f00"/>',
+     ['<path id="stub">', "ends inside the paper"]),
+    ('<rect id="r1" x="0" y="0" width="10" height="10" stroke="#000" fill="none"/>'
+     '<rect id="r2" x="5" y="5" width="10" height="10" stroke="#000" fill="none"/>',
+     ["overlapping pieces", '<rect id="r1">', '<rect id="r2">']),
+    (SHEET + '<path id="loose" d="M12,0 L18,0 L18,6" stroke="#000" fill="none"/>',
+     ['outline <path id="loose"> does not close']),
+])
+def test_info_lists_problems_by_element(tmp_path, capsys, body, words):
     path = tmp_path / "p.svg"
-    path.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="20" height="20">'
-                    '<path id="sheet" d="M0,0 H10 V10 H0 Z" stroke="#000" fill="none"/>'
-                    '<path id="stub" d="M2,5 L5,5" stroke="#f00"/></svg>')
+    path.write_text(f'<svg xmlns="http://www.w3.org/2000/svg" width="20" height="20">{body}'
+                    '</svg>')
     assert main(["info", str(path), "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
-    assert any('<path id="stub">' in s and "ends inside the paper" in s for s in d["problems"])
+    assert any(all(w in s for w in words) for s in d["problems"]), d["problems"]
 
 
 def test_scene_pattern_object_form(tmp_path):
@@ -351,3 +362,23 @@ def test_mesh_command_on_a_drawing_renders_its_texture(tmp_path, capsys):
     valley = [pixel(x, 85.0) for x in np.linspace(11, 49, 400)]
     assert min(valley) < 100 and max(valley) > 200
     assert pixel(30.0, 80.0) > 250
+
+
+def test_scene_near_points_are_drawing_coordinates(tmp_path):
+    """A papercrafter reads a corner off the drawing (mm, y up from the page's bottom edge)
+    and grabs it there; the scene plays on the SVG pattern as it is."""
+    from paperpbd.scene import parse_scene, run_scene
+
+    net_svg(tmp_path)
+    corner = [10.0, 100.0 - 10.0]  # drawn at (10, 10) in the SVG, y down
+    raw = {"pattern": {"file": "net.svg", "spacing": 4.0},
+           "steps": [{"grab": [{"near": corner}, {"near": [10.0, 60.0]}]},
+                     {"drag": {"vertex": {"near": corner}, "to": [10.0, 90.0, 5.0],
+                               "frames": 2}}]}
+    scene = parse_scene(raw, "s.json", tmp_path)
+    v, d = scene.pattern.nearest_vertex(corner)
+    assert d == 0.0 and scene.steps[0][1].vertices[0] == v
+    run = run_scene(scene)
+    x = run.sim.positions
+    # the grab is a stiff constraint, solved to the scene tolerance: near its target
+    assert np.isfinite(x).all() and abs(x[v, 2] - 5.0) <= 0.1

@@ -663,7 +663,8 @@ def _adjacent_triangles(tri: np.ndarray) -> np.ndarray:
 
 def _split_fans(tri: np.ndarray, cut: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Give each fan of triangles around a vertex (joined across sides that are not
-    cut) its own copy of the vertex.
+    cut) its own copy of the vertex.  Pieces that touch at a corner (a bow-tie) come
+    apart there too.
 
     Args:
         tri: (M, 3) int64 triangles.
@@ -673,8 +674,6 @@ def _split_fans(tri: np.ndarray, cut: np.ndarray) -> tuple[np.ndarray, np.ndarra
     each new vertex (new vertices keep the order of the originals).
     """
     m = len(tri)
-    if not cut.any():
-        return tri, np.arange(int(tri.max()) + 1)
     t = np.arange(m)
     rows, cols = [], []
     # side k joins corners (k+1)%3 and (k+2)%3
