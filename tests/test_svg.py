@@ -382,3 +382,46 @@ def test_scene_near_points_are_drawing_coordinates(tmp_path):
     x = run.sim.positions
     # the grab is a stiff constraint, solved to the scene tolerance: near its target
     assert np.isfinite(x).all() and abs(x[v, 2] - 5.0) <= 0.1
+
+
+def test_cube_net_seams_meet_on_the_folded_cube():
+    """Fold the gallery's cube net by hand (each face's isometry onto the cube, mountain
+    folds away from the printed side) and check every seam: its two paths lie on the same
+    cube edge, a[0] meets b[0] and a[-1] meets b[-1]."""
+    layout, drawing = layout_svg(GALLERY / "cube_net.svg", spacing=8.0)
+    p = layout.pattern
+    s, m = 40.0, 10.0
+    # SVG coordinates relative to the centre face C = cell (1, 1), x right, y down
+    cells = {(1, 0): lambda x, y: (x, 0.0, y),                 # A, above C
+             (0, 1): lambda x, y: (0.0, y, x),                 # B, left of C
+             (1, 1): lambda x, y: (x, y, 0.0),                 # C
+             (2, 1): lambda x, y: (s, y, -(x - s)),            # D, right of C
+             (3, 1): lambda x, y: (3 * s - x, y, -s),          # E, right of D
+             (1, 2): lambda x, y: (x, s, -(y - s))}            # F, below C
+
+    def local(v):
+        x, y = drawing.svg_point(*p.rest[v])
+        return x - m - s, y - m - s
+
+    def fold(path):
+        """3D points of a seam path, each through the face its edge belongs to."""
+        pts = np.array([local(v) for v in path])
+        mid = pts.mean(axis=0)
+        d = pts[-1] - pts[0]
+        n = np.array([-d[1], d[0]]) / np.linalg.norm(d)
+        for side in (n, -n):
+            q = mid + 0.25 * s * side
+            cell = (int(np.floor(q[0] / s)) + 1, int(np.floor(q[1] / s)) + 1)
+            if cell in cells:
+                return np.array([cells[cell](x, y) for x, y in pts])
+        raise AssertionError("seam path on no face")
+
+    assert len(p.seams) == 7
+    for seam in p.seams:
+        a, b = fold(seam.a), fold(seam.b)
+        assert np.abs(a[0] - b[0]).max() <= 1e-9 and np.abs(a[-1] - b[-1]).max() <= 1e-9
+        # every point of each path lies on the common cube edge
+        e0, e1 = a[0], a[-1]
+        for q in np.vstack([a, b]):
+            t = np.clip((q - e0) @ (e1 - e0) / ((e1 - e0) @ (e1 - e0)), 0, 1)
+            assert np.linalg.norm(e0 + t * (e1 - e0) - q) <= 1e-9
