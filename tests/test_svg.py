@@ -425,3 +425,21 @@ def test_cube_net_seams_meet_on_the_folded_cube():
         for q in np.vstack([a, b]):
             t = np.clip((q - e0) @ (e1 - e0) / ((e1 - e0) @ (e1 - e0)), 0, 1)
             assert np.linalg.norm(e0 + t * (e1 - e0) - q) <= 1e-9
+
+
+def test_use_defs_hidden_and_tspan(tmp_path):
+    path = tmp_path / "d.svg"
+    path.write_text('''<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink"
+ width="100mm" height="100mm" viewBox="0 0 100 100">
+<defs><path id="sq" d="M0,0 H40 V40 H0 Z" stroke="#000" fill="none"/></defs>
+<use xlink:href="#sq" x="10" y="10"/><use href="#sq" x="55" y="10"/>
+<g style="display:none"><path id="hidden" d="M0,0 L100,100" stroke="#000"/></g>
+<path id="invisible" d="M0,100 L100,0" stroke="#000" visibility="hidden"/>
+<text x="30" y="30" font-size="4"><tspan x="30" y="30">12</tspan></text>
+<text x="70" y="30" font-size="4">12</text></svg>''')
+    layout, drawing = layout_svg(path, spacing=5.0)
+    assert len(drawing.lines) == 2 and [t for t, _ in drawing.labels] == ["12", "12"]
+    assert layout.pieces == 2 and layout.problems == [] and len(layout.pattern.seams) == 1
+    # exact: the viewBox is the page in mm, so no px factor enters the coordinates
+    for x, y in [(10, 10), (50, 50), (55, 10), (95, 50)]:
+        assert layout.pattern.nearest_vertex([x, 100 - y])[1] == 0.0

@@ -122,6 +122,33 @@ def _length(text: str | None, what: str, path: Path) -> tuple[float, str] | None
     return float(m.group(1)), unit
 
 
+def _user_unit_source(path: Path, root):
+    """The SVG as svgelements should read it: with a viewBox, the root's width and height
+    are replaced by the viewBox's size, so that svgelements' coordinates are the user
+    units themselves (no px-per-unit factor, exact for exact input); the page's size is
+    read from the original attributes."""
+    import io
+
+    vb = root.get("viewBox")
+    text = path.read_text(errors="replace")
+    if not vb:
+        return io.StringIO(text)
+    try:
+        _, _, w, h = (float(v) for v in re.split(r"[\s,]+", vb.strip()))
+    except ValueError:
+        return io.StringIO(text)
+    m = re.search(r"<svg\b[^>]*>", text)
+    if not m:
+        return io.StringIO(text)
+    tag = m.group(0)
+    for name, value in (("width", w), ("height", h)):
+        new = f'{name}="{value!r}"'
+        tag, k = re.subn(rf'(?<=\s){name}\s*=\s*("[^"]*"|\'[^\']*\')', new, tag, count=1)
+        if not k:
+            tag = tag[:4] + f" {new}" + tag[4:]
+    return io.StringIO(text[:m.start()] + tag + text[m.end():])
+
+
 def _dash_numbers(text) -> tuple[float, ...] | None:
     try:
         nums = [float(x) for x in re.split(r"[\s,]+", str(text).strip()) if x]
@@ -233,7 +260,7 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
     height = _length(root.get("height"), "height", path)
     physical = [w for w in (width, height) if w is not None and w[1] in MM_PER]
     try:
-        svg = se.SVG.parse(str(path), reify=True)
+        svg = se.SVG.parse(_user_unit_source(path, root), reify=True)
     except Exception as exc:  # noqa: BLE001 - svgelements raises many kinds on bad input
         raise PatternError(f"{path}: unreadable SVG ({exc})") from None
     # svgelements maps the viewBox onto the viewport in px; undo that exactly to get user
@@ -290,6 +317,8 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
         stroke = _hex(el.stroke)
         if stroke is None:
             continue  # unstroked (filled) shapes are not lines
+        if str(el.values.get("visibility", "visible")).strip() in ("hidden", "collapse"):
+            continue
         try:
             op = float(el.values.get("opacity", 1) or 1) * float(
                 el.values.get("stroke-opacity", 1) or 1)

@@ -139,7 +139,8 @@ class _Problems:
     def add(self, msg: str, fatal: bool = True):
         if fatal and self.strict:
             raise PatternError(f"{self.source}: {msg}")
-        self.messages.append(msg)
+        if msg not in self.messages:
+            self.messages.append(msg)
 
 
 def _name(line: Line, i: int) -> str:
