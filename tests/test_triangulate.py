@@ -102,3 +102,12 @@ def test_dangling_crease_is_an_error():
     with pytest.raises(PatternError, match=r"fold line crease 0 ends inside the paper at "
                                            r"\(5, 5\)"):
         triangulate([SQ], creases=[(np.array([[0, 5], [5, 5.0]]), "M")], spacing=2.0)
+
+
+def test_bad_parameters_one_line():
+    with pytest.raises(PatternError, match=r"spacing 0.0001 would make about 2.31e\+10"):
+        triangulate([SQ], spacing=1e-4)
+    with pytest.raises(PatternError, match=r"spacing must be > 0"):
+        triangulate([SQ], spacing=0.0)
+    with pytest.raises(PatternError, match=r"min_angle must be in \(0, 33\]"):
+        triangulate([SQ], min_angle=40)

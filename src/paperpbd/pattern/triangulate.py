@@ -43,6 +43,8 @@ MIN_ANGLE = 20.0
 SNAP = 1e-5
 #: a crease end this close (fraction of the diagonal) to another line is a drawing slip
 JOIN = 2e-3
+#: refuse a spacing that would make more triangles than this (a typo, not a mesh)
+MAX_TRIANGLES = 5e6
 #: default spacing, as a fraction of the drawing's diagonal, when none is given
 DEFAULT_SPACING_FRACTION = 1.0 / 40.0
 
@@ -372,8 +374,8 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
     spacing = DEFAULT_SPACING_FRACTION * size if spacing is None else float(spacing)
     if not spacing > 0:
         raise PatternError(f"{source}: spacing must be > 0, got {spacing}")
-    if not 0 < min_angle <= 34:
-        raise PatternError(f"{source}: min_angle must be in (0, 34] degrees (Triangle's "
+    if not 0 < min_angle <= 33:
+        raise PatternError(f"{source}: min_angle must be in (0, 33] degrees (Triangle's "
                            f"limit), got {min_angle}")
     kind_rank = np.array([LINE_KINDS.index(ln.kind) for ln in lines], np.int64)
 
@@ -455,6 +457,15 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
         else:
             what = "no closed outline encloses any paper"
         raise PatternError(f"{source}: {what}; nothing to mesh")
+    pts1 = v1[tri1]
+    area1 = 0.5 * np.abs((pts1[:, 1, 0] - pts1[:, 0, 0]) * (pts1[:, 2, 1] - pts1[:, 0, 1])
+                         - (pts1[:, 1, 1] - pts1[:, 0, 1]) * (pts1[:, 2, 0] - pts1[:, 0, 0]))
+    area = math.sqrt(3.0) / 4.0 * spacing ** 2
+    paper_area = float(area1[paper_reg[region]].sum())
+    if paper_area / area > MAX_TRIANGLES:
+        raise PatternError(f"{source}: spacing {spacing:g} would make about "
+                           f"{paper_area / area:.3g} triangles (more than {MAX_TRIANGLES:g}); "
+                           "give a larger spacing")
     # sides of every noded edge
     paper_side = np.concatenate([paper_reg, [False]])
     ne = len(edges)
@@ -529,9 +540,6 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
     seg2 = np.array(seg2, np.int64).reshape(-1, 2)
     mark2 = np.array(mark2, np.int64)
     # a point inside every background region (its largest pass-1 triangle's centroid)
-    pts1 = v1[tri1]
-    area1 = 0.5 * np.abs((pts1[:, 1, 0] - pts1[:, 0, 0]) * (pts1[:, 2, 1] - pts1[:, 0, 1])
-                         - (pts1[:, 1, 1] - pts1[:, 0, 1]) * (pts1[:, 2, 0] - pts1[:, 0, 0]))
     holes = []
     hole_regions = 0
     touches_out = np.zeros(nreg, bool)
@@ -541,7 +549,6 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
         holes.append(pts1[sel[np.argmax(area1[sel])]].mean(axis=0))
         if not touches_out[r]:
             hole_regions += 1
-    area = math.sqrt(3.0) / 4.0 * spacing ** 2
     t2 = _triangulate(verts, seg2, mark2 + 2, f"pq{min_angle:g}a{area:.17g}Q", holes)
     v2, tri2 = t2["vertices"], t2["triangles"].astype(np.int64)
     s2 = t2["segments"].astype(np.int64)
