@@ -329,9 +329,13 @@ def test_gallery_nets(path):
     texts = [el.text.strip() for el in root.iter() if el.tag.endswith("text")]
     dashes = [el.get("stroke-dasharray", "") for el in root.iter() if el.tag.endswith("path")]
     strokes = [el.get("stroke", "") for el in root.iter() if el.tag.endswith("path")]
-    layout, _ = layout_svg(path, spacing=10.0)
+    tabs = "cut" if "tabs" in path.name else "keep"
+    layout, _ = layout_svg(path, spacing=10.0, tabs=tabs)
     c = layout.crease_counts()
-    assert layout.problems == []
+    if tabs == "cut":  # the tabs' folds are cut edges now
+        dashes = [d for d, el in zip(dashes, (el for el in root.iter() if el.tag.endswith(
+            "path")), strict=True) if not el.get("id", "").startswith("tab")]
+    assert all(p.startswith("cut off") for p in layout.problems)
     assert len(layout.pattern.seams) == sum(texts.count(t) == 2 for t in set(texts))
     assert c["mountain"] == dashes.count("4 1 1 1") + strokes.count("#ff0000")
     assert c["valley"] == dashes.count("2 1") + strokes.count("#0000ff")
@@ -384,11 +388,17 @@ def test_scene_near_points_are_drawing_coordinates(tmp_path):
     assert np.isfinite(x).all() and abs(x[v, 2] - 5.0) <= 0.1
 
 
-def test_cube_net_seams_meet_on_the_folded_cube():
+@pytest.mark.parametrize("name, tabs", [("cube_net.svg", "keep"), ("cube_net_tabs.svg", "cut")])
+def test_cube_net_seams_meet_on_the_folded_cube(name, tabs):
     """Fold the gallery's cube net by hand (each face's isometry onto the cube, mountain
     folds away from the printed side) and check every seam: its two paths lie on the same
-    cube edge, a[0] meets b[0] and a[-1] meets b[-1]."""
-    layout, drawing = layout_svg(GALLERY / "cube_net.svg", spacing=8.0)
+    cube edge, a[0] meets b[0] and a[-1] meets b[-1].  The net with glue tabs, its tabs
+    cut off, gives the same seams (each tab's fold is the edge its seam zips)."""
+    layout, drawing = layout_svg(GALLERY / name, spacing=8.0, tabs=tabs)
+    if tabs == "cut":
+        assert layout.problems == ["cut off 7 glue tab(s): their fold lines are outline now"]
+        assert abs(layout.pattern.area() - 6 * 40.0 ** 2) <= 1e-9
+        assert layout.crease_counts()["mountain"] == 5
     p = layout.pattern
     s, m = 40.0, 10.0
     # SVG coordinates relative to the centre face C = cell (1, 1), x right, y down

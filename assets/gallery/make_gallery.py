@@ -3,7 +3,8 @@
     PYTHONPATH=src python assets/gallery/make_gallery.py [--picture]
 
 Writes the SVGs next to this script; --picture also meshes them and draws gallery.png
-(mesh grey, mountain folds red, valley blue, outline black, cuts green, seams orange).
+(mesh grey, mountain folds red, valley blue, outline black, cuts green, seams orange,
+the drawing as drawn dotted: glue tabs that were cut off show there).
 Every coordinate is computed here, so tests and scenes can rely on the exact geometry.
 """
 
@@ -51,24 +52,15 @@ def edge_label(text, a, b, inside, off=4.0):
     return label(text, mx + off * nx, my + off * ny + 1.4)
 
 
-def cube_net(s=40.0, m=10.0):
-    """A cube net (cross), mountain folds (print outside), 7 numbered glue seams."""
+def cube_net(s=40.0, m=10.0, tab=0.0):
+    """A cube net (cross), mountain folds (print outside), 7 numbered glue seams; with
+    ``tab`` > 0 a glue tab that deep (45 degree sides) on the first edge of each pair."""
     cells = {"A": (1, 0), "B": (0, 1), "C": (1, 1), "D": (2, 1), "E": (3, 1), "F": (1, 2)}
 
     def corner(c, i, j):
         x, y = cells[c]
         return (m + (x + i) * s, m + (y + j) * s)
 
-    outline = [corner("A", 0, 0), corner("A", 1, 0), corner("A", 1, 1), corner("D", 1, 0),
-               corner("E", 1, 0), corner("E", 1, 1), corner("D", 1, 1), corner("F", 1, 0),
-               corner("F", 1, 1), corner("F", 0, 1), corner("F", 0, 0), corner("B", 1, 1),
-               corner("B", 0, 1), corner("B", 0, 0), corner("A", 0, 1)]
-    body = path(poly(outline), CUT, "outline")
-    folds = [(corner("C", 0, 0), corner("C", 1, 0)), (corner("C", 0, 0), corner("C", 0, 1)),
-             (corner("C", 1, 0), corner("C", 1, 1)), (corner("D", 1, 0), corner("D", 1, 1)),
-             (corner("C", 0, 1), corner("C", 1, 1))]
-    for k, (a, b) in enumerate(folds):
-        body += path(poly([a, b], False), MOUNTAIN, f"fold{k + 1}")
     # free edges that meet on the cube: (face, edge) pairs
     def edge(c, side):
         return {"top": (corner(c, 0, 0), corner(c, 1, 0)),
@@ -80,11 +72,51 @@ def cube_net(s=40.0, m=10.0):
              (("A", "top"), ("E", "top")), (("B", "left"), ("E", "right")),
              (("B", "bottom"), ("F", "left")), (("D", "bottom"), ("F", "right")),
              (("E", "bottom"), ("F", "bottom"))]
+    outline = [corner("A", 0, 0), corner("A", 1, 0), corner("A", 1, 1), corner("D", 1, 0),
+               corner("E", 1, 0), corner("E", 1, 1), corner("D", 1, 1), corner("F", 1, 0),
+               corner("F", 1, 1), corner("F", 0, 1), corner("F", 0, 0), corner("B", 1, 1),
+               corner("B", 0, 1), corner("B", 0, 0), corner("A", 0, 1)]
+    if tab > 0:
+        outline = _with_tabs(outline, [edge(*pair[0]) for pair in seams], tab,
+                             lambda p: any(0 < p[0] - m - x * s < s and 0 < p[1] - m - y * s < s
+                                           for x, y in cells.values()))
+    body = path(poly(outline), CUT, "outline")
+    if tab > 0:
+        for k, pair in enumerate(seams, 1):
+            a, b = edge(*pair[0])
+            body += path(poly([a, b], False), MOUNTAIN, f"tab{k}")
+    folds = [(corner("C", 0, 0), corner("C", 1, 0)), (corner("C", 0, 0), corner("C", 0, 1)),
+             (corner("C", 1, 0), corner("C", 1, 1)), (corner("D", 1, 0), corner("D", 1, 1)),
+             (corner("C", 0, 1), corner("C", 1, 1))]
+    for k, (a, b) in enumerate(folds):
+        body += path(poly([a, b], False), MOUNTAIN, f"fold{k + 1}")
     for k, pair in enumerate(seams, 1):
         for c, side in pair:
             a, b = edge(c, side)
             body += edge_label(str(k), a, b, corner(c, 0.5, 0.5))
     return svg(4 * s + 2 * m, 3 * s + 2 * m, body)
+
+
+def _with_tabs(outline, tab_edges, depth, inside):
+    """The closed outline with a trapezoid tab (45 degree sides) outside each listed edge."""
+    keys = {frozenset((tuple(a), tuple(b))) for a, b in tab_edges}
+    out = []
+    n = len(outline)
+    for k in range(n):
+        a, b = outline[k], outline[(k + 1) % n]
+        out.append(a)
+        if frozenset((tuple(a), tuple(b))) not in keys:
+            continue
+        dx, dy = b[0] - a[0], b[1] - a[1]
+        ln = math.hypot(dx, dy)
+        tx, ty = dx / ln, dy / ln
+        nx, ny = -ty, tx
+        mid = ((a[0] + b[0]) / 2 + nx * 1e-3, (a[1] + b[1]) / 2 + ny * 1e-3)
+        if inside(mid):
+            nx, ny = -nx, -ny
+        out.append((a[0] + depth * (nx + tx), a[1] + depth * (ny + ty)))
+        out.append((b[0] + depth * (nx - tx), b[1] + depth * (ny - ty)))
+    return out
 
 
 def pyramid(s=40.0, slant=45.0, m=10.0):
@@ -193,15 +225,18 @@ def popup(w=200.0, h=140.0):
 
 NETS = {
     "cube_net.svg": cube_net,
+    "cube_net_tabs.svg": lambda: cube_net(tab=8.0),
     "pyramid_two_pieces.svg": pyramid,
     "lampshade_band.svg": band,
     "cone.svg": cone,
     "waterbomb.svg": waterbomb,
     "popup_card.svg": popup,
 }
+#: nets read with their glue tabs cut off
+TABS = {"cube_net_tabs.svg": "cut"}
 #: mesh spacing for the picture and the README figures, in each drawing's units
-SPACING = {"cube_net.svg": 4.0, "pyramid_two_pieces.svg": 4.0, "lampshade_band.svg": 4.0,
-           "cone.svg": 4.0, "waterbomb.svg": 10.0, "popup_card.svg": 5.0}
+SPACING = {"cube_net.svg": 4.0, "cube_net_tabs.svg": 4.0, "pyramid_two_pieces.svg": 4.0,
+           "lampshade_band.svg": 4.0, "cone.svg": 4.0, "waterbomb.svg": 10.0, "popup_card.svg": 5.0}
 
 
 def picture(out: Path) -> None:
@@ -214,12 +249,17 @@ def picture(out: Path) -> None:
 
     from paperpbd.pattern.svg import layout_svg
 
-    fig, axes = plt.subplots(2, 3, figsize=(15, 9.5))
-    for ax, name in zip(axes.ravel(), NETS, strict=True):
+    fig, axes = plt.subplots(2, 4, figsize=(20, 9.5))
+    for ax in axes.ravel()[len(NETS):]:
+        ax.axis("off")
+    for ax, name in zip(axes.ravel(), NETS, strict=False):
         t = time.perf_counter()
-        lay, drawing = layout_svg(HERE / name, spacing=SPACING[name])
+        lay, drawing = layout_svg(HERE / name, spacing=SPACING[name], tabs=TABS.get(name, "keep"))
         dt = time.perf_counter() - t
         p = lay.pattern
+        for ln in drawing.lines:  # the drawing as drawn (tabs that were cut off included)
+            q = np.vstack([ln.points, ln.points[:1]]) if ln.closed else ln.points
+            ax.plot(q[:, 0], q[:, 1], color="0.55", lw=0.6, ls=":")
         ax.triplot(p.rest[:, 0], p.rest[:, 1], p.triangles, lw=0.2, color="0.7")
         colours = {"M": "red", "V": "blue", "U": "purple", "F": "magenta"}
         for u, v in p.creases.edges:

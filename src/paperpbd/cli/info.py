@@ -32,6 +32,8 @@ def add_args(p: argparse.ArgumentParser) -> None:
                    help="drawings: mesh spacing in drawing units (default: diagonal / 40)")
     p.add_argument("--convention", choices=("auto", "origami", "net"), default="auto",
                    help="SVG line convention (default: chosen from the drawing)")
+    p.add_argument("--tabs", choices=("keep", "cut"), default="keep",
+                   help="SVG nets: cut off glue tabs (their folds become the seam edges)")
 
 
 def problems(sheet: SheetModel) -> list[str]:
@@ -66,7 +68,8 @@ def _crease_lines(pattern) -> dict[str, int]:
             "unassigned": v.count("U") + v.count("F"), "facet": 0, "free": v.count("F")}
 
 
-def describe(path: Path, spacing: float | None = None, convention: str = "auto") -> dict:
+def describe(path: Path, spacing: float | None = None, convention: str = "auto",
+             tabs: str = "keep") -> dict:
     """Everything ``info`` prints, as a dict (see the module docstring)."""
     t0 = time.perf_counter()
     ext = path.suffix.lower()
@@ -75,7 +78,7 @@ def describe(path: Path, spacing: float | None = None, convention: str = "auto")
         from paperpbd.pattern.svg import layout_svg
 
         layout, drawing = layout_svg(path, spacing=spacing, convention=convention,
-                                     strict=False)
+                                     strict=False, tabs=tabs)
         pattern = layout.pattern
         found = list(layout.problems)
         counts = {"pieces": layout.pieces, "holes": layout.holes,
@@ -123,7 +126,7 @@ def describe(path: Path, spacing: float | None = None, convention: str = "auto")
 
 
 def run(args: argparse.Namespace) -> int:
-    d = describe(args.pattern, args.spacing, args.convention)
+    d = describe(args.pattern, args.spacing, args.convention, args.tabs)
     if args.json:
         print(json.dumps(d))
         return 0

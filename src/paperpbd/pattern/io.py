@@ -17,7 +17,7 @@ IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 #: drawn patterns, meshed on reading, and the options each reader takes
 DRAWING_OPTIONS = {
     ".svg": ("spacing", "convention", "colours", "mountain", "valley", "tolerance",
-             "min_angle", "snap"),
+             "min_angle", "snap", "tabs"),
     ".fold": ("spacing", "faces_from_edges", "min_angle"),
 }
 

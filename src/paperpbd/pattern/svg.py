@@ -414,13 +414,20 @@ def _colour(spec: str):
 def layout_svg(path: str | Path, spacing: float | None = None, convention: str = "auto",
                colours: dict | None = None, mountain: str = "dash-dot", valley: str = "dash",
                tolerance: float | None = None, min_angle: float = 20.0,
-               snap: float | None = None, strict: bool = True) -> tuple[Layout, SvgDrawing]:
-    """Read and mesh an SVG; the Layout's pattern carries creases, seams and units."""
+               snap: float | None = None, strict: bool = True,
+               tabs: str = "keep") -> tuple[Layout, SvgDrawing]:
+    """Read and mesh an SVG; the Layout's pattern carries creases, seams and units.
+
+    ``tabs="cut"`` cuts off glue tabs (shallow flaps hinged on one straight fold, see
+    triangulate._tabs): the fold becomes outline, and a glue number printed beside it
+    pairs that edge, which the seam then zips where the tab would have been glued."""
     import dataclasses
 
+    if tabs not in ("keep", "cut"):
+        raise PatternError(f"{path}: tabs must be 'keep' or 'cut', got {tabs!r}")
     drawing = read_svg(path, convention, colours, mountain, valley, tolerance)
     layout = mesh_lines(drawing.lines, spacing, min_angle, snap, str(path), drawing.units,
-                        drawing.page, strict)
+                        drawing.page, strict, cut_tabs=tabs == "cut")
     layout.problems[:0] = drawing.problems
     seams, seam_problems = _seams(layout, drawing)
     layout.problems += seam_problems
@@ -438,11 +445,11 @@ def _seams(layout: Layout, drawing: SvgDrawing) -> tuple[list[Seam], list[str]]:
     problems: list[str] = []
     if not drawing.labels:
         return [], problems
-    # candidate drawn outline segments: those with boundary edges in the mesh
+    # candidates: drawn segments with boundary edges in the mesh (outline, or the fold of
+    # a glue tab that was cut off)
     on = layout.edge_line >= 0
     cand = sorted(set(zip(layout.edge_line[on].tolist(), layout.edge_segment[on].tolist(),
                           strict=True)))
-    cand = [c for c in cand if layout.lines[c[0]].kind == "outline"]
     if not cand:
         return [], problems
     segs = np.array([layout.lines[li].segments()[si] for li, si in cand])  # (C, 2, 2)

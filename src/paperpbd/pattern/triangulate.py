@@ -335,7 +335,7 @@ def _triangulate(vertices, segments, markers, opts, holes=None) -> dict:
 def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float = MIN_ANGLE,
                snap: float | None = None, source: str = "<lines>", units: str = "",
                page: tuple[float, float, float, float] | None = None,
-               strict: bool = True) -> Layout:
+               strict: bool = True, cut_tabs: bool = False) -> Layout:
     """Mesh a drawing (see the module docstring).
 
     Args:
@@ -351,6 +351,8 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
         strict: raise PatternError at the first problem that makes the drawing ambiguous
             (open outline, crossing outlines, a fold line ending inside the paper);
             otherwise carry on and list it in ``problems``.
+        cut_tabs: cut off glue tabs (``_tabs``): their fold line becomes outline, the edge
+            a seam zips where the tab would have been glued.
     """
     probs = _Problems(source, strict)
     lines = [ln for ln in lines if len(ln.points)]
@@ -461,28 +463,40 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
     area1 = 0.5 * np.abs((pts1[:, 1, 0] - pts1[:, 0, 0]) * (pts1[:, 2, 1] - pts1[:, 0, 1])
                          - (pts1[:, 1, 1] - pts1[:, 0, 1]) * (pts1[:, 2, 0] - pts1[:, 0, 0]))
     area = math.sqrt(3.0) / 4.0 * spacing ** 2
-    paper_area = float(area1[paper_reg[region]].sum())
+    paper_tri = paper_reg[region]  # (M1,) pass-1 triangles that are paper
+    tab_points = []
+    if cut_tabs:
+        tab_faces = _tabs(tri1, owner, other, eidx, ekind, paper_tri, v1, area1,
+                          seg_line[parent])
+        for face in tab_faces:
+            paper_tri = paper_tri & ~face
+            tab_points.append(pts1[np.flatnonzero(face)[0]].mean(axis=0))
+        if tab_faces:
+            probs.add(f"cut off {len(tab_faces)} glue tab(s): their fold lines are outline now",
+                      fatal=False)
+    paper_area = float(area1[paper_tri].sum())
     if paper_area / area > MAX_TRIANGLES:
         raise PatternError(f"{source}: spacing {spacing:g} would make about "
                            f"{paper_area / area:.3g} triangles (more than {MAX_TRIANGLES:g}); "
                            "give a larger spacing")
     # sides of every noded edge
-    paper_side = np.concatenate([paper_reg, [False]])
     ne = len(edges)
     left = np.zeros(ne, np.int64)  # number of paper sides
-    sides = np.zeros(ne, np.int64)
     on = eidx >= 0
-    np.add.at(left, eidx[on], paper_side[ra[on]].astype(np.int64))
-    np.add.at(sides, eidx[on], 1)
+    np.add.at(left, eidx[on], paper_tri[owner[on]].astype(np.int64))
+    drawn_left = np.zeros(ne, np.int64)  # the same before tabs were cut off
+    np.add.at(drawn_left, eidx[on], paper_reg[region[owner[on]]].astype(np.int64))
     # an outline edge with paper on one side is boundary, with paper on both a slit
     # (an open outline drawn inside a piece cuts it), with paper on neither it is loose
     paper_sides = left
     keep = paper_sides == 2
-    keep |= outline & (paper_sides == 1)
-    role = np.where(outline & (paper_sides == 1), "boundary",
+    # one paper side: the outline, or the hinge of a glue tab that was cut off
+    edge_of_paper = paper_sides == 1
+    keep |= edge_of_paper
+    role = np.where(edge_of_paper, "boundary",
                     np.where(np.isin(ekind, ["outline", "cut"]), "slit", ekind)).astype(object)
     role[~keep] = ""
-    loose = outline & (paper_sides == 0)
+    loose = outline & (drawn_left == 0)
     if loose.any():
         deg_o = np.bincount(edges[outline].ravel(), minlength=nn)
         for li in dict.fromkeys(seg_line[parent[loose]].tolist()):
@@ -549,6 +563,7 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
         holes.append(pts1[sel[np.argmax(area1[sel])]].mean(axis=0))
         if not touches_out[r]:
             hole_regions += 1
+    holes += tab_points
     t2 = _triangulate(verts, seg2, mark2 + 2, f"pq{min_angle:g}a{area:.17g}Q", holes)
     v2, tri2 = t2["vertices"], t2["triangles"].astype(np.int64)
     s2 = t2["segments"].astype(np.int64)
@@ -614,6 +629,60 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
     pattern = dataclasses.replace(pattern, creases=creases, units=units)
     return Layout(pattern, lines, probs.messages, pieces, hole_regions, slit_lines,
                   crease_lines, facet_lines, boundary, edge_line, edge_seg)
+
+
+#: a glue tab is at most this deep (distance from its fold line over the fold's length)
+TAB_DEPTH = 0.5
+
+
+def _tabs(tri, owner, other, eidx, ekind, paper_tri, v, area, edge_line) -> list[np.ndarray]:
+    """Glue tabs of the pass-1 triangulation: faces of the paper (triangles joined across
+    sides that are no outline, cut or crease) bounded by outline and by one straight fold
+    line only, that fold line shared with one bigger face, and shallow: no point of the
+    tab farther from the fold than TAB_DEPTH x its length.  Returns one (M,) bool mask per
+    tab."""
+    crease_kinds = np.isin(ekind, CREASE_KINDS)
+    marked = eidx >= 0
+    splits = marked & np.where(marked, np.isin(ekind[np.maximum(eidx, 0)],
+                                               ["outline", "cut", *CREASE_KINDS]), False)
+    inner = other >= 0
+    both = inner & paper_tri[owner] & np.where(inner, paper_tri[np.maximum(other, 0)], False)
+    join = both & ~splits
+    face = _components(len(tri), np.stack([owner[join], other[join]], 1))
+    face = np.where(paper_tri, face, -1)
+    fold_side = both & marked & np.where(marked, crease_kinds[np.maximum(eidx, 0)], False)
+    fold_side &= face[owner] != face[np.maximum(other, 0)]
+    faces_area = np.bincount(face[paper_tri], weights=area[paper_tri])
+    hinges: dict[int, set] = {}
+    partner: dict[int, set] = {}
+    for t, o, q in zip(owner[fold_side], other[fold_side], eidx[fold_side], strict=True):
+        hinges.setdefault(int(face[t]), set()).add(int(edge_line[q]))
+        partner.setdefault(int(face[t]), set()).add(int(face[o]))
+    out = []
+    a_loc, b_loc = np.array([1, 2, 0]), np.array([2, 0, 1])
+    for f, lines_f in hinges.items():
+        if len(lines_f) != 1 or len(partner[f]) != 1:
+            continue
+        (g,) = partner[f]
+        if faces_area[g] <= faces_area[f]:
+            continue
+        # the hinge: the fold sides of this face, as one straight segment
+        sel = fold_side & (face[owner] == f)
+        k, t = np.divmod(np.flatnonzero(sel), len(tri))
+        ends = np.concatenate([v[tri[t, a_loc[k]]], v[tri[t, b_loc[k]]]])
+        d = ends - ends.mean(0)
+        direction = np.linalg.svd(d, full_matrices=False)[2][0]
+        along = d @ direction
+        length = float(np.ptp(along))
+        if length <= 0 or np.abs(d @ np.array([-direction[1], direction[0]])).max() > \
+                1e-9 * length:
+            continue  # a bent fold: not a tab's hinge
+        mask = face == f
+        pts = v[tri[mask]].reshape(-1, 2) - ends.mean(0)
+        depth = np.abs(pts @ np.array([-direction[1], direction[0]])).max()
+        if depth <= TAB_DEPTH * length:
+            out.append(mask)
+    return out
 
 
 def _point_segments_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
