@@ -434,13 +434,9 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
         x = 0.5 * (v1[ea[bad]] + v1[eb[bad]])
         q = eidx[bad]
         # usually an outline with a gap: inside and outside are one region
-        deg_o = np.bincount(edges[outline].ravel(), minlength=nn)
-        loose = [q for q in np.flatnonzero(outline) if (deg_o[edges[q]] == 1).any()]
-        if loose:
-            li = int(seg_line[parent[loose[0]]])
-            v = edges[loose[0]][deg_o[edges[loose[0]]] == 1][0]
-            probs.add(f"outline {_name(lines[li], li)} does not close (loose end at "
-                      f"{_fmt(nodes[v])})")
+        gap = _open_outline(lines, nodes, edges, parent, seg_line, outline)
+        if gap:
+            probs.add(gap)
         else:
             li = int(seg_line[parent[q]])
             probs.add(f"cannot tell paper from background near {_fmt(x)}: outlines touch "
@@ -448,16 +444,8 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
         parity = _parity(nreg + 1, pa, pb, toggle, outside, force=True)
     paper_reg = parity[:nreg] == 1
     if not paper_reg.any():
-        deg_o = np.bincount(edges[outline].ravel(), minlength=nn)
-        loose = [q for q in np.flatnonzero(outline) if (deg_o[edges[q]] == 1).any()]
-        if loose:
-            q = loose[0]
-            li = int(seg_line[parent[q]])
-            v = edges[q][deg_o[edges[q]] == 1][0]
-            what = (f"outline {_name(lines[li], li)} does not close (loose end at "
-                    f"{_fmt(nodes[v])})")
-        else:
-            what = "no closed outline encloses any paper"
+        what = _open_outline(lines, nodes, edges, parent, seg_line, outline) or \
+            "no closed outline encloses any paper"
         raise PatternError(f"{source}: {what}; nothing to mesh")
     pts1 = v1[tri1]
     area1 = 0.5 * np.abs((pts1[:, 1, 0] - pts1[:, 0, 0]) * (pts1[:, 2, 1] - pts1[:, 0, 1])
@@ -629,6 +617,19 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
     pattern = dataclasses.replace(pattern, creases=creases, units=units)
     return Layout(pattern, lines, probs.messages, pieces, hole_regions, slit_lines,
                   crease_lines, facet_lines, boundary, edge_line, edge_seg)
+
+
+def _open_outline(lines, nodes, edges, parent, seg_line, outline) -> str:
+    """A message naming the first outline line with a loose end (an end that meets no
+    other outline), or "" when every outline closes."""
+    deg = np.bincount(edges[outline].ravel(), minlength=len(nodes))
+    for q in np.flatnonzero(outline):
+        ends = edges[q][deg[edges[q]] == 1]
+        if ends.size:
+            li = int(seg_line[parent[q]])
+            return (f"outline {_name(lines[li], li)} does not close (loose end at "
+                    f"{_fmt(nodes[ends[0]])})")
+    return ""
 
 
 #: a glue tab is at most this deep (distance from its fold line over the fold's length)
