@@ -127,3 +127,24 @@ def test_fold_faces_from_edges(tmp_path):
     v = p.creases.assignment == "V"
     assert np.all(p.creases.angle[v] == 90.0)
     assert np.abs(p.rest[p.creases.edges[v]][..., 0] - 1.0).max() <= 1e-12
+
+
+def test_svg_pattern_written_as_fold_reads_back_the_same(tmp_path):
+    svg = tmp_path / "cp.svg"
+    svg.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="10" height="10">'
+                   '<rect x="0" y="0" width="10" height="10" stroke="#000" fill="none"/>'
+                   '<path d="M0,0 L10,10" stroke="#f00" opacity="0.5"/>'
+                   '<path d="M0,10 L10,0" stroke="#f0f"/></svg>')
+    p = load_pattern(svg, spacing=1.0)
+    q = load_pattern(write_fold(tmp_path / "cp.fold", p))
+    assert np.array_equal(q.rest, p.rest) and np.array_equal(q.triangles, p.triangles)
+    assert q.units == p.units == "px"
+
+    def rows(pat):
+        c = pat.creases
+        return {tuple(e): (a, "nan" if np.isnan(x) else x)
+                for e, a, x in zip(c.edges.tolist(), c.assignment, c.angle, strict=True)}
+
+    assert rows(q) == rows(p)
+    assert {a for a, _ in rows(p).values()} == {"M", "F"}  # -90 degree mountain, free crease
+    assert {x for a, x in rows(p).values() if a == "M"} == {-90.0}
