@@ -28,8 +28,6 @@ from paperpbd.render.offscreen import (
 from paperpbd.render.view import View
 from paperpbd.scene import parse_scene
 
-pytest.importorskip("pyvista")
-
 SMALL = (240, 180)
 TOP = ((0.5, 0.125, 2.0), (0.5, 0.125, 0.0), (0, 1, 0))  # above the strip, y up on screen
 BELOW = ((0.5, 0.125, -2.0), (0.5, 0.125, 0.0), (0, 1, 0))
@@ -246,7 +244,7 @@ def test_interactive_offscreen_and_no_display_fallback(texture, tmp_path, capsys
     assert main(["interactive", str(scene), "--offscreen", "--screenshots", str(shots),
                  "--gif", str(gif), "--every", "1"]) == 0
     cap = capsys.readouterr()
-    assert "frame 4/4" in cap.err  # the progress bar
+    assert cap.err == ""  # stderr is not a terminal here: no progress bar (tests/test_progress.py)
     assert "solve" in cap.out and "render" in cap.out
     assert len(list(shots.glob("frame_*.png"))) == 5 and Image.open(gif).n_frames == 5
     monkeypatch.delenv("DISPLAY", raising=False)
@@ -267,7 +265,7 @@ def test_live_window_logic_off_screen(texture, tmp_path):
 
     np.testing.assert_array_equal(win.sim.positions, run_scene(scene).sim.positions)
     before = win.sim.positions.copy()
-    b = int(win.sim.state.grabbed[1])
+    b = int(win.sim.control.grabbed[1])
     target = win.sim.positions[b] + np.array([-0.1, 0.0, 0.05])
     win.move_handle(b, target)
     np.testing.assert_allclose(win.sim.positions[b], target, atol=1e-9)
@@ -275,9 +273,9 @@ def test_live_window_logic_off_screen(texture, tmp_path):
     # picking grabs the nearest vertex; release lets go of the selected handle
     v, _ = scene.pattern.nearest_vertex([0.5, 0.0])
     win.pick(win.sim.positions[v] + 1e-4)
-    assert v in win.sim.state.grabbed and win.selected == v
+    assert v in win.sim.control.grabbed and win.selected == v
     win.release_selected()
-    assert v not in win.sim.state.grabbed and len(win.sim.state.grabbed) == 2
+    assert v not in win.sim.control.grabbed and len(win.sim.control.grabbed) == 2
     modes = [win.cycle_mode() for _ in win.modes]
     assert modes[-1] == "free" and set(modes) == set(win.modes)
     path = win.save()
@@ -291,10 +289,8 @@ def test_live_window_logic_off_screen(texture, tmp_path):
 
 
 def test_live_window_cylinder_mode_rolls_the_sheet(texture, tmp_path):
-    from paperpbd.render.window import LiveWindow, shaping_available
+    from paperpbd.render.window import LiveWindow
 
-    if not shaping_available():
-        pytest.skip("paperpbd.shaping is not importable")
     scene = parse_scene(_scene_dict(texture, frames=1), "s.json", tmp_path)
     win = LiveWindow(scene, off_screen=True, out=open(os.devnull, "w"))
     a, _ = scene.pattern.nearest_vertex([0, 0.125])
@@ -320,11 +316,11 @@ def test_live_window_show_off_screen_widgets_drive_the_sheet(texture, tmp_path):
     scene = parse_scene(_scene_dict(texture, frames=2, solve=False), "s.json", tmp_path)
     win = LiveWindow(scene, off_screen=True, out=open(os.devnull, "w"))
     win.show()
-    assert sorted(win.widgets) == sorted(int(v) for v in win.sim.state.grabbed)
+    assert sorted(win.widgets) == sorted(int(v) for v in win.sim.control.grabbed)
     for v, widget in win.widgets.items():
         np.testing.assert_allclose(widget.GetCenter(), win.sim.positions[v], atol=1e-12)
     before = screenshot(win.plotter)
-    v = int(win.sim.state.grabbed[1])
+    v = int(win.sim.control.grabbed[1])
     goal = win.sim.positions[v] + np.array([-0.15, 0.0, 0.1])
     win.widgets[v].SetCenter(*goal)
     win.widgets[v].InvokeEvent("InteractionEvent")
@@ -337,10 +333,8 @@ def test_live_window_show_off_screen_widgets_drive_the_sheet(texture, tmp_path):
 def test_live_window_cone_mode_closes_a_sector(tmp_path):
     """Cone mode: moving one end of a 120-degree sector's arc towards the other closes it
     into a cone (exact shaping, so the strain stays at round-off)."""
-    from paperpbd.render.window import LiveWindow, shaping_available
+    from paperpbd.render.window import LiveWindow
 
-    if not shaping_available():
-        pytest.skip("paperpbd.shaping is not importable")
     d = {"pattern": {"generator": "sector", "radius": 1.0, "angle": 120.0, "n_radial": 8},
          "solver": {"method": "newton", "iterations": 5}, "steps": [],
          "view": {"window_size": list(SMALL)}}

@@ -91,7 +91,7 @@ HOLE = [(20, 20), (26, 20), (26, 26), (20, 26)]
 SLIT = [(35, 18), (35, 32)]
 VALLEY = [(10, 15), (50, 15)]  # across A (clear of the hole and the slit): dashed
 MOUNTAIN = [(50, 10), (50, 40)]  # A | tab: dash-dot
-B = [(100, 40), (140, 40), (120, 10)]
+B = [(100, 40), (140, 40), (120, 40 - np.sqrt(500.0))]  # sides 40, 30, 30
 
 
 def _poly(pts, closed=True):
@@ -111,9 +111,9 @@ def net_svg(tmp_path, extra="") -> Path:
  stroke-dasharray="4 1 1 1"/>
 <path id="pieceB" d="{_poly(B)}" fill="none" stroke="black"/>
 <text x="30" y="39" font-size="3" text-anchor="middle">7</text>
-<text x="56" y="26" font-size="3" text-anchor="middle">5</text>
+<text x="13" y="26" font-size="3" text-anchor="middle">5</text>
 <text x="120" y="39" font-size="3" text-anchor="middle">7</text>
-<text x="113" y="28" font-size="3" text-anchor="middle">5</text>
+<text x="112.2" y="31.9" font-size="3" text-anchor="middle">5</text>
 {extra}</svg>"""
     path = tmp_path / "net.svg"
     path.write_text(text)
@@ -171,7 +171,7 @@ def test_net_glue_labels_become_seams(tmp_path):
     assert set(seams) == {"5", "7"}
     # each label pairs the outline edge it is printed beside (see net_svg)
     want = {"7": ([(50, 40), (10, 40)], [(100, 40), (140, 40)]),
-            "5": ([(58, 16), (58, 34)], [(100, 40), (120, 10)])}
+            "5": ([(10, 10), (10, 40)], [(100, 40), B[2]])}
     directed = {tuple(e) for e in layout.boundary.tolist()}
     for label, (edge_a, edge_b) in want.items():
         s = seams[label]
@@ -271,11 +271,19 @@ def test_info_json_on_a_net(tmp_path, capsys):
     assert (d["pieces"], d["holes"], d["slits"], d["seams"]) == (2, 1, 1, 2)
     assert d["creases"] == {"mountain": 1, "valley": 1, "unassigned": 0, "facet": 0,
                             "free": 0}
-    # label 5 pairs the 18 mm tab edge with a 36.06 mm edge of B: reported, not hidden
-    assert d["units"] == "mm"
-    assert d["problems"] == ["glue label '5': the two edges differ in length (18 and 36.06 mm)"]
+    assert d["units"] == "mm" and d["problems"] == []
     assert d["size"] == [130.0, 30.0]
     assert d["vertices"] > 0 and d["triangles"] > 0
+
+
+def test_glue_label_on_edges_of_different_length_is_reported(tmp_path):
+    # 9 beside the 18 mm outer edge of the tab and beside B's 40 mm bottom edge
+    extra = ('<text x="56" y="26" font-size="3">9</text>'
+             '<text x="120" y="37" font-size="3">9</text>')
+    layout, _ = layout_svg(net_svg(tmp_path, extra), spacing=2.0)
+    assert {s.label for s in layout.pattern.seams} == {"5", "7"}
+    assert layout.problems == ["glue label '9': the two edges differ in length (18 and 40 mm; "
+                               "no seam made)"]
 
 
 SHEET = '<path id="sheet" d="M0,0 H10 V10 H0 Z" stroke="#000" fill="none"/>'

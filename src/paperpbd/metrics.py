@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from paperpbd.core import geometry
+from paperpbd.core.geometry import rigid_align
 from paperpbd.sheet import SheetModel
+
+__all__ = ["dihedral_angles", "edge_strain", "grab_residual", "rigid_align", "shape_error",
+           "strain_summary"]
 
 
 def edge_strain(sheet: SheetModel, positions: np.ndarray) -> np.ndarray:
     """(E,) | |x_i - x_j| - L | / L over mesh edges."""
-    e = sheet.edges
-    length = np.linalg.norm(positions[e[:, 0]] - positions[e[:, 1]], axis=1)
-    return np.abs(length - sheet.edge_rest_length) / sheet.edge_rest_length
+    return geometry.edge_strain(positions, sheet.edges, sheet.edge_rest_length)
 
 
 def strain_summary(sheet: SheetModel, positions: np.ndarray) -> dict[str, float]:
@@ -29,15 +32,7 @@ def grab_residual(positions: np.ndarray, grabbed: np.ndarray, targets: np.ndarra
 def dihedral_angles(sheet: SheetModel, positions: np.ndarray) -> np.ndarray:
     """(E,) unsigned angle in radians between the normals of the two triangles of each
     interior edge (0 = flat); NaN on boundary edges."""
-    t = sheet.triangles
-    p = positions
-    fn = np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])
-    fn /= np.linalg.norm(fn, axis=1, keepdims=True)
-    out = np.full(sheet.n_edges, np.nan)
-    two = sheet.edge_triangles[:, 1] >= 0
-    a, b = fn[sheet.edge_triangles[two, 0]], fn[sheet.edge_triangles[two, 1]]
-    out[two] = np.arccos(np.clip((a * b).sum(1), -1.0, 1.0))
-    return out
+    return geometry.dihedral_angles(sheet.triangles, sheet.edge_triangles, positions)
 
 
 def shape_error(positions: np.ndarray, exact: np.ndarray, size: float) -> dict[str, float]:
@@ -47,12 +42,29 @@ def shape_error(positions: np.ndarray, exact: np.ndarray, size: float) -> dict[s
             "max_shape_error": float(d.max() / size)}
 
 
-def rigid_align(source: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """``source`` moved by the rotation and translation that best fit it to ``target``
-    (Kabsch, no reflection)."""
-    cs, ct = source.mean(0), target.mean(0)
-    h = (source - cs).T @ (target - ct)
-    u, _, vt = np.linalg.svd(h)
-    d = np.sign(np.linalg.det(vt.T @ u.T))
-    r = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
-    return (source - cs) @ r.T + ct
+def assembly_summary(model, control, positions: np.ndarray) -> dict:
+    """Pieces, creases and seams of a model and how closed they are: ``max_seam_gap``
+    (largest distance between glued points of the seams glued so far), and
+    ``max_crease_error_deg`` (largest difference between a crease's fold angle and its
+    target this frame)."""
+    from paperpbd.constraints.crease import fold_angle
+    from paperpbd.constraints.glue import GLUE_SEAM, glue_gaps
+
+    out = {"pieces": int(model.sheet.n_pieces), "creases": 0, "seams": 0,
+           "max_seam_gap": 0.0, "max_crease_error_deg": 0.0}
+    crease = model.row("crease")
+    if crease is not None:
+        out["creases"] = len(crease)
+        target = control.row_target.get("crease", crease.target)
+        theta = fold_angle(positions, crease.verts)
+        err = np.abs(np.angle(np.exp(1j * (theta - target))))
+        unsigned = crease.params[:, 1] > 0
+        err[unsigned] = np.abs(np.abs(theta[unsigned]) - np.abs(target[unsigned]))
+        out["max_crease_error_deg"] = float(np.degrees(err.max())) if len(err) else 0.0
+    glue = model.row("glue")
+    if glue is not None:
+        out["seams"] = int(len(np.unique(glue.params[:, GLUE_SEAM])))
+        on = control.row_scale.get("glue", np.ones(len(glue))) > 0
+        gaps = glue_gaps(positions, glue)[on]
+        out["max_seam_gap"] = float(gaps.max()) if gaps.size else 0.0
+    return out

@@ -25,6 +25,21 @@ import numpy as np
 from paperpbd.errors import PaperpbdError, SceneError
 from paperpbd.pattern import GENERATORS, Pattern, load_pattern
 from paperpbd.pattern.io import check_texture
+from paperpbd.scene_assembly import (
+    parse_fold,
+    parse_glue,
+    parse_grab_set,
+    run_fold,
+    run_glue,
+    scene_constraints,
+)
+from paperpbd.scene_shaping import (
+    parse_drag_shape,
+    parse_shape_step,
+    run_shape_step,
+    run_shaped_drag,
+)
+from paperpbd.scene_view import parse_view
 from paperpbd.sheet import SheetModel
 from paperpbd.simulator import Simulator
 from paperpbd.solvers import METHOD_NAMES
@@ -102,6 +117,7 @@ class Context:
     pattern: Pattern
     sheet: SheetModel
     scene_dir: Path
+    seams: list = field(default_factory=list)  # seams the glue steps name by their ends
     grabbed: dict[int, str] = field(default_factory=dict)  # vertex -> where it was grabbed
     released: dict[int, str] = field(default_factory=dict)  # vertex -> where it was released
 
@@ -146,7 +162,7 @@ class Drag:
     to: np.ndarray
     frames: int
     iterations: int | None = None
-    shape: Any = None  # shaping.steps.DragShape: the sheet is re-shaped every frame
+    shape: Any = None  # scene_shaping.DragShape: the sheet is re-shaped every frame
 
 
 @dataclass
@@ -161,8 +177,11 @@ class Solve:
 
 
 def _parse_grab(spec, ctx: Context, path: str) -> Grab:
-    refs = ctx.check.list(spec, path, min_len=1)
-    vs = [ctx.vertex(r, f"{path}[{i}]") for i, r in enumerate(refs)]
+    if isinstance(spec, dict):
+        vs = parse_grab_set(spec, ctx, path)
+    else:
+        refs = ctx.check.list(spec, path, min_len=1)
+        vs = [ctx.vertex(r, f"{path}[{i}]") for i, r in enumerate(refs)]
     for v in vs:
         ctx.grabbed[v] = path
         ctx.released.pop(v, None)
@@ -175,8 +194,6 @@ def _parse_drag(spec, ctx: Context, path: str) -> Drag:
     v = ctx.vertex(spec["vertex"], f"{path}.vertex")
     ctx.require_grabbed(v, f"{path}.vertex")
     it = spec.get("iterations")
-    from paperpbd.shaping.steps import parse_drag_shape
-
     return Drag(v, c.vector(spec["to"], f"{path}.to"), c.integer(spec["frames"], f"{path}.frames"),
                 None if it is None else c.integer(it, f"{path}.iterations", 1),
                 parse_drag_shape(spec, ctx, path, v))
@@ -210,8 +227,6 @@ def _run_grab(step: Grab, sim: Simulator, run: SceneRun) -> None:
 
 def _run_drag(step: Drag, sim: Simulator, run: SceneRun) -> None:
     if step.shape is not None:
-        from paperpbd.shaping.steps import run_shaped_drag
-
         return run_shaped_drag(step, sim, run)
     if step.frames == 0:  # a 0-frame drag is a jump: one frame at the target
         sim.set_target(step.vertex, step.to)
@@ -240,11 +255,16 @@ class StepKind:
     run: Callable[[Any, Simulator, SceneRun], None]
 
 
+#: every step a scene may hold, in one table (the shaping steps are scene_shaping's)
 STEP_KINDS: dict[str, StepKind] = {
     "grab": StepKind(_parse_grab, _run_grab),
     "drag": StepKind(_parse_drag, _run_drag),
     "release": StepKind(_parse_release, _run_release),
     "solve": StepKind(_parse_solve, _run_solve),
+    "cylinder": StepKind(parse_shape_step("cylinder"), run_shape_step),
+    "cone": StepKind(parse_shape_step("cone"), run_shape_step),
+    "fold": StepKind(parse_fold, run_fold),
+    "glue": StepKind(parse_glue, run_glue),
 }
 
 
@@ -265,14 +285,18 @@ class Scene:
     steps: list[tuple[str, Any]]
     raw: dict
     extras: dict = field(default_factory=dict)  # validated optional sections (e.g. "view")
+    constraints: tuple = ()  # row kinds: the pattern's creases, the glue of every seam
 
     def simulator(self) -> Simulator:
         return Simulator(self.sheet, method=self.method, bend_stiffness=self.bend_stiffness,
-                         iterations=self.iterations, tolerance=self.tolerance)
+                         iterations=self.iterations, tolerance=self.tolerance,
+                         constraints=self.constraints)
 
 
 #: top-level sections beyond the core ones: name -> validator(value, checker, path) -> value
-EXTRA_SECTIONS: dict[str, Callable[[Any, Checker, str], Any]] = {}
+EXTRA_SECTIONS: dict[str, Callable[[Any, Checker, str], Any]] = {
+    "view": parse_view,  # camera, window size, strain map: scene_view.View (no pyvista)
+}
 
 TOP_KEYS = ("pattern", "texture", "material", "solver", "steps", "description")
 
@@ -322,8 +346,12 @@ def parse_scene(raw: Any, source: str = "<scene>", scene_dir: Path | str = ".") 
             c.fail(p, f"unknown step '{kind}' (valid steps: {', '.join(STEP_KINDS)})")
         steps.append((kind, STEP_KINDS[kind].parse(spec, ctx, f"{p}.{kind}")))
     extras = {k: EXTRA_SECTIONS[k](raw[k], c, k) for k in EXTRA_SECTIONS if k in raw}
+    try:
+        constraints = scene_constraints(pattern, sheet, ctx.seams)
+    except PaperpbdError as exc:
+        c.fail("pattern", str(exc))
     return Scene(Path(source), pattern, sheet, method, iterations, tolerance, bend, steps, raw,
-                 extras)
+                 extras, constraints)
 
 
 def _load_pattern(spec: Any, c: Checker, scene_dir: Path, texture: Path | None) -> Pattern:
@@ -385,12 +413,13 @@ class SceneRun:
                "vertices": sheet.n_vertices, "triangles": int(sheet.triangles.shape[0]),
                "edges": sheet.n_edges, "bend_edges": int(sheet.bend_edges.shape[0]),
                **metrics.strain_summary(sheet, sim.positions),
-               "max_residual": metrics.grab_residual(sim.positions, sim.state.grabbed,
-                                                     sim.state.targets),
+               "max_residual": metrics.grab_residual(sim.positions, sim.control.grabbed,
+                                                     sim.control.targets),
                "iterations": sim.total_iterations, "frames": sim.frames,
                "max_frame_strain": max(self.frame_max_strain, default=0.0),
                "wall_time": self.wall_time, "solves": self.solves,
-               "shapings": getattr(self, "shapings", [])}
+               "shapings": getattr(self, "shapings", []),
+               **metrics.assembly_summary(sim.model, sim.control, sim.positions)}
         return out
 
 
@@ -407,6 +436,3 @@ def run_scene(scene: Scene, on_frame: Callable[[Simulator], None] | None = None,
     run.wall_time = time.perf_counter() - t0
     return run
 
-
-import paperpbd.render.view  # noqa: E402,F401 - registers the "view" section (no pyvista import)
-import paperpbd.shaping.steps  # noqa: E402,F401 - registers the cylinder and cone steps

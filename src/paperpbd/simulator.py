@@ -1,4 +1,4 @@
-"""Simulator: a sheet, its state and a solver, driven by grabs and drags."""
+"""Simulator: a model, its State, its Control and a solver, driven by grabs and drags."""
 
 from __future__ import annotations
 
@@ -7,10 +7,14 @@ from collections.abc import Callable
 
 import numpy as np
 
+from paperpbd.constraints.base import RowConstraints
+from paperpbd.constraints.links import max_strain
+from paperpbd.core.geometry import rigid_align
 from paperpbd.errors import SolverError
+from paperpbd.model import Model
 from paperpbd.sheet import SheetModel
 from paperpbd.solvers import kernels, make_solver
-from paperpbd.state import State
+from paperpbd.state import Control, State
 
 #: relative height of the bump a perfectly flat sheet gets before its first solve, so
 #: that compression buckles it; the bump is towards +z, the printed side
@@ -30,6 +34,7 @@ class Simulator:
 
     Args:
         sheet: the static sheet model.
+        constraints: row constraint kinds beyond stretch and bend (creases, glue).
         method: solver name: ``auto`` (newton on small sheets, hybrid on large ones;
             solvers.resolve_method), ``gs``, ``hybrid`` or ``newton``.
         bend_stiffness: weight k of the bend links (energy 0.5 k C^2; stretch is hard).
@@ -38,13 +43,27 @@ class Simulator:
     """
 
     def __init__(self, sheet: SheetModel, method: str = "auto", bend_stiffness: float = 0.05,
-                 iterations: int = 30, tolerance: float = 1e-4, positions=None):
+                 iterations: int = 30, tolerance: float = 1e-4, positions=None,
+                 constraints: tuple[RowConstraints, ...] = ()):
         self.sheet = sheet
-        self.solver = make_solver(method, sheet, bend_stiffness)
+        self.model = Model(sheet, bend_stiffness, constraints)
+        self.solver = make_solver(method, self.model)
+        self.control = Control()
+        for kind in self.model.rows:  # the sheet starts as cut: flat, nothing glued yet
+            if kind.name == "crease":
+                self.control.row_target["crease"] = np.zeros(len(kind))
+            if kind.linear:
+                self.control.row_scale[kind.name] = np.zeros(len(kind))
         self.iterations = int(iterations)
         self.tolerance = float(tolerance)
         x = sheet.flat_positions() if positions is None else np.array(positions, np.float64)
         self.state = State(np.ascontiguousarray(x))
+        # pieces something acted on (grab, shaping, fold, glue); the others stay exactly
+        # where they are, whatever the solver does to its rounding
+        self.touched = np.zeros(sheet.n_pieces, bool)
+        if positions is not None:
+            moved = np.flatnonzero((self.state.positions != sheet.flat_positions()).any(axis=1))
+            self.touched[sheet.piece[moved]] = True
         self.total_iterations = 0
         self.frames = 0
         self.solve_time = 0.0
@@ -59,26 +78,68 @@ class Simulator:
 
     def grab(self, vertices, targets=None) -> None:
         """Hold vertices (at their current positions, or at ``targets``)."""
-        self.state.grab(vertices, targets)
-        self.solver.set_grabbed(self.state.grabbed)
+        vertices = np.asarray(vertices, dtype=np.int64).ravel()
+        self.control.grab(vertices, self.state.positions[vertices] if targets is None
+                          else targets)
+        self.touched[self.sheet.piece[vertices]] = True
 
     def release(self, vertices=None) -> None:
         """Let go of some grabbed vertices (all when None)."""
-        self.state.release(vertices)
-        self.solver.set_grabbed(self.state.grabbed)
+        self.control.release(vertices)
+
+    def set_positions(self, positions) -> None:
+        """Replace every vertex position (a shaping's initial state, a loaded mesh):
+        positions (N, 3), finite; the solver starts from them on the next step."""
+        x = np.asarray(positions, dtype=np.float64)
+        n = self.sheet.n_vertices
+        if x.shape != (n, 3):
+            raise SolverError(f"positions must be {n} x 3, got shape {x.shape}")
+        bad = np.flatnonzero(~np.isfinite(x).all(axis=1))
+        if bad.size:
+            raise SolverError(f"position of vertex {bad[0]} is not finite "
+                              f"({x[bad[0]].tolist()}; {bad.size} such vertices)")
+        moved = np.flatnonzero((x != self.state.positions).any(axis=1))
+        self.touched[self.sheet.piece[moved]] = True
+        self.state.positions[:] = x
+
+    def set_row_target(self, kind: str, target) -> None:
+        """Per-frame targets (K,) of a row kind (fold angles in radians for "crease")."""
+        rows = self._row_kind(kind)
+        t = np.asarray(target, dtype=np.float64)
+        if t.shape != (len(rows),) or not np.isfinite(t).all():
+            raise SolverError(f"{kind} targets must be {len(rows)} finite numbers")
+        changed = t != self.control.row_target.get(kind, rows.target)
+        self.touched[self.sheet.piece[rows.verts[changed].ravel()]] = True
+        self.control.row_target[kind] = t.copy()
+
+    def set_row_scale(self, kind: str, scale) -> None:
+        """Weight scale (K,) of each constraint of a row kind: 0 = off, 1 = on (a seam
+        zips by switching its rows on in order)."""
+        rows = self._row_kind(kind)
+        s = np.asarray(scale, dtype=np.float64)
+        if s.shape != (len(rows),) or not ((s >= 0) & np.isfinite(s)).all():
+            raise SolverError(f"{kind} scales must be {len(rows)} finite numbers >= 0")
+        self.touched[self.sheet.piece[rows.verts[s > 0].ravel()]] = True
+        self.control.set_row_scale(kind, s)
+
+    def _row_kind(self, kind: str):
+        rows = self.model.row(kind)
+        if rows is None:
+            raise SolverError(f"this sheet has no {kind} constraints")
+        return rows
 
     def set_target(self, vertex: int, target) -> None:
         target = np.asarray(target, dtype=np.float64)
         if target.shape != (3,) or not np.isfinite(target).all():
             raise SolverError(f"target of vertex {vertex} must be 3 finite numbers, "
                               f"got {target.tolist()}")
-        self.state.set_target(vertex, target)
+        self.control.set_target(vertex, target)
 
     def held_targets(self) -> np.ndarray:
         """(G, 3) where the grabbed vertices are actually held: the requested targets,
         pulled together where two grabs of one piece are asked to be farther apart than
         their rest distance (paper cannot stretch, so it goes taut between them)."""
-        g, t = self.state.grabbed, self.state.targets
+        g, t = self.control.grabbed, self.control.targets
         if len(g) < 2:
             return t.copy()
         rest = self.sheet.rest[g]
@@ -102,8 +163,8 @@ class Simulator:
     def infeasible_grabs(self, tolerance: float = 1e-9) -> np.ndarray:
         """Grabbed vertices whose requested target cannot be reached (taut sheet)."""
         held = self.held_targets()
-        off = np.linalg.norm(held - self.state.targets, axis=1)
-        return self.state.grabbed[off > tolerance * self.sheet.size]
+        off = np.linalg.norm(held - self.control.targets, axis=1)
+        return self.control.grabbed[off > tolerance * self.sheet.size]
 
     def step(self, iterations: int | None = None) -> int:
         """One frame: grabbed vertices jump to their targets, the solver relaxes the rest."""
@@ -117,7 +178,7 @@ class Simulator:
     def drag(self, vertex: int, to, frames: int, iterations: int | None = None,
              on_frame: Callable[[int], None] | None = None) -> None:
         """Move a grabbed vertex's target in a straight line to ``to`` over ``frames`` frames."""
-        start = self.state.target_of(vertex).copy()
+        start = self.control.target_of(vertex).copy()
         to = np.asarray(to, dtype=np.float64)
         for f in range(1, int(frames) + 1):
             self.set_target(vertex, start + (to - start) * (f / frames))
@@ -130,10 +191,13 @@ class Simulator:
         x = self.state.positions
         before = x.copy()
         held = self.held_targets()
-        start_frame(self.sheet, self.solver, x, self.state.grabbed, held)
+        start_frame(self.sheet, self.solver, self.state, self.control, held)
         self._buckle_if_flat(x)
         self.solver.begin_frame()
-        done = self.solver.iterate(x, budget, tolerance)
+        done = self.solver.step(self.state, self.control, budget, tolerance)
+        idle = ~self.touched[self.sheet.piece]
+        if idle.any():
+            x[idle] = before[idle]
         if not np.isfinite(x).all():
             x[:] = before
             raise SolverError(f"solver '{self.method}' produced non-finite positions; "
@@ -145,7 +209,8 @@ class Simulator:
 
     def _buckle_if_flat(self, x: np.ndarray) -> None:
         z = x[:, 2]
-        free = self.solver.inv_mass > 0
+        free = self.touched[self.sheet.piece].copy()
+        free[self.control.grabbed] = False
         if not free.any() or np.ptp(z) > 1e-12 * self.sheet.size:
             return
         r = self.sheet.rest
@@ -154,50 +219,37 @@ class Simulator:
         bump = np.sin(np.pi * u[:, 0]) * np.sin(np.pi * u[:, 1])
         x[free, 2] += FLAT_BUCKLE_BUMP * self.sheet.size * bump[free]
 
-    def cylinder(self, a: int, b: int, distance: float = 0.0, variant: str = "exact",
-                 side: str = "out") -> dict:
-        """Roll the sheet so that A and B are ``distance`` apart (paper 4.1); grabbed A and
-        B are retargeted there.  The solver cleans up on the next step or solve."""
-        from paperpbd.shaping.steps import shape_simulator
-
-        return shape_simulator(self, "cylinder", a, b, distance=distance, variant=variant,
-                               side=side)
-
-    def cone(self, a: int, b: int, distance: float = 0.0, variant: str = "exact",
-             side: str = "out", apex: int | None = None) -> dict:
-        """Close the sheet into a cone joining A and B (paper 4.2); ``apex`` defaults to
-        the boundary vertex the paper's rule (or its fallback) finds."""
-        from paperpbd.shaping.steps import shape_simulator
-
-        return shape_simulator(self, "cone", a, b, distance=distance, variant=variant,
-                               side=side, apex=apex)
-
     def save(self, path) -> None:
         """Save the state (positions, grabs, targets) to an .npz file, atomically."""
         from paperpbd.state import save_state
 
-        save_state(path, self.state, self.sheet.rest)
+        save_state(path, self.state, self.control, self.sheet.rest)
 
     def load(self, path) -> None:
         """Restore a state saved by ``save`` for this sheet."""
         from paperpbd.state import load_state
 
-        self.state = load_state(path, self.sheet.rest)
-        self.solver.set_grabbed(self.state.grabbed)
+        state, control = load_state(path, self.sheet.rest)
+        self.state.positions[:] = state.positions
+        self.control.grabbed, self.control.targets = control.grabbed, control.targets
+        self.control.version += 1
+        self.touched[:] = True
 
     def max_strain(self) -> float:
-        return float(kernels.max_strain(self.state.positions, self.sheet.edges,
-                                        self.sheet.edge_rest_length))
+        return float(max_strain(self.state.positions, self.sheet.edges,
+                                self.sheet.edge_rest_length))
 
 
 
-def start_frame(sheet: SheetModel, solver, x: np.ndarray, grabbed: np.ndarray,
+def start_frame(sheet: SheetModel, solver, state: State, control: Control,
                 held: np.ndarray) -> None:
-    """Warm start of a frame, in place on ``x`` (N, 3): the solver's own prediction
-    where it has one, else ``follow_grabbed_moves``; grabbed vertices end at ``held``."""
-    if not solver.predict(x, held):
-        follow_grabbed_moves(sheet, x, grabbed, held)
-    x[grabbed] = held
+    """Warm start of a frame, in place on ``state.positions``: the solver's own
+    prediction where it has one, else ``follow_grabbed_moves``; grabbed vertices end at
+    ``held`` (G, 3)."""
+    x = state.positions
+    if not solver.predict(state, control, held):
+        follow_grabbed_moves(sheet, x, control.grabbed, held)
+    x[control.grabbed] = held
 
 
 def follow_grabbed_moves(sheet: SheetModel, x: np.ndarray, grabbed: np.ndarray,
@@ -225,7 +277,7 @@ def follow_grabbed_moves(sheet: SheetModel, x: np.ndarray, grabbed: np.ndarray,
             x[verts] += m[0]
             continue
         if np.linalg.norm(m, axis=1).max() > JUMP_FRACTION * sheet.size:
-            x[verts] = _rigid_fit(x[g[sel]], held[sel], x[verts])
+            x[verts] = rigid_align(x[g[sel]], held[sel], x[verts])
         left = held[sel] - x[g[sel]]
         src = _spread_sources(sheet.rest[g[sel]], left)
         left = np.ascontiguousarray(left[src])
@@ -254,35 +306,3 @@ def _spread_sources(points: np.ndarray, moves: np.ndarray) -> np.ndarray:
         chosen.append(k)
         d2 = np.minimum(d2, ((feat - feat[k]) ** 2).sum(1))
     return np.sort(np.array(chosen))
-
-
-def _rigid_fit(src: np.ndarray, dst: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """``points`` moved by the proper rigid motion that best maps ``src`` onto ``dst``
-    (Kabsch; with two points, the smallest rotation aligning the segments)."""
-    cs, cd = src.mean(0), dst.mean(0)
-    a, b = src - cs, dst - cd
-    if len(src) == 2:
-        u, v = a[1] - a[0], b[1] - b[0]
-        nu, nv = np.linalg.norm(u), np.linalg.norm(v)
-        if nu == 0 or nv == 0:
-            return points + (cd - cs)
-        u, v = u / nu, v / nv
-        axis = np.cross(u, v)
-        s, c = np.linalg.norm(axis), float(u @ v)
-        if s < 1e-12:
-            r = np.eye(3) if c > 0 else -np.eye(3) + 2 * np.outer(_perp(u), _perp(u))
-        else:
-            k = axis / s
-            kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-            r = np.eye(3) + s * kx + (1 - c) * kx @ kx
-    else:
-        u, _, vt = np.linalg.svd(a.T @ b)
-        d = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
-        r = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
-    return (points - cs) @ r.T + cd
-
-
-def _perp(u: np.ndarray) -> np.ndarray:
-    w = np.eye(3)[np.argmin(np.abs(u))]
-    p = np.cross(u, w)
-    return p / np.linalg.norm(p)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from paperpbd.cli.options import nonnegative_float, positive_float
 from paperpbd.errors import PaperpbdError
 
 
@@ -54,11 +55,11 @@ def add_args(p: argparse.ArgumentParser) -> None:
                    help="CSV of x,y pixel coordinates (x right, y down); default: automatic")
     p.add_argument("--delete", type=_indices, action="append", default=[], metavar="I,J,...",
                    help="Delaunay triangles to remove (numbers as in --preview); repeatable")
-    p.add_argument("--spacing", type=float,
+    p.add_argument("--spacing", type=positive_float,
                    help="automatic point spacing in pixels (default: longer side / 24)")
     p.add_argument("--background", type=_colour, metavar="R,G,B",
                    help="background colour (default: alpha channel, else the border colour)")
-    p.add_argument("--tolerance", type=float, default=40,
+    p.add_argument("--tolerance", type=nonnegative_float, default=40,
                    help="colour distance (0..255) that counts as different from the background")
     p.add_argument("--width", type=_width, default=(1.0, ""), metavar="W[UNIT]",
                    help="width of the image in pattern units, optionally with a unit kept in "
@@ -74,6 +75,7 @@ def add_args(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from paperpbd.cli.outputs import Out, Outputs, check_outputs
     from paperpbd.pattern.image import mesh_from_image, preview, read_points_csv, write_textured_obj
 
     if args.image.suffix.lower() in (".svg", ".fold"):
@@ -81,10 +83,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.output.suffix.lower() != ".obj":
         raise PaperpbdError(f"{args.output}: the pattern is written as OBJ; use a .obj name")
-    for out in (args.output, args.output.with_suffix(".mtl"), args.preview):
-        if out is not None and out.exists() and out.resolve() in (
-                args.image.resolve(), args.points.resolve() if args.points else None):
-            raise PaperpbdError(f"{out}: refusing to overwrite an input file")
+    check_outputs([Out("-o", args.output),
+                   Out("-o (its material)", args.output.with_suffix(".mtl")),
+                   Out("--preview", args.preview)],
+                  [("the image", args.image), ("--points", args.points)])
     width, units = args.width
     if width <= 0:
         raise PaperpbdError(f"--width must be > 0, got {width}")
@@ -94,9 +96,12 @@ def run(args: argparse.Namespace) -> int:
                              args.tolerance, width, auto_remove=not args.keep_outside,
                              line_art={"auto": None, "yes": True, "no": False}[args.line_art],
                              units=units)
-    write_textured_obj(args.output, result.pattern)
-    if args.preview is not None:
-        preview(args.preview, result)
+    with Outputs() as outs:  # the OBJ, its MTL and the preview, all or none
+        staged = outs.path(args.output)
+        outs.path(args.output.with_suffix(".mtl"))
+        write_textured_obj(staged, _texture_seen_from(result.pattern, staged, args.output))
+        if args.preview is not None:
+            preview(outs.path(args.preview), result)
     if not args.quiet:
         pat = result.pattern
         print(f"{args.image}: {len(result.points)} points, {len(result.delaunay)} Delaunay "
@@ -123,18 +128,29 @@ def _mesh_drawing(args: argparse.Namespace) -> int:
                             "a drawing is meshed from its lines")
     if args.output.suffix.lower() != ".obj":
         raise PaperpbdError(f"{args.output}: the pattern is written as OBJ; use a .obj name")
+    from paperpbd.cli.outputs import Out, Outputs, check_outputs
+
+    is_svg = args.image.suffix.lower() == ".svg"
+    png = args.output.with_suffix(".png") if is_svg else None
+    check_outputs([Out("-o", args.output),
+                   Out("-o (its material)", args.output.with_suffix(".mtl")),
+                   Out("-o (its texture, the drawing)", png)],
+                  [("the drawing", args.image)])
     opts = {} if args.spacing is None else {"spacing": args.spacing}
     texture = None
-    if args.image.suffix.lower() == ".svg":
-        from paperpbd.pattern.svg import layout_svg, render_drawing
+    with Outputs() as outs:  # the OBJ, its MTL and the drawing's picture, all or none
+        staged = outs.path(args.output)
+        outs.path(args.output.with_suffix(".mtl"))
+        if is_svg:
+            from paperpbd.pattern.svg import layout_svg, render_drawing
 
-        layout, drawing = layout_svg(args.image, **opts)
-        pattern = layout.pattern
-        texture = render_drawing(drawing, args.output.with_suffix(".png"))
-        pattern = dataclasses.replace(pattern, texture=texture)
-    else:
-        pattern = load_pattern(args.image, **opts)
-    write_textured_obj(args.output, pattern)
+            layout, drawing = layout_svg(args.image, **opts)
+            render_drawing(drawing, outs.path(png))
+            texture = png
+            pattern = dataclasses.replace(layout.pattern, texture=png)
+        else:
+            pattern = load_pattern(args.image, **opts)
+        write_textured_obj(staged, _texture_seen_from(pattern, staged, args.output))
     if not args.quiet:
         u = f" {pattern.units}" if pattern.units else ""
         print(f"{args.image}: {pattern.n_vertices} vertices, {pattern.n_triangles} triangles, "
@@ -145,3 +161,16 @@ def _mesh_drawing(args: argparse.Namespace) -> int:
         print("  (the OBJ keeps no creases or seams: use the drawing itself as a scene's "
               "pattern, and this PNG as its texture)")
     return 0
+
+
+def _texture_seen_from(pattern, staged, final):
+    """The pattern with its texture path moved so that, written from the staging folder
+    ``staged.parent``, the MTL names the texture as seen from ``final.parent`` (where the
+    OBJ ends up): ``write_textured_obj`` writes the texture relative to its own folder."""
+    import dataclasses
+    import os
+
+    if pattern.texture is None:
+        return pattern
+    rel = os.path.relpath(Path(pattern.texture).resolve(), Path(final).parent.resolve())
+    return dataclasses.replace(pattern, texture=Path(staged).parent / rel)

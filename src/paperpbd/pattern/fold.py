@@ -282,7 +282,7 @@ def write_fold(path: str | Path, pattern: Pattern, positions: np.ndarray | None 
     other mesh edges; free creases (assignment F in paperpbd) are written as U and listed
     in "paperpbd:edges_free".
     """
-    from paperpbd.pattern.io import atomic_write
+    from paperpbd.core.files import atomic_write
 
     path = Path(path)
     tri = pattern.triangles

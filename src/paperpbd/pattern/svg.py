@@ -58,6 +58,8 @@ COLOUR_TOLERANCE = 40
 MM_PER = {"mm": 1.0, "cm": 10.0, "in": 25.4, "pt": 25.4 / 72, "pc": 25.4 / 6, "q": 0.25}
 PX_PER_MM = 96.0 / 25.4  # svgelements' (and CSS's) 96 px per inch
 CONVENTIONS = ("auto", "origami", "net")
+#: two edges a label pairs must agree in length within this fraction to become a seam
+SEAM_LENGTH_TOLERANCE = 0.01
 #: a label that names a glue seam: a short number or code ("12", "3a", "A7")
 LABEL = re.compile(r"^[A-Za-z]?\d{1,4}[A-Za-z]?$")
 
@@ -471,9 +473,11 @@ def _seams(layout: Layout, drawing: SvgDrawing) -> tuple[list[Seam], list[str]]:
         rest = layout.pattern.rest
         la = np.linalg.norm(np.diff(rest[a], axis=0), axis=1).sum()
         lb = np.linalg.norm(np.diff(rest[b], axis=0), axis=1).sum()
-        if abs(la - lb) > 0.01 * max(la, lb):
+        if abs(la - lb) > SEAM_LENGTH_TOLERANCE * max(la, lb):
+            # glue would have to stretch the paper: a labelling slip, not a seam
             problems.append(f"glue label {text!r}: the two edges differ in length "
-                            f"({la:.4g} and {lb:.4g} {drawing.units})")
+                            f"({la:.4g} and {lb:.4g} {drawing.units}; no seam made)")
+            continue
         seams.append(Seam(a, b, text))
     return seams, problems
 
@@ -501,7 +505,7 @@ def render_drawing(drawing: SvgDrawing, path: str | Path, px_per_unit: float | N
     image).  Folds are drawn dashed (mountain dash-dot), coloured by kind."""
     from PIL import Image, ImageDraw
 
-    from paperpbd.pattern.io import atomic_write
+    from paperpbd.core.files import atomic_write
 
     x0, y0, x1, y1 = drawing.page
     if not (x1 > x0 and y1 > y0):
