@@ -461,3 +461,16 @@ def test_use_defs_hidden_and_tspan(tmp_path):
     # exact: the viewBox is the page in mm, so no px factor enters the coordinates
     for x, y in [(10, 10), (50, 50), (55, 10), (95, 50)]:
         assert layout.pattern.nearest_vertex([x, 100 - y])[1] == 0.0
+
+
+def test_gallery_cube_folds_and_zips_into_a_cube(tmp_path, capsys):
+    """The whole loop on the gallery's printed net: fold and glue steps close the cube
+    (seam gaps under 1e-4 of the 40 mm edge, every fold at 90 degrees)."""
+    out, metrics = tmp_path / "cube.vtu", tmp_path / "m.json"
+    assert main(["run", str(GALLERY / "cube_net_fold.json"), "-o", str(out),
+                 "--metrics", str(metrics)]) == 0
+    m = json.loads(metrics.read_text())
+    assert m["seams"] == 7 and m["pieces"] == 1
+    assert m["max_seam_gap"] <= 1e-4 * 40.0
+    assert m["max_crease_error_deg"] <= 1e-2
+    assert m["max_strain"] <= 1e-5
