@@ -278,14 +278,20 @@ def _polygon_area(p):
     return 0.5 * abs(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
 
 
-def _line_art(path, ink=3):
-    """A printed net as a scanner sees it: black outline, a grey fold line, white paper."""
+def _line_art(path, ink=3, dashed=False):
+    """A printed net as a scanner sees it: black outline, a grey fold line from corner 0 to
+    corner 3 (solid, or dashed 12 px on / 8 px off), white paper."""
     from PIL import ImageDraw
 
     im = Image.new("RGB", (500, 500), "white")
     d = ImageDraw.Draw(im)
     d.line(LINE_ART_POLY + [LINE_ART_POLY[0]], fill="black", width=ink, joint="curve")
-    d.line([LINE_ART_POLY[0], LINE_ART_POLY[3]], fill=(40, 40, 40), width=ink)
+    a, b = np.array(LINE_ART_POLY[0], float), np.array(LINE_ART_POLY[3], float)
+    n = np.linalg.norm(b - a)
+    steps = [(0.0, 1.0)] if not dashed else [(t / n, min(t + 12, n) / n)
+                                               for t in np.arange(0, n, 20.0)]
+    for t0, t1 in steps:
+        d.line([tuple(a + t0 * (b - a)), tuple(a + t1 * (b - a))], fill=(40, 40, 40), width=ink)
     im.save(path)
     return path
 
@@ -313,3 +319,49 @@ def test_mesh_cli_line_art_with_real_width(tmp_path, capsys):
     lo, hi = p.rest.min(0), p.rest.max(0)
     # the outline spans x = 60..460 px: the middle of its ink, in mm
     assert lo[0] == pytest.approx(60 * k, abs=2 * k) and hi[0] == pytest.approx(460 * k, abs=2 * k)
+
+
+@pytest.mark.parametrize("dashed", [False, True])
+def test_line_art_fold_line_becomes_an_unassigned_crease(tmp_path, dashed):
+    r = mesh_from_image(_line_art(tmp_path / "net.png", 3, dashed), width=500, spacing=15)
+    p = r.pattern
+    cr = p.creases
+    assert cr.line_names == ("ink line 0",) and set(cr.assignment) == {"U"}
+    # the crease edges lie on the drawn fold (y flipped: rest y = 500 - pixel y), and run
+    # from outline to outline: the drawn length within the outline's half ink width
+    a, b = (np.array([x, 500.0 - y]) for x, y in (LINE_ART_POLY[0], LINE_ART_POLY[3]))
+    d = (b - a) / np.linalg.norm(b - a)
+    ends = p.rest[cr.edges].reshape(-1, 2) - a
+    assert np.abs(ends @ np.array([-d[1], d[0]])).max() <= 1.5
+    total = np.linalg.norm(p.rest[cr.edges[:, 0]] - p.rest[cr.edges[:, 1]], axis=1).sum()
+    assert total == pytest.approx(np.linalg.norm(b - a), abs=4.0)
+    edges = {tuple(sorted(e)) for t in p.triangles.tolist()
+             for e in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))}
+    assert all(tuple(e) in edges for e in cr.edges.tolist())
+
+
+def test_line_art_of_a_printed_net_finds_its_folds():
+    """The gallery's cube net as printed (rendered from its SVG: outline, dash-dot folds,
+    glue numbers): the paper is the net's area, the five folds (and not the numbers) are
+    candidate creases, each on its drawn line."""
+    from pathlib import Path
+
+    png = Path(__file__).resolve().parents[1] / "assets" / "gallery" / "cube_net.png"
+    r = mesh_from_image(png, width=180.0, spacing=20, units="mm")
+    p = r.pattern
+    assert p.units == "mm" and p.area() == pytest.approx(6 * 40.0 ** 2, rel=0.01)
+    cr = p.creases
+    assert len(cr.line_names) == 5
+    # the drawn folds, in mm with y up from the page's bottom (page 180 x 140 mm)
+    folds = [((50, 50), (50, 90)), ((90, 50), (90, 90)), ((130, 50), (130, 90)),
+             ((50, 50), (90, 50)), ((50, 90), (90, 90))]
+    found = []
+    for k in range(5):
+        pts = p.rest[cr.edges[cr.line == k]].reshape(-1, 2)
+        found.append(min(range(5), key=lambda f: np.abs(pts - np.mean(folds[f], axis=0)).sum()))
+        a, b = (np.array(q, float) for q in folds[found[-1]])
+        d = (b - a) / np.linalg.norm(b - a)
+        assert np.abs((pts - a) @ np.array([-d[1], d[0]])).max() <= 0.5
+        t = (pts - a) @ d
+        assert t.min() == pytest.approx(0.0, abs=0.5) and t.max() == pytest.approx(40.0, abs=0.5)
+    assert sorted(found) == [0, 1, 2, 3, 4]

@@ -9,9 +9,16 @@ colour).  Without points, points are placed automatically: the shape's outline
 (marching squares on the mask, simplified so corners stay sharp, then resampled at
 the spacing) and interior points on a triangular lattice at the same spacing.
 
+Line art (dark ink on a plain light background, the ink covering little of what its
+outlines enclose: a printed or scanned net) is recognised: the paper is the inside of
+the outermost outline up to the middle of its ink, and, with automatic points, it is
+meshed by the constrained quality triangulation (pattern/triangulate.py) with every
+straight interior ink line that runs from outline to outline (solid, dashed or
+dash-dot) as an unassigned crease, a mesh edge exactly.
+
 Rest coordinates are the pixel coordinates scaled so that the image is ``width``
-wide, with y up; UVs are ``(x / W, 1 - y / H)``, so the image maps onto the sheet
-as it looks on screen.
+wide (in ``units``, kept in the Pattern), with y up; UVs are ``(x / W, 1 - y / H)``,
+so the image maps onto the sheet as it looks on screen.
 """
 
 from __future__ import annotations
@@ -140,6 +147,163 @@ def line_art_paper(rgba: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, floa
     if not paper.any():
         return None
     return paper, width
+
+
+#: an interior ink stroke is a piece of a fold line when at least this many ink widths
+#: long and no wider than FOLD_MAX_WIDTH ink widths (shorter blobs: text, specks)
+FOLD_MIN_LENGTH = 2.5
+FOLD_MAX_WIDTH = 2.5
+#: strokes join one line when their directions differ by at most this (degrees; a short
+#: dash's own direction is only this good) and they lie within an ink width of it
+FOLD_JOIN_ANGLE = 10.0
+
+
+def fold_lines(ink: np.ndarray, paper: np.ndarray, width: float) -> list[np.ndarray]:
+    """Straight interior ink lines of a line drawing (candidate creases).
+
+    The ink inside the paper, away from its outline, is split into connected strokes; a
+    long thin stroke is a line piece (its principal axis, end to end).  Pieces on one
+    line (the dashes of a dashed or dash-dot fold) join it, longest first, and the line
+    is refitted through all of them.
+
+    Args:
+        ink: (H, W) bool the ink.  paper: (H, W) bool the paper (line_art_paper).
+        width: ink width in px.
+
+    Returns: list of (2, 2) float64 segment ends in pixel coordinates (x right, y down).
+    """
+    from scipy.ndimage import distance_transform_edt
+    from scipy.ndimage import label as components
+
+    inside = distance_transform_edt(paper) > 1.5 * width + 1.0
+    labels, n = components(ink & inside, structure=np.ones((3, 3)))
+    pieces = []
+    for k in range(1, n + 1):
+        yy, xx = np.nonzero(labels == k)
+        if len(xx) < 3:
+            continue
+        p = np.stack([xx + 0.5, yy + 0.5], 1)
+        c = p.mean(0)
+        d = np.linalg.svd(p - c, full_matrices=False)[2][0]
+        t = (p - c) @ d
+        thick = float(np.ptp((p - c) @ np.array([-d[1], d[0]])))
+        if np.ptp(t) >= FOLD_MIN_LENGTH * width and thick <= FOLD_MAX_WIDTH * width + 1:
+            pieces.append(np.array([c + t.min() * d, c + t.max() * d]))
+    pieces.sort(key=lambda q: -np.linalg.norm(q[1] - q[0]))
+    cos_join = np.cos(np.radians(FOLD_JOIN_ANGLE))
+    lines: list[list[np.ndarray]] = []
+    for q in pieces:
+        dq = (q[1] - q[0]) / np.linalg.norm(q[1] - q[0])
+        for ln in lines:
+            pts = np.concatenate(ln)
+            c = pts.mean(0)
+            d = np.linalg.svd(pts - c, full_matrices=False)[2][0]
+            normal = np.array([-d[1], d[0]])
+            # a short piece's own direction says little: its ends' offset decides
+            short = np.linalg.norm(q[1] - q[0]) < 6 * width
+            if (short or abs(dq @ d) >= cos_join) and \
+                    np.abs((q - c) @ normal).max() <= width + 1.0:
+                ln.append(q)
+                break
+        else:
+            lines.append([q])
+    out = []
+    for ln in lines:
+        pts = np.concatenate(ln)
+        c = pts.mean(0)
+        d = np.linalg.svd(pts - c, full_matrices=False)[2][0]
+        t = (pts - c) @ d
+        out.append(np.array([c + t.min() * d, c + t.max() * d]))
+    return out
+
+
+def _extend_to_outline(seg: np.ndarray, polys: list[np.ndarray], reach: float,
+                       slack: float) -> np.ndarray | None:
+    """The segment (2, 2) with each end moved along its line, outwards, onto the nearest
+    outline edge within ``reach`` px (a fold's ink stops short of the outline's ink);
+    ``slack`` px of tolerance where the line meets an outline corner.  None when an end
+    finds no outline that near, or when the drawn part is under half the extended line
+    (not a fold from edge to edge: a digit, a mark)."""
+    out = seg.copy()
+    d = seg[1] - seg[0]
+    d = d / np.linalg.norm(d)
+    for end, sign in ((0, -1.0), (1, 1.0)):
+        p, r = seg[end], sign * d
+        best = None
+        for poly in polys:
+            a, b = poly, np.roll(poly, -1, axis=0)
+            e = b - a
+            ln = np.maximum(np.linalg.norm(e, axis=1), 1e-12)
+            den = r[0] * e[:, 1] - r[1] * e[:, 0]
+            ok = np.abs(den) > 1e-9 * ln
+            w = a - p
+            den = np.where(ok, den, 1.0)
+            t = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / den
+            u = (w[:, 0] * r[1] - w[:, 1] * r[0]) / den
+            pad = slack / ln
+            hit = ok & (t >= -slack) & (t <= reach) & (u >= -pad) & (u <= 1 + pad)
+            if hit.any():
+                tt = float(t[hit].min())
+                if best is None or tt < best:
+                    best = tt
+        if best is None:
+            return None
+        q = p + best * r
+        # a fold that ends in an outline corner ends exactly there
+        corners = np.concatenate(polys)
+        k = int(np.argmin(np.linalg.norm(corners - q, axis=1)))
+        out[end] = corners[k] if np.linalg.norm(corners[k] - q) <= slack else q
+    drawn = np.linalg.norm(seg[1] - seg[0])
+    if drawn < 0.5 * np.linalg.norm(out[1] - out[0]):
+        return None
+    return out
+
+
+def _mesh_line_art(image, rgba, ink, paper, width_px, spacing, width, units, notes):
+    """A line drawing as a pattern: the paper's outlines and the interior fold lines
+    (unassigned creases: a drawing does not say which way) meshed by the constrained
+    quality triangulation, so every candidate crease is a mesh edge."""
+    from paperpbd.pattern.triangulate import Line, mesh_lines
+
+    h, w = rgba.shape[:2]
+    scale = float(width) / w
+    spacing = float(spacing or max(h, w) / 24.0)
+    polys = []
+    for line in outline_polylines(paper):
+        corners = simplify_closed(sharpen_corners(line), OUTLINE_TOLERANCE)
+        if len(corners) >= 3 and np.linalg.norm(
+                np.diff(np.vstack([corners, corners[:1]]), axis=0), axis=1).sum() >= 3 * spacing:
+            polys.append(corners)
+    if not polys:
+        raise PatternError(f"{image}: the paper is too small for a spacing of {spacing:g} px")
+    found = fold_lines(ink, paper, width_px)
+    # the outline's half ink and the band left out (1.5 w + 1), more in an acute corner,
+    # and a dash that fell short or a gap: a few ink widths, or 5% of the image
+    reach = max(5 * width_px + 5, 0.05 * max(h, w))
+    folds = [f for f in (_extend_to_outline(sg, polys, reach, width_px + 1.0) for sg in found)
+             if f is not None]
+    if len(folds) < len(found):
+        notes.append(f"ignored {len(found) - len(folds)} interior ink line(s) that do not "
+                     "reach the outline")
+
+    def rest(p):
+        return np.stack([p[:, 0] * scale, (h - p[:, 1]) * scale], 1)
+
+    lines = [Line(rest(q), "outline", True, name=f"outline {k}") for k, q in enumerate(polys)]
+    lines += [Line(rest(q), "U", False, name=f"ink line {k}") for k, q in enumerate(folds)]
+    layout = mesh_lines(lines, spacing * scale, source=str(image), units=units,
+                        page=(0.0, 0.0, w * scale, h * scale), strict=False)
+    import dataclasses
+
+    pattern = dataclasses.replace(layout.pattern, texture=image)
+    notes.append(f"meshed inside {len(polys)} outline(s) with {len(folds)} interior ink "
+                 f"line(s) as unassigned creases (constrained triangulation, spacing "
+                 f"{spacing:g} px)")
+    notes += [f"note: {m}" for m in layout.problems]
+    pix = np.stack([pattern.rest[:, 0] / scale, h - pattern.rest[:, 1] / scale], 1)
+    m = pattern.n_triangles
+    return ImageMesh(pattern, pix, pattern.triangles.copy(), np.ones(m, bool), np.ones(m),
+                     paper, scale, notes)
 
 
 def read_points_csv(path: str | Path) -> np.ndarray:
@@ -401,9 +565,13 @@ def mesh_from_image(image: str | Path, points: np.ndarray | None = None, delete=
     if line_art is not False and how != "alpha channel":
         art = line_art_paper(rgba, mask)
         if art is not None:
+            ink_mask = mask
             mask, ink = art
             notes.append(f"line art: the paper inside the outermost outline, to the middle "
                          f"of its ink ({ink:.2g} px wide): {int(mask.sum())} pixels")
+            if points is None and auto_remove and not delete:
+                return _mesh_line_art(image, rgba, ink_mask, mask, ink, spacing, width, units,
+                                      notes)
         elif line_art:
             raise PatternError(f"{image}: not line art (no dark ink outline on a light "
                                "background found)")

@@ -452,13 +452,12 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
                          - (pts1[:, 1, 1] - pts1[:, 0, 1]) * (pts1[:, 2, 0] - pts1[:, 0, 0]))
     area = math.sqrt(3.0) / 4.0 * spacing ** 2
     paper_tri = paper_reg[region]  # (M1,) pass-1 triangles that are paper
-    tab_points = []
+    tab_faces = []
     if cut_tabs:
         tab_faces = _tabs(tri1, owner, other, eidx, ekind, paper_tri, v1, area1,
                           seg_line[parent])
         for face in tab_faces:
             paper_tri = paper_tri & ~face
-            tab_points.append(pts1[np.flatnonzero(face)[0]].mean(axis=0))
         if tab_faces:
             probs.add(f"cut off {len(tab_faces)} glue tab(s): their fold lines are outline now",
                       fatal=False)
@@ -541,17 +540,28 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
     verts = np.concatenate(verts)
     seg2 = np.array(seg2, np.int64).reshape(-1, 2)
     mark2 = np.array(mark2, np.int64)
-    # a point inside every background region (its largest pass-1 triangle's centroid)
+    # a hole point inside every enclosed background region: the incentre of its pass-1
+    # triangle with the largest inscribed circle (a centroid of a sliver can sit on a
+    # segment, and Triangle then eats the wrong side).  Background that reaches the
+    # convex hull needs none: Triangle eats it from the hull inwards.
+    la = np.linalg.norm(pts1[:, 1] - pts1[:, 2], axis=1)
+    lb = np.linalg.norm(pts1[:, 2] - pts1[:, 0], axis=1)
+    lc = np.linalg.norm(pts1[:, 0] - pts1[:, 1], axis=1)
+    perim = np.maximum(la + lb + lc, 1e-300)
+    inradius = 2.0 * area1 / perim
+    incentre = (la[:, None] * pts1[:, 0] + lb[:, None] * pts1[:, 1]
+                + lc[:, None] * pts1[:, 2]) / perim[:, None]
     holes = []
     hole_regions = 0
     touches_out = np.zeros(nreg, bool)
     touches_out[ra[(rb == outside) & ~is_out]] = True
-    for r in np.flatnonzero(~paper_reg):
+    for r in np.flatnonzero(~paper_reg & ~touches_out):
         sel = np.flatnonzero(region == r)
-        holes.append(pts1[sel[np.argmax(area1[sel])]].mean(axis=0))
-        if not touches_out[r]:
-            hole_regions += 1
-    holes += tab_points
+        holes.append(incentre[sel[np.argmax(inradius[sel])]])
+        hole_regions += 1
+    for face in tab_faces:
+        sel = np.flatnonzero(face)
+        holes.append(incentre[sel[np.argmax(inradius[sel])]])
     t2 = _triangulate(verts, seg2, mark2 + 2, f"pq{min_angle:g}a{area:.17g}Q", holes)
     v2, tri2 = t2["vertices"], t2["triangles"].astype(np.int64)
     s2 = t2["segments"].astype(np.int64)
