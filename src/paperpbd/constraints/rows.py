@@ -14,11 +14,14 @@ angle); ``x`` (N, 3) float64 positions.
 The kernels below turn that one function into the three things every solver needs:
 a position-based projection sweep (``project_rows``), the Gauss-Newton residual
 with its Jacobian rows (``assemble_rows``) and the energy (``rows_energy``), plus
-the gradient term of a projective-dynamics step (``accumulate_row_gradients``).
+the gradient term of a projective-dynamics step (the assembly without its matrix:
+``NO_SLOTS``).
 ``mode`` is BILATERAL (c = 0) or PUSH_ONLY (c >= 0, active while c < 0).
 """
 
 from __future__ import annotations
+
+from typing import Any, NamedTuple
 
 import numba as nb
 import numpy as np
@@ -29,13 +32,29 @@ BILATERAL = 0
 PUSH_ONLY = 1
 
 
+class RowKernels(NamedTuple):
+    """A kind's own compiled entry points: ``@nb.njit(cache=True)`` wrappers into which
+    the generic kernels below (``inline="always"``) are inlined with the kind's
+    residual as a global.  Numba's cache key of a function that takes a dispatcher as
+    an argument holds the dispatcher's address, so called that way the generic kernels
+    recompile in every process and their cache grows by an entry each time; a wrapper's
+    key does not, so it loads from the cache (measured: the crease energy's first call
+    0.8-1.4 s in every process before, 0.00 s from the second process on).  Each takes
+    the generic kernel's arguments without ``residual``."""
+
+    project: Any
+    assemble: Any
+    energy: Any
+    error: Any
+
+
 @nb.njit(cache=True, inline="always")
 def row_active(mode, c):
     """The one activity rule: a push-only row acts only while it is compressed."""
     return mode == BILATERAL or c < 0.0
 
 
-@nb.njit(cache=True, fastmath=FASTMATH)
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
 def project_rows(x, inv_mass, residual, verts, params, target, compliance, mode, lam,
                  n_rows, iterations):
     """XPBD Gauss-Seidel sweeps over every row of every constraint, in order.
@@ -75,16 +94,18 @@ def project_rows(x, inv_mass, residual, verts, params, target, compliance, mode,
                     r = residual(x, verts, params, target, k, c, g)
 
 
-@nb.njit(cache=True, fastmath=FASTMATH)
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
 def assemble_rows(x, residual, verts, params, target, weight, mode, n_rows, dof, slots,
                   data, grad):
     """Add this kind's Gauss-Newton terms: grad += J^T W c, data += J^T W J.
 
     weight: (K,) float64.  dof: (N,) int64 first dof of each free vertex, -1 if grabbed.
     slots: (K, A, A, 3, 3) int64 index in ``data`` of each Hessian entry of the
-    (a, b) vertex block, -1 where a block touches a grabbed vertex.
+    (a, b) vertex block, -1 where a block touches a grabbed vertex; with K = 0 rows
+    (an empty array) only the gradient is accumulated.
     Returns the energy sum 0.5 w c^2 over active rows.  data and grad accumulate.
     """
+    hessian = slots.shape[0] > 0
     a_count = verts.shape[1]
     c = np.zeros(n_rows)
     g = np.zeros((n_rows, a_count, 3))
@@ -104,6 +125,8 @@ def assemble_rows(x, residual, verts, params, target, weight, mode, n_rows, dof,
                 if da >= 0:
                     for s in range(3):
                         grad[da + s] += wc * g[q, a, s]
+                if not hessian:
+                    continue
                 for b in range(a_count):
                     for s in range(3):
                         for t in range(3):
@@ -113,7 +136,7 @@ def assemble_rows(x, residual, verts, params, target, weight, mode, n_rows, dof,
     return energy
 
 
-@nb.njit(cache=True, fastmath=FASTMATH)
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
 def rows_energy(x, residual, verts, params, target, weight, mode, n_rows):
     """sum 0.5 w c^2 over active rows."""
     c = np.zeros(n_rows)
@@ -129,33 +152,12 @@ def rows_energy(x, residual, verts, params, target, weight, mode, n_rows):
     return energy
 
 
-@nb.njit(cache=True, fastmath=FASTMATH)
-def accumulate_row_gradients(x, residual, verts, params, target, weight, mode, n_rows, row,
-                             rhs):
-    """rhs[row[v]] -= dE/dx_v for the free vertices (row >= 0): the gradient term this
-    kind adds to a preconditioned projective-dynamics step.  Returns the energy."""
-    a_count = verts.shape[1]
-    c = np.zeros(n_rows)
-    g = np.zeros((n_rows, a_count, 3))
-    energy = 0.0
-    for k in range(verts.shape[0]):
-        w = weight[k]
-        if w == 0.0:
-            continue
-        r = residual(x, verts, params, target, k, c, g)
-        for q in range(r):
-            if not row_active(mode, c[q]):
-                continue
-            energy += 0.5 * w * c[q] * c[q]
-            for a in range(a_count):
-                ra = row[verts[k, a]]
-                if ra >= 0:
-                    for s in range(3):
-                        rhs[ra, s] -= w * c[q] * g[q, a, s]
-    return energy
+#: slots and data of an assembly that wants the gradient only (no matrix)
+NO_SLOTS = np.zeros((0, 1, 1, 3, 3), np.int64)
+NO_DATA = np.zeros(0)
 
 
-@nb.njit(cache=True, fastmath=FASTMATH)
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
 def max_row_error(x, residual, verts, params, target, weight, mode, n_rows, scale):
     """max |c| / scale[k] over the active rows of constraints with weight > 0: how far
     the kind is from satisfied, in the units of edge strain (a crease's c / l_h is its
