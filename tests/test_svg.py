@@ -463,14 +463,38 @@ def test_use_defs_hidden_and_tspan(tmp_path):
         assert layout.pattern.nearest_vertex([x, 100 - y])[1] == 0.0
 
 
-def test_gallery_cube_folds_and_zips_into_a_cube(tmp_path, capsys):
-    """The whole loop on the gallery's printed net: fold and glue steps close the cube
-    (seam gaps under 1e-4 of the 40 mm edge, every fold at 90 degrees)."""
-    out, metrics = tmp_path / "cube.vtu", tmp_path / "m.json"
-    assert main(["run", str(GALLERY / "cube_net_fold.json"), "-o", str(out),
-                 "--metrics", str(metrics)]) == 0
+@pytest.mark.parametrize("scene, seams, pieces", [("cube_net_fold.json", 7, 1),
+                                                  ("pyramid_fold.json", 5, 2)])
+def test_gallery_nets_fold_and_zip_closed(tmp_path, scene, seams, pieces):
+    """The whole loop on the gallery's printed nets: fold and glue steps close the model
+    (seam gaps under 1e-4 of the 40 mm edge, every fold at its angle)."""
+    from paperpbd.scene import load_scene
+
+    assert len(load_scene(GALLERY / scene).pattern.seams) == seams
+    out, metrics = tmp_path / "m.vtu", tmp_path / "m.json"
+    assert main(["run", str(GALLERY / scene), "-o", str(out), "--metrics", str(metrics)]) == 0
     m = json.loads(metrics.read_text())
-    assert m["seams"] == 7 and m["pieces"] == 1
+    assert m["pieces"] == pieces
     assert m["max_seam_gap"] <= 1e-4 * 40.0
     assert m["max_crease_error_deg"] <= 1e-2
     assert m["max_strain"] <= 1e-5
+
+
+def test_fold_angle_and_flat_faces_options():
+    p = load_pattern(GALLERY / "cube_net.svg", spacing=20.0, fold_angle=90, flat_faces=True)
+    cr = p.creases
+    drawn = [k for k, n in enumerate(cr.line_names) if n.startswith("<path")]
+    assert len(drawn) == 5
+    on_folds = np.isin(cr.line, drawn)
+    assert np.all(cr.angle[on_folds] == -90.0) and np.all(cr.assignment[on_folds] == "M")
+    # every other interior mesh edge is held flat
+    t = p.triangles.tolist()
+    count: dict = {}
+    for e in (tuple(sorted(e)) for a, b, c in t for e in ((a, b), (b, c), (c, a))):
+        count[e] = count.get(e, 0) + 1
+    interior = {e for e, k in count.items() if k == 2}
+    flat = {tuple(e) for e in cr.edges[~on_folds].tolist()}
+    assert flat == interior - {tuple(e) for e in cr.edges[on_folds].tolist()}
+    assert np.all(cr.angle[~on_folds] == 0.0)
+    with pytest.raises(PatternError, match=r"fold_angle must be a number of degrees in 0..180"):
+        load_pattern(GALLERY / "cube_net.svg", fold_angle=270)

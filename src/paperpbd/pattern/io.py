@@ -16,7 +16,7 @@ IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 #: drawn patterns, meshed on reading, and the options each reader takes
 DRAWING_OPTIONS = {
     ".svg": ("spacing", "convention", "colours", "mountain", "valley", "tolerance",
-             "min_angle", "snap", "tabs"),
+             "min_angle", "snap", "tabs", "fold_angle", "flat_faces"),
     ".fold": ("spacing", "faces_from_edges", "min_angle"),
 }
 

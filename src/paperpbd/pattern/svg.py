@@ -23,9 +23,9 @@ Two conventions, chosen automatically (``convention="auto"``) and overridable:
   a dash style (``"dash"``: equal dashes, ``"dash-dot"``: long and short dashes), a dash
   array (``"4 1 1 1"``) or a stroke colour (``"#ff0000"``).  A fold that matches neither
   (or both) is unassigned (U).
-  Printed nets do not say how far to fold: M and V fold to 180 degrees at most, the glue
-  seams decide the shape.  Numbers (SVG text) printed beside two outline edges become a
-  seam between those edges.
+  Printed nets do not say how far to fold: M and V fold to ``fold_angle`` (default 180
+  degrees: flat; 90 for a box), the glue seams decide the rest.  Numbers (SVG text)
+  printed beside two outline edges become a seam between those edges.
 
 Closed outlines enclose pieces, outlines inside pieces are holes (toggling paper /
 background at each outline), open outlines or cut lines inside the paper are slits.
@@ -231,7 +231,7 @@ def _curve_points(seg, tol: float, depth: int = 14) -> list[tuple[float, float]]
 
 def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = None,
              mountain: str = "dash-dot", valley: str = "dash",
-             tolerance: float | None = None) -> SvgDrawing:
+             tolerance: float | None = None, fold_angle: float = 180.0) -> SvgDrawing:
     """Read the lines and glue labels of an SVG (see the module docstring).
 
     Args:
@@ -242,12 +242,20 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
             "dash-dot", a dash array such as "4 1 1 1", or a colour).
         tolerance: curve flattening tolerance in drawing units (default 1e-3 of the page's
             diagonal).
+        fold_angle: net convention: how far the folds fold, degrees (0..180; mountains
+            to -fold_angle, valleys to +fold_angle), since a printed net does not say.
     """
     import svgelements as se
 
     path = Path(path)
     if not path.exists():
         raise PatternError(f"{path}: no such file")
+    try:
+        fold_angle = float(fold_angle)
+    except (TypeError, ValueError):
+        fold_angle = math.nan
+    if not 0 <= fold_angle <= 180:
+        raise PatternError(f"{path}: fold_angle must be a number of degrees in 0..180")
     if convention not in CONVENTIONS:
         raise PatternError(f"{path}: unknown SVG convention {convention!r} "
                            f"(valid: {', '.join(CONVENTIONS)})")
@@ -380,7 +388,8 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
             is_m = _matches(mountain, dash, stroke, path)
             is_v = _matches(valley, dash, stroke, path)
             kind = "M" if is_m and not is_v else "V" if is_v and not is_m else "U"
-            lines.append(Line(q, kind, closed, name=name))
+            lines.append(Line(q, kind, closed, -fold_angle if kind == "M" else fold_angle,
+                              name=name))
     return SvgDrawing(lines, labels, units, page, flip, convention, problems)
 
 
@@ -417,19 +426,22 @@ def layout_svg(path: str | Path, spacing: float | None = None, convention: str =
                colours: dict | None = None, mountain: str = "dash-dot", valley: str = "dash",
                tolerance: float | None = None, min_angle: float = 20.0,
                snap: float | None = None, strict: bool = True,
-               tabs: str = "keep") -> tuple[Layout, SvgDrawing]:
+               tabs: str = "keep", fold_angle: float = 180.0,
+               flat_faces: bool = False) -> tuple[Layout, SvgDrawing]:
     """Read and mesh an SVG; the Layout's pattern carries creases, seams and units.
 
     ``tabs="cut"`` cuts off glue tabs (shallow flaps hinged on one straight fold, see
     triangulate._tabs): the fold becomes outline, and a glue number printed beside it
-    pairs that edge, which the seam then zips where the tab would have been glued."""
+    pairs that edge, which the seam then zips where the tab would have been glued.
+    ``flat_faces`` holds the faces between the lines flat, as card (see mesh_lines)."""
     import dataclasses
 
     if tabs not in ("keep", "cut"):
         raise PatternError(f"{path}: tabs must be 'keep' or 'cut', got {tabs!r}")
-    drawing = read_svg(path, convention, colours, mountain, valley, tolerance)
+    drawing = read_svg(path, convention, colours, mountain, valley, tolerance, fold_angle)
     layout = mesh_lines(drawing.lines, spacing, min_angle, snap, str(path), drawing.units,
-                        drawing.page, strict, cut_tabs=tabs == "cut")
+                        drawing.page, strict, cut_tabs=tabs == "cut",
+                        flat_faces=bool(flat_faces))
     layout.problems[:0] = drawing.problems
     seams, seam_problems = _seams(layout, drawing)
     layout.problems += seam_problems

@@ -335,7 +335,8 @@ def _triangulate(vertices, segments, markers, opts, holes=None) -> dict:
 def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float = MIN_ANGLE,
                snap: float | None = None, source: str = "<lines>", units: str = "",
                page: tuple[float, float, float, float] | None = None,
-               strict: bool = True, cut_tabs: bool = False) -> Layout:
+               strict: bool = True, cut_tabs: bool = False,
+               flat_faces: bool = False) -> Layout:
     """Mesh a drawing (see the module docstring).
 
     Args:
@@ -353,6 +354,10 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
             otherwise carry on and list it in ``problems``.
         cut_tabs: cut off glue tabs (``_tabs``): their fold line becomes outline, the edge
             a seam zips where the tab would have been glued.
+        flat_faces: hold the faces between the drawn lines flat, as card (a polyhedron's
+            net): every interior mesh edge on no drawn line becomes a crease at 0 degrees
+            (assignment V, one line each, named "flat face edge k"), the way unfold holds
+            a polygon's diagonals; the drawn creases keep their lines first.
     """
     probs = _Problems(source, strict)
     lines = [ln for ln in lines if len(ln.points)]
@@ -613,6 +618,8 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
         angle=np.array([_crease_angle(lines[li]) for li in cl], np.float64),
         line=np.array([line_pos[int(li)] for li in cl], np.int64),
         line_names=tuple(_name(lines[li], li) for li in crease_lines))
+    if flat_faces:
+        creases = _hold_faces_flat(creases, flat_a, flat_b, flat_s, len(rest))
     # boundary edges, directed with the paper on the left (triangles are CCW)
     dk = _edge_keys(flat_a, flat_b, len(rest))
     _, inv, cnt = np.unique(dk, return_inverse=True, return_counts=True)
@@ -703,6 +710,23 @@ def _point_segments_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> flo
     d = b - a
     t = np.clip(((p - a) * d).sum(1) / np.maximum((d ** 2).sum(1), 1e-300), 0.0, 1.0)
     return float(np.linalg.norm(a + t[:, None] * d - p, axis=1).min())
+
+
+def _hold_faces_flat(creases: Creases, a, b, side_edge, n) -> Creases:
+    """``creases`` plus a 0-degree crease on every interior mesh edge that lies on no
+    drawn line (a, b: (3M,) the triangle sides' vertices; side_edge: their noded edge,
+    -1 for none)."""
+    key = _edge_keys(a, b, n)
+    _, first, inv, cnt = np.unique(key, return_index=True, return_inverse=True,
+                                   return_counts=True)
+    inner_free = (cnt == 2) & (side_edge[first] < 0)
+    e = np.sort(np.stack([a[first][inner_free], b[first][inner_free]], 1), axis=1)
+    k, nl = len(e), len(creases.line_names)
+    return Creases(np.concatenate([creases.edges, e]),
+                   np.concatenate([creases.assignment, np.full(k, "V")]),
+                   np.concatenate([creases.angle, np.zeros(k)]),
+                   np.concatenate([creases.line, nl + np.arange(k)]),
+                   (*creases.line_names, *(f"flat face edge {i}" for i in range(k))))
 
 
 def _crease_angle(line: Line) -> float:
