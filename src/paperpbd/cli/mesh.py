@@ -31,6 +31,15 @@ def _colour(text: str) -> tuple[int, int, int]:
     return rgb
 
 
+def _width(text: str) -> tuple[float, str]:
+    import re
+
+    m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*([A-Za-z]*)\s*", text)
+    if not m:
+        raise argparse.ArgumentTypeError(f"expected a width like 1.5 or 210mm, got {text!r}")
+    return float(m.group(1)), m.group(2)
+
+
 def _indices(text: str) -> list[int]:
     try:
         return [int(t) for t in text.replace(" ", ",").split(",") if t]
@@ -52,8 +61,12 @@ def add_args(p: argparse.ArgumentParser) -> None:
                    help="background colour (default: alpha channel, else the border colour)")
     p.add_argument("--tolerance", type=nonnegative_float, default=40,
                    help="colour distance (0..255) that counts as different from the background")
-    p.add_argument("--width", type=positive_float, default=1.0,
-                   help="width of the image in pattern units (default 1)")
+    p.add_argument("--width", type=_width, default=(1.0, ""), metavar="W[UNIT]",
+                   help="width of the image in pattern units, optionally with a unit kept in "
+                   "the pattern, e.g. 210mm (default 1)")
+    p.add_argument("--line-art", choices=("auto", "yes", "no"), default="auto",
+                   help="mesh the paper inside the outermost ink outline of a line drawing "
+                   "(dark lines on a light background) instead of the ink (default: auto)")
     p.add_argument("--keep-outside", action="store_true",
                    help="do not remove triangles outside the shape automatically")
     p.add_argument("--preview", type=Path,
@@ -65,18 +78,24 @@ def run(args: argparse.Namespace) -> int:
     from paperpbd.cli.outputs import Out, Outputs, check_outputs
     from paperpbd.pattern.image import mesh_from_image, preview, read_points_csv, write_textured_obj
 
+    if args.image.suffix.lower() in (".svg", ".fold"):
+        return _mesh_drawing(args)
+
     if args.output.suffix.lower() != ".obj":
         raise PaperpbdError(f"{args.output}: the pattern is written as OBJ; use a .obj name")
     check_outputs([Out("-o", args.output),
                    Out("-o (its material)", args.output.with_suffix(".mtl")),
                    Out("--preview", args.preview)],
                   [("the image", args.image), ("--points", args.points)])
-    if args.width <= 0:
-        raise PaperpbdError(f"--width must be > 0, got {args.width}")
+    width, units = args.width
+    if width <= 0:
+        raise PaperpbdError(f"--width must be > 0, got {width}")
     points = read_points_csv(args.points) if args.points is not None else None
     delete = [i for group in args.delete for i in group]
     result = mesh_from_image(args.image, points, delete, args.spacing, args.background,
-                             args.tolerance, args.width, auto_remove=not args.keep_outside)
+                             args.tolerance, width, auto_remove=not args.keep_outside,
+                             line_art={"auto": None, "yes": True, "no": False}[args.line_art],
+                             units=units)
     with Outputs() as outs:  # the OBJ, its MTL and the preview, all or none
         staged = outs.path(args.output)
         outs.path(args.output.with_suffix(".mtl"))
@@ -87,12 +106,60 @@ def run(args: argparse.Namespace) -> int:
         pat = result.pattern
         print(f"{args.image}: {len(result.points)} points, {len(result.delaunay)} Delaunay "
               f"triangles -> {pat.n_vertices} vertices, {pat.n_triangles} triangles, "
-              f"area {pat.area():.4g}")
+              f"area {pat.area():.4g}{' ' + pat.units + '^2' if pat.units else ''}")
         for note in result.notes:
             print(f"  {note}")
         print(f"  wrote {args.output} (+ {args.output.with_suffix('.mtl').name})")
         if args.preview is not None:
             print(f"  wrote {args.preview}")
+    return 0
+
+
+def _mesh_drawing(args: argparse.Namespace) -> int:
+    """An SVG or FOLD drawing: the quality mesh of its lines as OBJ (spacing in drawing
+    units), with the drawing rendered as its texture (SVG)."""
+    import dataclasses
+
+    from paperpbd.pattern.image import write_textured_obj
+    from paperpbd.pattern.io import load_pattern
+
+    if args.points is not None or args.delete or args.preview is not None:
+        raise PaperpbdError(f"{args.image}: --points, --delete and --preview apply to images; "
+                            "a drawing is meshed from its lines")
+    if args.output.suffix.lower() != ".obj":
+        raise PaperpbdError(f"{args.output}: the pattern is written as OBJ; use a .obj name")
+    from paperpbd.cli.outputs import Out, Outputs, check_outputs
+
+    is_svg = args.image.suffix.lower() == ".svg"
+    png = args.output.with_suffix(".png") if is_svg else None
+    check_outputs([Out("-o", args.output),
+                   Out("-o (its material)", args.output.with_suffix(".mtl")),
+                   Out("-o (its texture, the drawing)", png)],
+                  [("the drawing", args.image)])
+    opts = {} if args.spacing is None else {"spacing": args.spacing}
+    texture = None
+    with Outputs() as outs:  # the OBJ, its MTL and the drawing's picture, all or none
+        staged = outs.path(args.output)
+        outs.path(args.output.with_suffix(".mtl"))
+        if is_svg:
+            from paperpbd.pattern.svg import layout_svg, render_drawing
+
+            layout, drawing = layout_svg(args.image, **opts)
+            render_drawing(drawing, outs.path(png))
+            texture = png
+            pattern = dataclasses.replace(layout.pattern, texture=png)
+        else:
+            pattern = load_pattern(args.image, **opts)
+        write_textured_obj(staged, _texture_seen_from(pattern, staged, args.output))
+    if not args.quiet:
+        u = f" {pattern.units}" if pattern.units else ""
+        print(f"{args.image}: {pattern.n_vertices} vertices, {pattern.n_triangles} triangles, "
+              f"area {pattern.area():.4g}{u + '^2' if u else ''}, {len(pattern.creases)} crease "
+              f"edges, {len(pattern.seams)} seams")
+        print(f"  wrote {args.output}" + (f" (+ {args.output.with_suffix('.mtl').name}, "
+                                          f"{texture.name})" if texture else ""))
+        print("  (the OBJ keeps no creases or seams: use the drawing itself as a scene's "
+              "pattern, and this PNG as its texture)")
     return 0
 
 
