@@ -23,7 +23,8 @@ SRC = Path(__file__).resolve().parent.parent / "src"
 LAYERS = [
     ("core", ("paperpbd.core", "paperpbd.errors")),
     ("pattern", ("paperpbd.pattern",)),
-    ("model", ("paperpbd.sheet", "paperpbd.constraints", "paperpbd.model", "paperpbd.metrics")),
+    ("model", ("paperpbd.sheet", "paperpbd.constraints", "paperpbd.model", "paperpbd.metrics",
+               "paperpbd.material")),
     ("state", ("paperpbd.state",)),
     ("solvers", ("paperpbd.solvers",)),
     ("simulator", ("paperpbd.simulator",)),
