@@ -29,8 +29,11 @@ from paperpbd.scene_assembly import (
     parse_fold,
     parse_glue,
     parse_grab_set,
+    parse_move,
+    parse_pieces,
     run_fold,
     run_glue,
+    run_move,
     scene_constraints,
 )
 from paperpbd.scene_shaping import (
@@ -265,6 +268,7 @@ STEP_KINDS: dict[str, StepKind] = {
     "cone": StepKind(parse_shape_step("cone"), run_shape_step),
     "fold": StepKind(parse_fold, run_fold),
     "glue": StepKind(parse_glue, run_glue),
+    "move": StepKind(parse_move, run_move),
 }
 
 
@@ -286,11 +290,16 @@ class Scene:
     raw: dict
     extras: dict = field(default_factory=dict)  # validated optional sections (e.g. "view")
     constraints: tuple = ()  # row kinds: the pattern's creases, the glue of every seam
+    positions: np.ndarray | None = None  # (N, 3) start ("pieces" placed); None: flat
 
     def simulator(self) -> Simulator:
-        return Simulator(self.sheet, method=self.method, bend_stiffness=self.bend_stiffness,
-                         iterations=self.iterations, tolerance=self.tolerance,
-                         constraints=self.constraints)
+        sim = Simulator(self.sheet, method=self.method, bend_stiffness=self.bend_stiffness,
+                        iterations=self.iterations, tolerance=self.tolerance,
+                        constraints=self.constraints, positions=self.positions)
+        # a piece the "pieces" section placed is the flat pattern moved rigidly: nothing
+        # acts on it yet, so it stays there bit for bit until a step does
+        sim.touched[:] = False
+        return sim
 
 
 #: top-level sections beyond the core ones: name -> validator(value, checker, path) -> value
@@ -298,7 +307,7 @@ EXTRA_SECTIONS: dict[str, Callable[[Any, Checker, str], Any]] = {
     "view": parse_view,  # camera, window size, strain map: scene_view.View (no pyvista)
 }
 
-TOP_KEYS = ("pattern", "texture", "material", "solver", "steps", "description")
+TOP_KEYS = ("pattern", "texture", "material", "solver", "steps", "description", "pieces")
 
 
 def load_scene(path: str | Path) -> Scene:
@@ -335,6 +344,9 @@ def parse_scene(raw: Any, source: str = "<scene>", scene_dir: Path | str = ".") 
 
     sheet = SheetModel(pattern)
     ctx = Context(c, pattern, sheet, scene_dir)
+    positions = None
+    if "pieces" in raw:  # pieces moved rigidly from the flat pattern, their own textures
+        positions, pattern = parse_pieces(raw["pieces"], ctx, "pieces")
     steps = []
     for i, step in enumerate(c.list(raw["steps"], "steps")):
         p = f"steps[{i}]"
@@ -351,7 +363,7 @@ def parse_scene(raw: Any, source: str = "<scene>", scene_dir: Path | str = ".") 
     except PaperpbdError as exc:
         c.fail("pattern", str(exc))
     return Scene(Path(source), pattern, sheet, method, iterations, tolerance, bend, steps, raw,
-                 extras, constraints)
+                 extras, constraints, positions)
 
 
 def _load_pattern(spec: Any, c: Checker, scene_dir: Path, texture: Path | None) -> Pattern:

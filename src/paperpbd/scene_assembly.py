@@ -21,13 +21,14 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from paperpbd.constraints.crease import crease_constraints, crease_line_near, crease_side
 from paperpbd.constraints.glue import boundary_path, seam_constraints, zip_activation
-from paperpbd.errors import PaperpbdError
+from paperpbd.errors import PaperpbdError, SceneError
 from paperpbd.pattern.marks import Seam
 
 
@@ -194,3 +195,212 @@ def run_glue(step: Glue, sim, run) -> None:
         sim.set_row_scale("glue", np.maximum(done, on))
         sim.step(step.iterations)
         run.frame_done(sim)
+
+
+# ---------------------------------------------------------------------------- move
+
+
+@dataclass
+class Move:
+    """Move a vertex set rigidly: rotate (about a hinge line through two vertices, or an
+    axis through a point), then translate, interpolated over ``frames`` frames."""
+
+    vertices: np.ndarray  # (V,) int64
+    translate: np.ndarray  # (3,)
+    angle: float  # radians (0: no rotation)
+    axis: np.ndarray | None  # (3,) unit axis, or None with ``hinge``
+    hinge: tuple[int, int] | None  # two vertices: the axis through their positions
+    about: np.ndarray | None  # (3,) a point of the axis; None: the set's centroid
+    frames: int
+    iterations: int | None = None
+
+
+def _vertex_set(spec, ctx, path: str) -> list[int]:
+    if isinstance(spec, dict):
+        return parse_grab_set(spec, ctx, path)
+    refs = ctx.check.list(spec, path, min_len=1)
+    return [ctx.vertex(r, f"{path}[{i}]") for i, r in enumerate(refs)]
+
+
+def parse_move(spec, ctx, path: str) -> Move:
+    c = ctx.check
+    c.keys(spec, path, required=("vertices",),
+           optional=("translate", "rotate", "frames", "iterations"))
+    if "translate" not in spec and "rotate" not in spec:
+        c.fail(path, "give 'translate', 'rotate' or both")
+    vs = sorted(set(_vertex_set(spec["vertices"], ctx, f"{path}.vertices")))
+    translate = c.vector(spec["translate"], f"{path}.translate") if "translate" in spec \
+        else np.zeros(3)
+    angle, axis, hinge, about = 0.0, None, None, None
+    if "rotate" in spec:
+        p = f"{path}.rotate"
+        rot = c.keys(spec["rotate"], p, required=("axis", "angle"), optional=("about",))
+        angle = math.radians(c.number(rot["angle"], f"{p}.angle", -360.0, 360.0))
+        ax = rot["axis"]
+        if isinstance(ax, list) and len(ax) == 2:  # two vertex references: a hinge line
+            hinge = (ctx.vertex(ax[0], f"{p}.axis[0]"), ctx.vertex(ax[1], f"{p}.axis[1]"))
+            if hinge[0] == hinge[1]:
+                c.fail(f"{p}.axis", f"the hinge line needs two different vertices, got "
+                       f"{hinge[0]} twice")
+            if "about" in rot:
+                c.fail(f"{p}.about", "a hinge line [P, Q] already fixes the axis; "
+                       "'about' goes with a direction [ax, ay, az]")
+        else:
+            if not isinstance(ax, list) or len(ax) != 3:
+                c.fail(f"{p}.axis", "expected two vertex references [P, Q] (a hinge line) or "
+                       f"a direction [ax, ay, az], got {json.dumps(ax)}")
+            axis = c.vector(ax, f"{p}.axis")
+            norm = float(np.linalg.norm(axis))
+            if norm == 0.0:
+                c.fail(f"{p}.axis", "the axis direction is zero")
+            axis = axis / norm
+            if "about" in rot:
+                about = c.vector(rot["about"], f"{p}.about")
+    for v in vs:
+        ctx.grabbed.setdefault(v, path)
+        ctx.released.pop(v, None)
+    it = spec.get("iterations")
+    return Move(np.asarray(vs, np.int64), translate, angle, axis, hinge, about,
+                c.integer(spec.get("frames", 20), f"{path}.frames"),
+                None if it is None else c.integer(it, f"{path}.iterations", 1))
+
+
+def run_move(step: Move, sim, run) -> None:
+    from paperpbd.core.geometry import axis_angle
+
+    vs = step.vertices
+    new = vs[~np.isin(vs, sim.control.grabbed)]
+    if new.size:
+        sim.grab(new)  # where they are now
+    start = np.array([sim.control.target_of(int(v)) for v in vs])
+    if step.hinge is not None:  # the hinge line through the two vertices as they are now
+        p, q = sim.positions[step.hinge[0]], sim.positions[step.hinge[1]]
+        axis, about = q - p, p.copy()
+        norm = float(np.linalg.norm(axis))
+        if norm <= 1e-12 * sim.sheet.size:
+            raise SceneError(f"{run.scene.source}: move: the hinge vertices {step.hinge[0]} "
+                             f"and {step.hinge[1]} are at one point; no line through them")
+        axis = axis / norm
+    else:
+        axis = step.axis
+        about = start.mean(0) if step.about is None else step.about
+    frames = max(step.frames, 1)  # 0 frames: a jump, one frame at the end
+    for f in range(1, frames + 1):
+        w = f / frames
+        t = start if axis is None or step.angle == 0.0 else \
+            (start - about) @ axis_angle(axis, w * step.angle).T + about
+        t = t + w * step.translate
+        for v, target in zip(vs, t, strict=True):
+            sim.set_target(int(v), target)
+        sim.step(step.iterations)
+        run.frame_done(sim)
+
+
+# ---------------------------------------------------------------------------- pieces
+
+#: side in pixels of one tile of a per-piece texture atlas
+ATLAS_TILE = 512
+#: front colour of a tile with no image (render.offscreen.FRONT_COLOUR, as 8-bit RGB)
+ATLAS_PLAIN = (252, 247, 237)
+
+
+def parse_pieces(spec, ctx, path: str = "pieces"):
+    """The scene's ``pieces`` section: each listed piece moved rigidly (rotate about a
+    point, then translate) from the flat pattern, and its own texture.
+
+    Returns (positions (N, 3) or None when nothing moved, pattern): the pattern with a
+    texture atlas and remapped uv where a piece names a texture (else unchanged)."""
+    from paperpbd.core.geometry import axis_angle
+
+    c, sheet, pattern = ctx.check, ctx.sheet, ctx.pattern
+    x = sheet.flat_positions()
+    textures: dict[int, Path] = {}
+    seen: dict[int, str] = {}
+    for i, item in enumerate(c.list(spec, path)):
+        p = f"{path}[{i}]"
+        c.keys(item, p, required=("piece",), optional=("translate", "rotate", "texture"))
+        ref = item["piece"]
+        if isinstance(ref, dict):
+            piece = int(sheet.piece[ctx.vertex(ref, f"{p}.piece")])
+        elif isinstance(ref, int) and not isinstance(ref, bool) and 0 <= ref < sheet.n_pieces:
+            piece = int(ref)
+        else:
+            c.fail(f"{p}.piece", f"expected a piece 0..{sheet.n_pieces - 1} (`paperpbd info` "
+                   f"lists them) or {{\"near\": [x, y]}}, got {json.dumps(ref)}")
+        if piece in seen:
+            c.fail(f"{p}.piece", f"piece {piece} is placed already at {seen[piece]}")
+        seen[piece] = p
+        verts = np.flatnonzero(sheet.piece == piece)
+        if "rotate" in item:
+            q = f"{p}.rotate"
+            rot = c.keys(item["rotate"], q, required=("axis", "angle"), optional=("about",))
+            axis = c.vector(rot["axis"], f"{q}.axis")
+            if not np.linalg.norm(axis) > 0:
+                c.fail(f"{q}.axis", "the axis direction is zero")
+            angle = math.radians(c.number(rot["angle"], f"{q}.angle", -360.0, 360.0))
+            # default pivot: the piece's centre in the pattern plane
+            about = c.vector(rot["about"], f"{q}.about") if "about" in rot else \
+                np.r_[0.5 * (sheet.rest[verts].min(0) + sheet.rest[verts].max(0)), 0.0]
+            if angle != 0.0:
+                r = axis_angle(axis / np.linalg.norm(axis), angle)
+                x[verts] = (x[verts] - about) @ r.T + about
+        if "translate" in item:
+            x[verts] += c.vector(item["translate"], f"{p}.translate")
+        if "texture" in item:
+            from paperpbd.pattern.io import check_texture
+
+            tex = ctx.scene_dir / c.string(item["texture"], f"{p}.texture")
+            try:
+                check_texture(tex, f"{p}.texture")
+            except PaperpbdError as exc:
+                c.fail("", str(exc))
+            textures[piece] = tex
+    moved = not np.array_equal(x, sheet.flat_positions())
+    if textures:
+        pattern = _atlas_pattern(pattern, sheet, textures)
+    return (x if moved else None), pattern
+
+
+def _atlas_pattern(pattern, sheet, textures: dict):
+    """The pattern with one atlas image: tile 0 the pattern's own texture (or plain
+    paper), then one tile per piece texture, side by side; each textured piece's uv is
+    its rest bounding box mapped onto its tile, the others' uv moved into tile 0.
+    The renderer draws one texture per mesh, so several become one image here."""
+    import dataclasses
+    import hashlib
+    import tempfile
+
+    from PIL import Image
+
+    from paperpbd.core.files import atomic_write
+    from paperpbd.pattern.pattern import normalised_uv
+
+    order = sorted(textures)
+    sources = [pattern.texture] + [textures[k] for k in order]
+    n = len(sources)
+    tile = ATLAS_TILE
+    pad = 2.0 / tile  # keep linear filtering inside a tile
+    uv = np.asarray(pattern.uv, np.float64).copy()
+
+    def into(k, u):
+        out = u.copy()
+        out[:, 0] = (k + pad + u[:, 0] * (1 - 2 * pad)) / n
+        out[:, 1] = pad + u[:, 1] * (1 - 2 * pad)
+        return out
+
+    own = np.isin(sheet.piece, order)
+    uv[~own] = into(0, uv[~own])
+    for k, piece in enumerate(order, start=1):
+        v = np.flatnonzero(sheet.piece == piece)
+        uv[v] = into(k, normalised_uv(np.asarray(sheet.rest[v], np.float64)))
+    key = hashlib.sha1(repr([(str(s), s.stat().st_mtime_ns, s.stat().st_size)
+                             if s is not None else None for s in sources]).encode()).hexdigest()
+    out = Path(tempfile.gettempdir()) / "paperpbd-atlas" / f"{key[:16]}.png"
+    if not out.exists():
+        atlas = Image.new("RGB", (tile * n, tile), ATLAS_PLAIN)
+        for k, s in enumerate(sources):
+            if s is not None:
+                with Image.open(s) as im:
+                    atlas.paste(im.convert("RGB").resize((tile, tile)), (k * tile, 0))
+        atomic_write(out, lambda tmp: atlas.save(tmp, format="PNG"))
+    return dataclasses.replace(pattern, uv=uv, texture=out)
