@@ -45,11 +45,12 @@ class ShapeStep:
     distance: float
     variant: str = "exact"
     side: str = "out"
-    apex: int | None = None
+    apex: Any = None  # a vertex, a pattern point (x, y), or None (searched)
     requested: str = ""  # what the scene asked for (e.g. "auto")
     frames: int = 0  # 0: shape once; n: close A-B over n solver frames
     iterations: int | None = None  # solver iterations per frame (frames > 0)
     infos: list = field(default_factory=list)  # what each application chose
+    region: np.ndarray | None = None  # (R,) vertices a cone is limited to; None: all
 
 
 @dataclass
@@ -64,12 +65,34 @@ class DragShape:
     requested: str = ""
 
 
-def _common(spec: dict, ctx, path: str) -> tuple[str, str, int | None]:
+def _common(spec: dict, ctx, path: str) -> tuple[str, str, Any]:
     c = ctx.check
     variant = c.string(spec.get("variant", "exact"), f"{path}.variant", VARIANTS)
     side = c.string(spec.get("side", "out"), f"{path}.side", SIDES)
-    apex = ctx.vertex(spec["apex"], f"{path}.apex") if spec.get("apex") is not None else None
+    apex = spec.get("apex")
+    if isinstance(apex, list):  # a point of the pattern plane (off the sheet: a frustum)
+        apex = tuple(float(v) for v in c.vector(apex, f"{path}.apex", 2))
+    elif apex is not None:
+        apex = ctx.vertex(apex, f"{path}.apex")
     return variant, side, apex
+
+
+def _region(spec: Any, ctx, path: str) -> np.ndarray:
+    """(R,) int64 vertices of a cone's ``region``: a list of vertex references, or
+    ``{"around": VERTEX, "rings": n}`` (n >= 1 rings of faces around one vertex)."""
+    from paperpbd.shaping.cone import ring_region
+
+    c = ctx.check
+    if isinstance(spec, dict):
+        c.keys(spec, path, required=("around",), optional=("rings",))
+        v = ctx.vertex(spec["around"], f"{path}.around")
+        rings = c.integer(spec.get("rings", 1), f"{path}.rings", 1)
+        return np.flatnonzero(ring_region(ctx.sheet, v, rings))
+    if not isinstance(spec, list):
+        c.fail(path, "expected a list of vertices or {\"around\": VERTEX, \"rings\": n}, "
+               f"got {type(spec).__name__}")
+    refs = c.list(spec, path, min_len=3)
+    return np.unique([ctx.vertex(r, f"{path}[{i}]") for i, r in enumerate(refs)])
 
 
 def _resolve(kind: str, ctx, a: int, b: int, apex: int | None, path: str) -> str:
@@ -86,7 +109,7 @@ def parse_shape_step(kind: str):
         c = ctx.check
         c.keys(spec, path, required=("a", "b"),
                optional=("distance", "variant", "side", "frames", "iterations")
-               + (("apex",) if kind != "cylinder" else ()))
+               + (("apex", "region") if kind != "cylinder" else ()))
         a, b = ctx.vertex(spec["a"], f"{path}.a"), ctx.vertex(spec["b"], f"{path}.b")
         dist = c.number(spec.get("distance", 0.0), f"{path}.distance", 0)
         variant, side, apex = _common(spec, ctx, path)
@@ -94,11 +117,23 @@ def parse_shape_step(kind: str):
         if frames:
             ctx.require_grabbed(a, f"{path}.a")
             ctx.require_grabbed(b, f"{path}.b")
+        region = None
+        if "region" in spec:
+            region = _region(spec["region"], ctx, f"{path}.region")
+            if frames:
+                c.fail(f"{path}.region", "a region-limited cone is applied at once "
+                       "(frames 0); follow it with a solve")
+            for name, v in (("a", a), ("b", b)):
+                if v not in region:
+                    c.fail(f"{path}.region", f"{name} (vertex {v}) is outside the region "
+                           f"({len(region)} vertices); widen it (more rings)")
+            if apex is None and isinstance(spec["region"], dict):
+                apex = ctx.vertex(spec["region"]["around"], f"{path}.region.around")
         it = spec.get("iterations")
         return ShapeStep(_resolve(kind, ctx, a, b, apex, path), a, b, dist, variant, side,
                          apex, kind, frames=frames,
                          iterations=None if it is None else c.integer(it, f"{path}.iterations",
-                                                                      1))
+                                                                      1), region=region)
     return parse
 
 
@@ -108,7 +143,8 @@ def run_shape_step(step: ShapeStep, sim, run) -> None:
         return _run_frames(step, sim, run)
     info = _or_scene_error(run, step.kind, lambda: shape_simulator(
         sim, step.kind, step.a, step.b, distance=step.distance, variant=step.variant,
-        side=step.side, **({"apex": step.apex} if step.kind == "cone" else {})))
+        side=step.side, **({"apex": step.apex, "region": step.region}
+                           if step.kind == "cone" else {})))
     step.infos.append(info)
     _record(run, info)
 

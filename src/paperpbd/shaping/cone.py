@@ -37,7 +37,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from paperpbd.core.geometry import face_normals
+from paperpbd.core.geometry import face_normals, rigid_align
 from paperpbd.shaping.common import (
     SIDES,
     VARIANTS,
@@ -184,17 +184,58 @@ def apex_angle(sheet: SheetModel, apex: int, a: int, b: int) -> float:
     return _polar(sheet, apex, a, b)[2]
 
 
-def _polar(sheet: SheetModel, apex: int, a: int, b: int):
-    """(l (N,), psi (N,), phi, e1 (2,), e2 (2,), orient) about the apex: slant distance
-    and angle psi through the sheet from A's direction, the angle phi of B, the
-    pattern-plane axes of the local frame and its orientation (+1 or -1)."""
+def apex_point(sheet: SheetModel, apex) -> tuple[np.ndarray, int | None]:
+    """The apex as a pattern point (2,) and its vertex (None for a point off the mesh's
+    vertices: a frustum's apex, outside the sheet)."""
+    if np.ndim(apex) == 0:
+        return np.asarray(sheet.rest[int(apex)], np.float64), int(apex)
+    q = np.asarray(apex, np.float64).reshape(-1)
+    if q.shape != (2,) or not np.isfinite(q).all():
+        raise ShapingError(f"cone: an apex point must be 2 finite pattern coordinates, "
+                           f"got {np.asarray(apex).tolist()}")
+    # inside a triangle the sheet surrounds the point: no wedge to close about it
+    t = np.asarray(sheet.rest, np.float64)[sheet.triangles]
+    d0, d1, p = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0], q - t[:, 0]
+    det = d0[:, 0] * d1[:, 1] - d0[:, 1] * d1[:, 0]
+    u = (p[:, 0] * d1[:, 1] - p[:, 1] * d1[:, 0]) / det
+    v = (d0[:, 0] * p[:, 1] - d0[:, 1] * p[:, 0]) / det
+    eps = 1e-9
+    hit = np.flatnonzero((u > eps) & (v > eps) & (u + v < 1 - eps))
+    if hit.size:
+        raise ShapingError(f"cone: the apex point {q.tolist()} lies inside the sheet "
+                           f"(triangle {int(hit[0])}); a cone's apex is a boundary vertex or "
+                           "a point off the sheet")
+    return q, None
+
+
+def _gap_start(rel: np.ndarray, dist: np.ndarray, size: float) -> np.ndarray:
+    """(2,) the direction that starts the sheet's angular range seen from an apex
+    point: the end of the widest empty angle between directions to the vertices (the
+    sheet seen from a point outside it spans less than a full turn)."""
+    keep = dist > 1e-12 * size
+    ang = np.sort(np.arctan2(rel[keep, 1], rel[keep, 0]))
+    if ang.size == 0:
+        return np.array([1.0, 0.0])
+    gaps = np.diff(np.r_[ang, ang[0] + 2 * np.pi])
+    t = ang[(int(np.argmax(gaps)) + 1) % ang.size]
+    return np.array([np.cos(t), np.sin(t)])
+
+
+def _polar(sheet: SheetModel, apex, a: int, b: int):
+    """(l (N,), psi (N,), phi, e1 (2,), e2 (2,), orient) about the apex (a vertex, or a
+    pattern point (2,)): slant distance and angle psi through the sheet from A's
+    direction, the angle phi of B, the pattern-plane axes of the local frame and its
+    orientation (+1 or -1)."""
     rest = sheet.rest
-    q = rest[apex]
+    q, vertex = apex_point(sheet, apex)
     rel = rest - q
     dist = np.linalg.norm(rel, axis=1)
-    corners = boundary_corners(sheet)
-    row = np.flatnonzero(corners[:, 1] == apex)
-    start = rest[corners[row[0], 2]] - q if row.size else rest[a] - q
+    if vertex is None:
+        start = _gap_start(rel, dist, sheet.size)
+    else:
+        corners = boundary_corners(sheet)
+        row = np.flatnonzero(corners[:, 1] == vertex)
+        start = rest[corners[row[0], 2]] - q if row.size else rest[a] - q
 
     def ccw(vec):
         ang = np.arctan2(start[0] * vec[..., 1] - start[1] * vec[..., 0], vec @ start)
@@ -202,7 +243,7 @@ def _polar(sheet: SheetModel, apex: int, a: int, b: int):
         return ang
 
     raw = ccw(rel)
-    raw[apex] = 0.0
+    raw[dist <= 1e-12 * sheet.size] = 0.0  # the apex itself (a vertex there)
     pa, pb = raw[a], raw[b]
     if pa <= pb:
         psi, phi, orient = raw - pa, pb - pa, 1.0
@@ -221,10 +262,13 @@ def _to_pattern(local: np.ndarray, q: np.ndarray, e1, e2, orient) -> np.ndarray:
 
 
 def _side_sign(sheet: SheetModel, shape: np.ndarray, apex_pos: np.ndarray,
-               axis: np.ndarray) -> float:
-    """+1 when the printed side of ``shape`` faces away from the axis, -1 towards it."""
-    fn = face_normals(sheet.triangles, shape)
-    rel = shape[sheet.triangles].mean(1) - apex_pos
+               axis: np.ndarray, region: np.ndarray | None = None) -> float:
+    """+1 when the printed side of ``shape`` faces away from the axis, -1 towards it
+    (over the triangles with every vertex in ``region`` (N,) bool, when given)."""
+    tri = sheet.triangles if region is None else \
+        sheet.triangles[np.asarray(region, bool)[sheet.triangles].all(1)]
+    fn = face_normals(tri, shape)
+    rel = shape[tri].mean(1) - apex_pos
     radial = rel - np.outer(rel @ axis, axis)
     return float(np.sign((fn * radial).sum()))
 
@@ -271,31 +315,40 @@ def exact_pyramid(knots: np.ndarray, la: float, lb: float, chord: float
     return sb, spread(sb)
 
 
-def cone_map(sheet: SheetModel, a: int, b: int, apex: int, distance: float,
-             variant: str = "exact", side: str = "out") -> tuple[np.ndarray, dict]:
+def cone_map(sheet: SheetModel, a: int, b: int, apex, distance: float,
+             variant: str = "exact", side: str = "out",
+             region: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
     """The sheet closed into a cone as a flat map (N, 3) in the pattern frame (apex and
-    A's ray fixed) and a dict of cone parameters."""
+    A's ray fixed) and a dict of cone parameters.  ``apex``: a vertex, or a pattern
+    point (2,) (off the sheet: a frustum).  ``region`` (N,) bool: only these vertices
+    are mapped with care (the exact map's rays are theirs); the others' rows are
+    computed but mean nothing."""
     check_choice(variant, VARIANTS, "cone variant")
     check_choice(side, SIDES, "cone side")
     check_pair(sheet, a, b)
-    if apex in (a, b):
-        raise ShapingError(f"cone: the apex {apex} is a constraint point")
+    q, vertex = apex_point(sheet, apex)
+    name = f"apex {vertex}" if vertex is not None else f"apex point {q.tolist()}"
+    if vertex is not None and vertex in (a, b):
+        raise ShapingError(f"cone: the apex {vertex} is a constraint point")
     dist, psi, phi, e1, e2, orient = _polar(sheet, apex, a, b)
     if not 0 < phi < 2 * np.pi - 1e-9:
-        raise ShapingError(f"cone: the angle at apex {apex} between constraint points {a} and "
+        raise ShapingError(f"cone: the angle at {name} between constraint points {a} and "
                            f"{b} is {np.degrees(phi):.4g} degrees; it must be in (0, 360)")
-    q = sheet.rest[apex]
+    if min(dist[a], dist[b]) <= 1e-12 * sheet.size:
+        raise ShapingError(f"cone: the {name} is at a constraint point")
     c = float(dist[a])
     s_area = c * c * phi / 2
     r = s_area / (np.pi * c)
     h = float(np.sqrt(max(c * c - r * r, 0.0)))
-    info = {"shape": "cone", "variant": variant, "side": side, "apex": int(apex),
+    info = {"shape": "cone", "variant": variant, "side": side,
+            "apex": int(vertex) if vertex is not None else [float(v) for v in q],
             "slant": c, "angle": phi, "area": s_area, "radius": r, "height": h,
             "requested_distance": float(distance)}
+    rays = psi if region is None else psi[np.asarray(region, bool)]
 
     def build(zsign):
         if variant == "exact":
-            knots = np.unique(np.r_[0.0, np.clip(psi, 0.0, phi), phi])
+            knots = np.unique(np.r_[0.0, np.clip(rays, 0.0, phi), phi])
             sb, spread = exact_pyramid(knots, c, float(dist[b]), distance)
             cb = np.sqrt(max(1 - sb * sb, 0.0))
             # between knots interpolate; beyond A's or B's ray continue at the smooth rate
@@ -319,7 +372,7 @@ def cone_map(sheet: SheetModel, a: int, b: int, apex: int, distance: float,
     shape, extra = build(1.0)
     axis = np.array([0.0, 0.0, 1.0])
     want = 1.0 if side == "out" else -1.0
-    if _side_sign(sheet, shape, np.r_[q, shape[apex, 2]], axis) * want < 0:
+    if _side_sign(sheet, shape, np.r_[q, 0.0], axis, region) * want < 0:
         shape, extra = build(-1.0)
     info.update(extra)
     info["chord"] = float(np.linalg.norm(shape[b] - shape[a]))
@@ -331,27 +384,41 @@ def cone_map(sheet: SheetModel, a: int, b: int, apex: int, distance: float,
 
 def cone(sheet: SheetModel, positions: np.ndarray, a: int, b: int,
          distance: float | None = None, targets: np.ndarray | None = None,
-         apex: int | None = None, variant: str = "exact", side: str = "out",
-         correction_iterations: int = 50, reference: np.ndarray | None = None) -> Shaping:
+         apex=None, variant: str = "exact", side: str = "out",
+         correction_iterations: int = 50, reference: np.ndarray | None = None,
+         region=None) -> Shaping:
     """Close the sheet into a cone so that constraint points A and B end at ``distance``.
 
-    Args are those of ``cylinder`` plus ``apex`` (a vertex id; default ``find_apex``).
+    Args are those of ``cylinder`` plus ``apex`` (a vertex id, or a pattern point (2,)
+    off the mesh's vertices: a frustum's apex; default ``find_apex``) and ``region``
+    (vertex ids, or (N,) bool; default the whole sheet).
     ``reference`` (default ``positions``) is the state the placement's spin is fitted to.
     A flat state is replaced by the cone, placed so that A and B sit on the targets.
     A bent state (several cones, paper 4.3) gets the cone's moves estimated on the
     flat pattern -- the exact development, which plays the role of the paper's
     temporary flat model -- only inside the apex's influence range, through each
     vertex's tangent frame and normal, then the mass-spring correction (eq. 9) there.
+    With a ``region`` only its vertices move (``region_cone``).
     """
     positions = np.asarray(positions, np.float64)
+    point = apex is not None and np.ndim(apex) > 0
     if apex is None:
         apex, report = find_apex(sheet, a, b)
+    elif point:
+        report = {"rule": "given point"}
     else:
+        apex = int(apex)
         report = {"rule": "given", **apex_check(sheet, apex, a, b)}
+    if region is not None:
+        return region_cone(sheet, positions, a, b, apex, region, distance, targets,
+                           variant, side, report)
     given = targets is not None
     targets, distance = resolve_targets(positions, sheet.rest, a, b, distance, targets)
-    shape, info = cone_map(sheet, a, b, int(apex), float(distance), variant, side)
+    shape, info = cone_map(sheet, a, b, apex, float(distance), variant, side)
     info["apex_search"] = {k: v for k, v in report.items() if k not in ("path_a", "path_b")}
+    if point and not is_flat(sheet, positions):
+        raise ShapingError("cone: an apex point needs a flat sheet (its influence range is "
+                           "that of a vertex); give a vertex or limit the cone to a region")
     if is_flat(sheet, positions):
         info["mode"] = "placed"
         ref = positions if reference is None else reference
@@ -360,6 +427,68 @@ def cone(sheet: SheetModel, positions: np.ndarray, a: int, b: int,
     if not given:  # A and B moved with the sheet: the distance is about where they are now
         res.targets = pair_targets(res.positions, sheet.rest, a, b, float(distance))
     return res
+
+
+def region_mask(sheet: SheetModel, region) -> np.ndarray:
+    """(N,) bool from vertex ids or a mask; raises ShapingError on a bad one."""
+    r = np.asarray(region)
+    n = sheet.n_vertices
+    if r.dtype == bool:
+        if r.shape != (n,):
+            raise ShapingError(f"cone: a region mask needs {n} entries, got {r.shape}")
+        return r.copy()
+    ids = r.astype(np.int64).ravel()
+    if ids.size and (ids.min() < 0 or ids.max() >= n):
+        raise ShapingError(f"cone: region vertex {int(ids[(ids < 0) | (ids >= n)][0])} is "
+                           f"not in 0..{n - 1}")
+    mask = np.zeros(n, bool)
+    mask[ids] = True
+    return mask
+
+
+def ring_region(sheet: SheetModel, vertex: int, rings: int) -> np.ndarray:
+    """(N,) bool: the vertices at most ``rings`` edges from ``vertex`` (1: the faces
+    around it)."""
+    mask = np.zeros(sheet.n_vertices, bool)
+    mask[int(vertex)] = True
+    e = np.asarray(sheet.edges, np.int64)
+    for _ in range(int(rings)):
+        hit = mask[e[:, 0]] | mask[e[:, 1]]
+        mask[e[hit].ravel()] = True
+    return mask
+
+
+def region_cone(sheet: SheetModel, positions: np.ndarray, a: int, b: int, apex, region,
+                distance: float | None, targets, variant: str, side: str,
+                report: dict) -> Shaping:
+    """A cone limited to ``region``: its vertices take the cone map (the exact map's
+    rays are the region's own), moved by the rigid motion that best fits the region's
+    border (its vertices with an edge to the rest of the sheet; the whole region when
+    it has no border or fewer than 3 such vertices) onto where they are now; every
+    vertex outside the region keeps its position bit for bit.  A and B end ``distance``
+    apart (default: from ``targets``, else 0), where the cone puts them; the solver
+    then reconciles the region with the rest of the sheet.  A local closure (the faces
+    around one net vertex) so does not bend the whole sheet."""
+    mask = region_mask(sheet, region)
+    for name, v in (("A", a), ("B", b)):
+        if not mask[v]:
+            raise ShapingError(f"cone: constraint point {name} (vertex {v}) is outside the "
+                               f"region ({int(mask.sum())} vertices); widen the region")
+    if distance is None:
+        distance = 0.0 if targets is None else \
+            float(np.linalg.norm(np.subtract(targets[1], targets[0])))
+    shape, info = cone_map(sheet, a, b, apex, float(distance), variant, side, region=mask)
+    e = np.asarray(sheet.edges, np.int64)
+    cross = mask[e[:, 0]] != mask[e[:, 1]]
+    border = np.zeros_like(mask)
+    border[e[cross].ravel()] = True
+    border &= mask
+    fit = border if border.sum() >= 3 else mask
+    new = positions.copy()
+    new[mask] = rigid_align(shape[fit], positions[fit], shape[mask])
+    info.update(mode="region", region=int(mask.sum()),
+                apex_search={k: v for k, v in report.items() if k not in ("path_a", "path_b")})
+    return Shaping(new, np.stack([new[a], new[b]]), info)
 
 
 def several_cones(sheet: SheetModel, positions: np.ndarray, joins, variant: str = "exact",
@@ -378,5 +507,5 @@ def several_cones(sheet: SheetModel, positions: np.ndarray, joins, variant: str 
     return x, infos
 
 
-__all__ = ["apex_angle", "apex_check", "cone", "cone_map", "find_apex", "paper_apex",
-           "several_cones"]
+__all__ = ["apex_angle", "apex_check", "apex_point", "cone", "cone_map", "find_apex",
+           "paper_apex", "region_cone", "region_mask", "ring_region", "several_cones"]

@@ -36,7 +36,7 @@ def shape_simulator(sim: Simulator, kind: str, a: int, b: int, distance: float =
     along on a bent sheet.  The solver cleans up on the next step or solve.  Returns
     the shaping's info dict."""
     res = apply_shape(kind, sim.sheet, sim.positions, a, b, distance=distance, **kw)
-    if res.info.get("mode") == "composed":
+    if res.info.get("mode") in ("composed", "region"):  # other grabs moved with the sheet
         carry_targets(sim, res.positions, (a, b))
     sim.set_positions(res.positions)
     _retarget(sim, a, res.targets[0])
@@ -63,7 +63,8 @@ def shape_frames(sim: Simulator, kind: str, a: int, b: int, variant: str, side: 
     cont = None
     base = sim.positions.copy()
     if not is_flat(sheet, base):
-        mask = influence_range(sheet, apex) if kind == "cone" else \
+        # an apex point (off the sheet) has no influence range of its own: all of it
+        mask = influence_range(sheet, apex) if kind == "cone" and np.ndim(apex) == 0 else \
             np.ones(sheet.n_vertices, bool)
         # the exact map starts from where A and B are now (a bent sheet may have closed
         # or opened the gap already); the paper's moves are added in full, from flat
