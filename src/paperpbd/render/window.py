@@ -10,9 +10,14 @@
   that developable surface, then the solver cleans up), ``r`` releases the selected
   handle (the last one moved or grabbed), ``s`` saves the current state as a mesh
   (point data ``rest`` and ``uv``), ``h`` prints the keys.
+- Assembly keys (patterns with creases or seams): ``]`` / ``[`` fold every crease a
+  tenth further / back (the fold fraction: each crease at that fraction of its pattern
+  angle), ``z`` / ``x`` zip every seam a quarter further / open it back (never below
+  what the scene glued); each press animates over ``KEY_FRAMES`` solver frames.
 
 The logic lives in methods that do not need a display (``move_handle``, ``grab_vertex``,
-``release_selected``, ``cycle_mode``, ``save``), so it is tested off-screen.
+``release_selected``, ``cycle_mode``, ``save``, ``set_fold``, ``set_zip``), so it is
+tested off-screen.
 """
 
 from __future__ import annotations
@@ -27,7 +32,13 @@ from paperpbd.render.view import View
 
 MODES = ("free", "cylinder", "cone")
 HELP = ("drag the orange handles; p: grab the point under the mouse; m: shaping mode; "
-        "r: release the selected handle; s: save the state; q: quit")
+        "r: release the selected handle; ]/[: fold more/less; z/x: zip/unzip seams; "
+        "s: save the state; q: quit")
+#: solver frames one fold or zip key press is animated over
+KEY_FRAMES = 10
+#: how far one press moves the fold fraction and the zip fraction
+FOLD_STEP = 0.1
+ZIP_STEP = 0.25
 
 
 class LiveWindow:
@@ -61,6 +72,9 @@ class LiveWindow:
         self.widgets: dict[int, object] = {}
         self.status = None
         self.live = False
+        self.fold_fraction = 0.0  # of every crease's pattern angle (keys ] and [)
+        self.zip_fraction = 0.0  # of every seam's length (keys z and x)
+        self._glued: np.ndarray | None = None  # glue scales the scene left (kept on)
 
     # ------------------------------------------------------------------ drawing
 
@@ -95,7 +109,22 @@ class LiveWindow:
 
             run = run_scene(self.scene, on_frame=on_frame)
         self.sim = run.sim
+        self._sync_assembly()
         self.redraw()
+
+    def _sync_assembly(self) -> None:
+        """Fold and zip fractions from the simulator's controls (after the scene)."""
+        crease = self.sim.model.row("crease")
+        if crease is not None:
+            full = crease.target
+            now = self.sim.control.row_target.get("crease", np.zeros(len(full)))
+            driven = np.abs(full) > 0
+            self.fold_fraction = float(np.median(now[driven] / full[driven])) \
+                if driven.any() else 0.0
+        glue = self.sim.model.row("glue")
+        if glue is not None:
+            self._glued = self.sim.control.row_scale.get("glue", np.zeros(len(glue))).copy()
+            self.zip_fraction = 0.0
 
     # ------------------------------------------------------------------ interaction
 
@@ -182,6 +211,52 @@ class LiveWindow:
         self._say(f"shaping mode: {self.mode}")
         return self.mode
 
+    def set_fold(self, fraction: float, frames: int = KEY_FRAMES) -> float:
+        """Fold every crease to ``fraction`` (clamped to [-1, 1]) of its pattern angle
+        (``Simulator.set_row_target("crease", fraction * target)``), moving there over
+        ``frames`` solver frames.  Returns the fraction (unchanged without creases)."""
+        kind = self.sim.model.row("crease")
+        if kind is None:
+            self._say("this pattern has no creases to fold")
+            return self.fold_fraction
+        goal = float(np.clip(fraction, -1.0, 1.0))
+        start = self.sim.control.row_target["crease"].copy()
+        end = goal * kind.target
+        frames = max(int(frames), 1)
+        for f in range(1, frames + 1):
+            self.sim.set_row_target("crease", start + (end - start) * (f / frames))
+            self.sim.step()
+            self.redraw()
+        self.fold_fraction = goal
+        self._say(f"fold {goal:.0%} (max strain {self.sim.max_strain():.3g})")
+        return goal
+
+    def set_zip(self, fraction: float, frames: int = KEY_FRAMES) -> float:
+        """Zip every seam over its first ``fraction`` (clamped to [0, 1]) of length
+        (``constraints.glue.zip_activation``; what the scene glued stays glued), over
+        ``frames`` solver frames.  Returns the fraction (unchanged without seams)."""
+        from paperpbd.constraints.glue import zip_activation
+
+        kind = self.sim.model.row("glue")
+        if kind is None:
+            self._say("this pattern has no seams to zip")
+            return self.zip_fraction
+        if self._glued is None:
+            self._glued = self.sim.control.row_scale["glue"].copy()
+        goal = float(np.clip(fraction, 0.0, 1.0))
+        start = self.zip_fraction
+        frames = max(int(frames), 1)
+        for f in range(1, frames + 1):
+            w = start + (goal - start) * (f / frames)
+            # zip_activation(0) glues each seam's first point: fully open is none at all
+            on = zip_activation(kind, w) if w > 0 else np.zeros(len(kind))
+            self.sim.set_row_scale("glue", np.maximum(self._glued, on))
+            self.sim.step()
+            self.redraw()
+        self.zip_fraction = goal
+        self._say(f"seams zipped {goal:.0%} (max strain {self.sim.max_strain():.3g})")
+        return goal
+
     def save(self) -> Path:
         """Write the current state (positions, point data rest and uv)."""
         from paperpbd.pattern import write_mesh
@@ -213,6 +288,12 @@ class LiveWindow:
         p.add_key_event("r", self.release_selected)
         p.add_key_event("s", self.save)
         p.add_key_event("h", lambda: self._say(HELP))
+        for key in ("bracketright", "]"):  # the key's VTK symbol, or the bare character
+            p.add_key_event(key, lambda: self.set_fold(self.fold_fraction + FOLD_STEP))
+        for key in ("bracketleft", "["):
+            p.add_key_event(key, lambda: self.set_fold(self.fold_fraction - FOLD_STEP))
+        p.add_key_event("z", lambda: self.set_zip(self.zip_fraction + ZIP_STEP))
+        p.add_key_event("x", lambda: self.set_zip(self.zip_fraction - ZIP_STEP))
         self.live = not self.off_screen
         p.show(title=f"paperpbd: {self.scene.source}", interactive_update=True,
                auto_close=False)
