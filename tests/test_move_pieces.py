@@ -163,3 +163,14 @@ def test_a_texture_per_piece_becomes_one_atlas(tmp_path):
         px = np.clip((uv[:, 0] * w).astype(int), 0, w - 1)
         py = np.clip(((1 - uv[:, 1]) * h).astype(int), 0, h - 1)
         assert (im[py, px] == colour).all(), piece
+
+
+def test_info_lists_the_pieces_a_scene_can_name(tmp_path, capsys):
+    from paperpbd.cli.main import main
+
+    two, n = _two_strips()
+    write_mesh(tmp_path / "two.obj", two, np.column_stack([two.rest, np.zeros(2 * n)]))
+    assert main(["info", str(tmp_path / "two.obj")]) == 0
+    out = capsys.readouterr().out
+    assert f"piece 0: {n} vertices, [0, 1] x [0, 0.25], first vertex 0" in out
+    assert f"piece 1: {n} vertices, [0, 1] x [0.5, 0.75], first vertex {n}" in out

@@ -52,6 +52,11 @@ def run(args: argparse.Namespace) -> int:
           f"area {pattern.area():.4g}")
     print(f"  pieces: {sheet.n_pieces}; boundary loops: {len(sheet.boundary_loops)} "
           f"({', '.join(str(len(loop)) for loop in sheet.boundary_loops)} vertices)")
+    for k in range(sheet.n_pieces):  # the numbers a scene's "pieces" section uses
+        v = np.flatnonzero(sheet.piece == k)
+        plo, phi = pattern.rest[v].min(0), pattern.rest[v].max(0)
+        print(f"    piece {k}: {v.size} vertices, [{plo[0]:.4g}, {phi[0]:.4g}] x "
+              f"[{plo[1]:.4g}, {phi[1]:.4g}], first vertex {int(v[0])}")
     print(f"  texture: {pattern.texture or 'none'}; "
           f"edge length: {sheet.edge_rest_length.min():.3g} .. {sheet.edge_rest_length.max():.3g}")
     found = problems(sheet)
