@@ -174,3 +174,30 @@ def test_info_lists_the_pieces_a_scene_can_name(tmp_path, capsys):
     out = capsys.readouterr().out
     assert f"piece 0: {n} vertices, [0, 1] x [0, 0.25], first vertex 0" in out
     assert f"piece 1: {n} vertices, [0, 1] x [0.5, 0.75], first vertex {n}" in out
+
+
+@pytest.mark.parametrize("placed", [False, True])
+@pytest.mark.parametrize("shaping", [
+    {"cylinder": {"a": {"near": [0, 0.125]}, "b": {"near": [1, 0.125]}, "distance": 0.3}},
+    {"drag": {"vertex": {"near": [1, 0.125]}, "to": [0.3, 0.125, 0.0], "frames": 5,
+              "shape": "cylinder"}}], ids=["cylinder", "shaped drag"])
+def test_shaping_one_piece_never_moves_another(tmp_path, placed, shaping):
+    """A cylinder rolls piece 0 (A and B brought close); piece 1, flat where the pattern
+    has it or placed by the scene, keeps its positions bit for bit."""
+    two, n = _two_strips()
+    write_mesh(tmp_path / "two.obj", two, np.column_stack([two.rest, np.zeros(2 * n)]))
+    pieces = [{"piece": 1, "rotate": {"axis": [1, 0, 0], "angle": 90, "about": [0, 0.5, 0]},
+               "translate": [0, 0, 0.1]}] if placed else []
+    scene = parse_scene({"pattern": "two.obj", "pieces": pieces,
+                         "steps": [{"grab": [{"near": [0, 0.125]}, {"near": [1, 0.125]}]},
+                                   shaping,
+                                   {"solve": {"tolerance": 1e-7, "max_iterations": 100}}]},
+                        "s.json", tmp_path)
+    start = scene.simulator().positions.copy()
+    run = run_scene(scene)
+    x = run.sim.positions
+    assert np.array_equal(x[n:], start[n:])
+    a, b = two.nearest_vertex([0, 0.125])[0], two.nearest_vertex([1, 0.125])[0]
+    want = 0.3 if "cylinder" in shaping else np.linalg.norm([0.3, 0.125, 0.0] - start[a])
+    assert abs(np.linalg.norm(x[a] - x[b]) - want) < 1e-6
+    assert np.ptp(x[:n, 2]) > 0.3 and run.sim.max_strain() < 1e-6

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from paperpbd.shaping.common import Shaping, ShapingError
+from paperpbd.shaping.common import Shaping, ShapingError, keep_other_pieces
 from paperpbd.shaping.cone import apex_angle, cone, find_apex
 from paperpbd.shaping.cylinder import cylinder
 from paperpbd.sheet import SheetModel
@@ -44,7 +44,11 @@ def shape(kind: str, sheet: SheetModel, positions, a: int, b: int, **kw) -> Shap
         kind = choose_shape(sheet, a, b)
     if kind == "cylinder":
         kw.pop("apex", None)
-        return cylinder(sheet, positions, a, b, **kw)
-    if kind == "cone":
-        return cone(sheet, positions, a, b, **kw)
-    raise ShapingError(f"unknown shape '{kind}' (valid: cylinder, cone, auto)")
+        kw.pop("region", None)
+        res = cylinder(sheet, positions, a, b, **kw)
+    elif kind == "cone":
+        res = cone(sheet, positions, a, b, **kw)
+    else:
+        raise ShapingError(f"unknown shape '{kind}' (valid: cylinder, cone, auto)")
+    res.positions = keep_other_pieces(sheet, positions, res.positions, sheet.piece[a])
+    return res

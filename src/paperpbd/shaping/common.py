@@ -72,10 +72,30 @@ def lift(rest: np.ndarray) -> np.ndarray:
     return np.column_stack([rest, np.zeros(rest.shape[0])])
 
 
-def is_flat(sheet: SheetModel, positions: np.ndarray, tolerance: float = FLAT_TOLERANCE) -> bool:
-    """Whether positions are the flat pattern moved rigidly (up to tolerance * size)."""
-    flat = rigid_align(lift(sheet.rest), positions)
-    return float(np.linalg.norm(flat - positions, axis=1).max()) < tolerance * sheet.size
+def is_flat(sheet: SheetModel, positions: np.ndarray, tolerance: float = FLAT_TOLERANCE,
+            piece: int | None = None) -> bool:
+    """Whether positions are the flat pattern moved rigidly (up to tolerance * size),
+    each piece on its own (a scene places pieces apart), or only ``piece``."""
+    positions = np.asarray(positions, np.float64)
+    pieces = range(sheet.n_pieces) if piece is None else (int(piece),)
+    for k in pieces:
+        v = np.flatnonzero(sheet.piece == k) if sheet.n_pieces > 1 else slice(None)
+        flat = rigid_align(lift(sheet.rest[v]), positions[v])
+        if not float(np.linalg.norm(flat - positions[v], axis=1).max()) < \
+                tolerance * sheet.size:
+            return False
+    return True
+
+
+def keep_other_pieces(sheet: SheetModel, before: np.ndarray, after: np.ndarray,
+                      piece: int) -> np.ndarray:
+    """``after`` (N, 3) with every vertex outside ``piece`` back at ``before``: a
+    shaping maps the whole pattern, but shaping one piece never moves another."""
+    if sheet.n_pieces > 1:
+        other = sheet.piece != piece
+        after = np.array(after, np.float64)
+        after[other] = np.asarray(before, np.float64)[other]
+    return after
 
 
 def resolve_targets(positions: np.ndarray, rest: np.ndarray, a: int, b: int,

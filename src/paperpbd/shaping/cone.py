@@ -416,10 +416,10 @@ def cone(sheet: SheetModel, positions: np.ndarray, a: int, b: int,
     targets, distance = resolve_targets(positions, sheet.rest, a, b, distance, targets)
     shape, info = cone_map(sheet, a, b, apex, float(distance), variant, side)
     info["apex_search"] = {k: v for k, v in report.items() if k not in ("path_a", "path_b")}
-    if point and not is_flat(sheet, positions):
+    if point and not is_flat(sheet, positions, piece=sheet.piece[a]):
         raise ShapingError("cone: an apex point needs a flat sheet (its influence range is "
                            "that of a vertex); give a vertex or limit the cone to a region")
-    if is_flat(sheet, positions):
+    if is_flat(sheet, positions, piece=sheet.piece[a]):
         info["mode"] = "placed"
         ref = positions if reference is None else reference
         return Shaping(place(shape, a, b, targets[0], targets[1], ref), targets, info)

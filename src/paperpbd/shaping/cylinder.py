@@ -249,7 +249,7 @@ def cylinder(sheet: SheetModel, positions: np.ndarray, a: int, b: int,
     given = targets is not None
     targets, distance = resolve_targets(positions, sheet.rest, a, b, distance, targets)
     shape, info, (rot, origin) = _roll(sheet, a, b, float(distance), variant, side)
-    if is_flat(sheet, positions):
+    if is_flat(sheet, positions, piece=sheet.piece[a]):
         info["mode"] = "placed"
         ref = positions if reference is None else reference
         return Shaping(place(shape, a, b, targets[0], targets[1], ref), targets, info)

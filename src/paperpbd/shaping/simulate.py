@@ -18,7 +18,7 @@ from collections.abc import Callable
 import numpy as np
 
 from paperpbd.shaping.auto import shape as apply_shape
-from paperpbd.shaping.common import influence_range, is_flat, lift
+from paperpbd.shaping.common import influence_range, is_flat, keep_other_pieces, lift
 from paperpbd.shaping.cone import cone_map, find_apex
 from paperpbd.shaping.cylinder import roll_map
 from paperpbd.shaping.multicone import Continuation
@@ -62,7 +62,7 @@ def shape_frames(sim: Simulator, kind: str, a: int, b: int, variant: str, side: 
         apex, search = find_apex(sheet, a, b)
     cont = None
     base = sim.positions.copy()
-    if not is_flat(sheet, base):
+    if not is_flat(sheet, base, piece=sheet.piece[a]):
         # an apex point (off the sheet) has no influence range of its own: all of it
         mask = influence_range(sheet, apex) if kind == "cone" and np.ndim(apex) == 0 else \
             np.ones(sheet.n_vertices, bool)
@@ -79,11 +79,14 @@ def shape_frames(sim: Simulator, kind: str, a: int, b: int, variant: str, side: 
             res = apply_shape(kind, sheet, base, a, b, targets=targets, variant=variant,
                               side=side, reference=sim.positions,
                               **({"apex": apex} if kind == "cone" else {}))
-            new, info = res.positions, res.info
+            # other pieces as the solver left them this frame, not as the step began
+            new, info = keep_other_pieces(sheet, sim.positions, res.positions,
+                                          sheet.piece[a]), res.info
         else:
             dist = float(np.linalg.norm(targets[1] - targets[0]))
             shape, info = flat_map(kind, sheet, a, b, dist, apex, variant, side)
             new, worst = cont.advance(sim.positions, shape)
+            new = keep_other_pieces(sheet, sim.positions, new, sheet.piece[a])
             info = dict(info, mode="continued", correction_strain=worst)
             carry_targets(sim, new, (a, b))
         sim.set_positions(new)
