@@ -33,33 +33,34 @@ def _hinged_rectangle(tmp_path, assignment="F"):
 
 
 def test_a_flap_lifted_about_its_hinge_line_ends_where_the_rotation_puts_it(tmp_path):
-    """Hold the left half (hinge excluded), turn the right half 90 degrees about the
-    hinge line through its end vertices: the flap sits exactly on the rotated rest
-    positions; the free hinge vertices are put on the line by the solver, and no edge
-    stretches (a free crease: no bend link across it).  Reference: the rotation written
-    out by hand, (x, y) -> (0.5, y, -(x - 0.5)) (right-handed about +y, the line from
-    (0.5, 0) to (0.5, 0.5))."""
+    """Hold the right half (hinge excluded), turn the other side of the crease line
+    ("side_of", the line read back from the marks file) 90 degrees about the hinge line
+    through its end vertices: the flap sits exactly on the rotated rest positions; the
+    free hinge vertices are put on the line by the solver, and no edge stretches (a
+    free crease: no bend link across it).  Reference: the rotation written out by hand,
+    (x, y) -> (0.5, y, -(x - 0.5)) (right-handed about +y, the line from (0.5, 0) to
+    (0.5, 0.5))."""
     p = _hinged_rectangle(tmp_path)
     r = p.rest
-    left = [int(v) for v in np.flatnonzero(r[:, 0] < 0.5 - 1e-9)]
-    # (a marks sidecar keeps each crease edge as its own line, so "side_of" cannot name
-    # this five-edge line from a file; the right half is listed instead)
     right = [int(v) for v in np.flatnonzero(r[:, 0] > 0.5 + 1e-9)]
     scene = parse_scene({
         "pattern": "hinged.obj",
-        "steps": [{"grab": left},
-                  {"move": {"vertices": right,
+        "steps": [{"grab": right},
+                  {"move": {"vertices": {"side_of": {"near": [0.5, 0.25]}},
                             "rotate": {"axis": [{"near": [0.5, 0]}, {"near": [0.5, 0.5]}],
                                        "angle": 90}, "frames": 20}},
                   {"solve": {"tolerance": 1e-9, "max_iterations": 200}}]}, "m.json", tmp_path)
+    flap = np.flatnonzero(r[:, 0] < 0.5 - 1e-9)
+    assert len(scene.pattern.creases) == 5 and len(set(scene.pattern.creases.line)) == 5
+    np.testing.assert_array_equal(scene.steps[1][1].vertices, flap)
     run = run_scene(scene)
     x = run.sim.positions
-    flap = np.flatnonzero(r[:, 0] > 0.5 + 1e-9)
     want = np.column_stack([np.full(len(flap), 0.5), r[flap, 1], -(r[flap, 0] - 0.5)])
     assert np.abs(x[flap] - want).max() < 1e-9
+    assert x[flap, 2].min() > 0.1 - 1e-9  # the flap stands up, the printed side in
     hinge = np.flatnonzero(np.abs(r[:, 0] - 0.5) < 1e-9)
     assert np.abs(x[hinge] - np.column_stack([r[hinge], np.zeros(len(hinge))])).max() < 1e-6
-    assert np.abs(x[left, 2]).max() == 0.0 and run.sim.max_strain() < 1e-6
+    assert np.abs(x[right, 2]).max() == 0.0 and run.sim.max_strain() < 1e-6
 
 
 def test_move_translates_a_boundary_path_and_grabs_it(tmp_path):

@@ -5,6 +5,8 @@
     {"glue": {"seams": "all" | [seam ids] | [{"a": [P, Q], "b": [R, S]}], "frames": 40}}
     {"grab": {"path": [P, Q]}}          # the boundary path between P and Q
     {"grab": {"side_of": C}}            # every vertex on one side of crease line C
+    {"move": {"vertices": SET, "rotate": {"axis": [P, Q], "angle": 90}, "frames": 20}}
+    "pieces": [{"piece": 0, "translate": [...], "rotate": {...}, "texture": "a.png"}]
 
 Crease edge ids index ``pattern.creases`` (one row per mesh edge on a crease line); a
 crease line C is its index or ``{"near": [x, y]}``; seam ids index ``pattern.seams``,
@@ -152,9 +154,52 @@ def parse_grab_set(spec: dict, ctx, path: str) -> list[int]:
                     for j, v in enumerate(c.list(spec["path"], f"{path}.path", min_len=2))]
             return [int(v) for v in boundary_path(ctx.sheet, ends, f"{path}.path")]
         line = _crease_line(spec["side_of"], ctx, f"{path}.side_of")
-        return [int(v) for v in crease_side(ctx.pattern, line)]
+        try:
+            return [int(v) for v in crease_side(ctx.pattern, line)]
+        except PaperpbdError:
+            # a marks file keeps each crease edge as its own line: try the straight
+            # chain of crease edges through this one (the line as it was drawn)
+            merged = straight_crease_line(ctx.pattern.creases, ctx.pattern.rest, line)
+            if merged is None:
+                raise
+            return [int(v) for v in crease_side(ctx.pattern, line, merged)]
     except PaperpbdError as exc:
         c.fail(path, str(exc))
+
+
+#: sine of the angle below which two crease edges count as one straight line
+STRAIGHT_SINE = 1e-9
+
+
+def straight_crease_line(creases, rest: np.ndarray, line: int):
+    """``creases`` with every crease edge on the straight chain through crease line
+    ``line`` (edges connected end to end, collinear with it) relabelled as ``line``;
+    None when the chain adds nothing."""
+    from dataclasses import replace
+
+    rest = np.asarray(rest, np.float64)
+    e = np.asarray(creases.edges, np.int64)
+    sel = creases.line == line
+    d = rest[e[sel][0, 1]] - rest[e[sel][0, 0]]
+    d = d / np.linalg.norm(d)
+    de = rest[e[:, 1]] - rest[e[:, 0]]
+    de = de / np.linalg.norm(de, axis=1)[:, None]
+    p0 = rest[e[sel][0, 0]]
+    on = (np.abs(de[:, 0] * d[1] - de[:, 1] * d[0]) < STRAIGHT_SINE) & \
+        (np.abs((rest[e[:, 0]] - p0) @ np.array([-d[1], d[0]])) <
+         STRAIGHT_SINE * max(float(np.ptp(rest, axis=0).max()), 1e-300))
+    chain = sel.copy()
+    while True:  # grow along shared end vertices
+        ends = np.unique(e[chain].ravel())
+        grow = on & ~chain & np.isin(e, ends).any(axis=1)
+        if not grow.any():
+            break
+        chain |= grow
+    if chain.sum() == sel.sum():
+        return None
+    lines = np.array(creases.line, np.int64)
+    lines[chain] = line
+    return replace(creases, line=lines)
 
 
 def scene_constraints(pattern, sheet, seams: list[Seam]) -> tuple:
