@@ -104,3 +104,35 @@ def test_an_apex_point_inside_the_sheet_is_refused_in_one_line(tmp_path):
     with pytest.raises(SceneError) as err:
         run_scene(scene)
     assert "\n" not in str(err.value) and "cone" in str(err.value)
+
+
+def test_a_region_cone_closes_the_five_faces_around_a_net_vertex_into_an_icosahedron_cap(
+        tmp_path):
+    """Five unit equilateral triangles around a net vertex (the 60-degree gap an
+    icosahedron net leaves there), with five more triangles of the net beyond them: a
+    cone limited to one ring around the vertex closes the gap and makes the exact cap,
+    a regular pentagonal pyramid (rim a regular pentagon of side 1, circumradius
+    R = 1 / (2 sin 36 deg), apex height sqrt(1 - R^2)); the triangles beyond keep their
+    positions bit for bit."""
+    from paperpbd.pattern.io import write_mesh
+    from paperpbd.pattern.pattern import Pattern
+
+    ang = np.radians(60.0 * np.arange(6))
+    rim = np.column_stack([np.cos(ang), np.sin(ang)])
+    outer = [rim[i] + rim[i + 1] for i in range(5)]  # the net's next triangles outwards
+    rest = np.vstack([[0.0, 0.0], rim, outer])
+    tri = [[0, 1 + i, 2 + i] for i in range(5)] + [[1 + i, 7 + i, 2 + i] for i in range(5)]
+    net = Pattern.from_arrays(rest, tri)
+    write_mesh(tmp_path / "cap.obj", net, np.column_stack([rest, np.zeros(len(rest))]))
+    scene = parse_scene({"pattern": "cap.obj",
+                         "steps": [{"cone": {"a": 1, "b": 6,
+                                             "region": {"around": 0, "rings": 1}}}]},
+                        "cap.json", tmp_path)
+    x = run_scene(scene).sim.positions
+    assert np.array_equal(x[7:], np.column_stack([rest[7:], np.zeros(5)]))
+    r_pent = 1 / (2 * np.sin(np.radians(36)))
+    az = np.radians(72.0 * np.arange(6))  # rim 0 and rim 5 meet
+    cap = np.vstack([[0, 0, np.sqrt(1 - r_pent ** 2)],
+                     np.column_stack([r_pent * np.cos(az), r_pent * np.sin(az), np.zeros(6)])])
+    got = x[:7]
+    assert np.abs(rigid_align(got, cap) - cap).max() < 1e-9
