@@ -121,8 +121,21 @@ def describe(path: Path, spacing: float | None = None, convention: str = "auto",
         "crease_edges": len(pattern.creases), "texture": str(pattern.texture or ""),
         "edge_length": [float(sheet.edge_rest_length.min()),
                         float(sheet.edge_rest_length.max())],
+        "piece_list": _pieces(pattern, sheet),
         "read_seconds": seconds, **extra, "problems": found,
     }
+
+
+def _pieces(pattern, sheet) -> list[dict]:
+    """The numbers a scene's "pieces" section uses: each piece's vertex count, extent
+    and first vertex."""
+    out = []
+    for k in range(sheet.n_pieces):
+        v = np.flatnonzero(sheet.piece == k)
+        lo, hi = pattern.rest[v].min(0), pattern.rest[v].max(0)
+        out.append({"piece": k, "vertices": int(v.size), "first_vertex": int(v[0]),
+                    "extent": [float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])]})
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -142,6 +155,10 @@ def run(args: argparse.Namespace) -> int:
           + (f"; SVG coordinates: x as drawn, {d['svg_y']}" if "svg_y" in d else ""))
     print(f"  pieces: {d['pieces']}; boundary loops: {d['boundary_loops']} "
           f"({', '.join(str(n) for n in d['boundary_loop_sizes'])} vertices)")
+    for q in d["piece_list"]:
+        e = q["extent"]
+        print(f"    piece {q['piece']}: {q['vertices']} vertices, [{e[0]:.4g}, {e[2]:.4g}] x "
+              f"[{e[1]:.4g}, {e[3]:.4g}], first vertex {q['first_vertex']}")
     print(f"  holes: {d['holes']}, slits: {d['slits']}, seams: {d['seams']}"
           + (f" ({', '.join(d['seam_labels'])})" if d["seam_labels"] else ""))
     print(f"  crease lines: {c['mountain']} mountain, {c['valley']} valley, "
