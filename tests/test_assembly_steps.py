@@ -138,3 +138,32 @@ def test_bad_assembly_input_is_one_clear_line(tmp_path):
     fails([{"fold": {"angle": 200}}], r"steps\[0\].fold.angle: must be <= 180", net)
     fails([{"fold": {"creases": [999]}}], r"steps\[0\].fold.creases\[0\]: expected a crease edge",
           net)
+
+
+def test_the_diagonal_crease_pattern_folds_into_its_folded_form(tmp_path):
+    """diagonal-cp.fold folded flat (its valley at 180 degrees) is diagonal-folded.fold
+    within 1e-6 after rigid alignment; written back as FOLD with a foldedForm frame."""
+    import json
+    from pathlib import Path
+
+    from paperpbd.core.geometry import rigid_align
+    from paperpbd.pattern.io import write_mesh
+
+    data = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "fold"
+    if not data.is_dir():
+        pytest.skip("the shared FOLD examples are not beside the repository")
+    scene = parse_scene({"pattern": str(data / "diagonal-cp.fold"),
+                         "steps": [{"grab": [0, 1, 3]},
+                                   {"fold": {"creases": "all", "frames": 30}},
+                                   {"solve": {"tolerance": 1e-9, "max_iterations": 200}}]},
+                        "d.json", tmp_path)
+    run = run_scene(scene)
+    out = write_mesh(tmp_path / "folded.fold", scene.pattern, run.sim.positions)
+    written = json.loads(out.read_text())
+    frame = written["file_frames"][0]
+    assert "foldedForm" in frame["frame_classes"]
+    x = np.array(frame["vertices_coords"], float)
+    y = np.array(json.loads((data / "diagonal-folded.fold").read_text())["vertices_coords"],
+                 float)
+    y = np.column_stack([y, np.zeros(len(y))])
+    assert np.abs(rigid_align(x, y) - y).max() < 1e-6

@@ -266,7 +266,8 @@ def _flatten(points: np.ndarray, path: Path) -> np.ndarray:
     return np.stack([rel @ e1, rel @ e2], axis=1)
 
 
-MESH_OUTPUT_EXTENSIONS = (".vtu", ".vtk", ".ply", ".obj", ".stl", ".off", ".xdmf", ".msh")
+MESH_OUTPUT_EXTENSIONS = (".vtu", ".vtk", ".ply", ".obj", ".stl", ".off", ".xdmf", ".msh",
+                          ".fold")
 
 
 def write_mesh(path: str | Path, pattern: Pattern, positions: np.ndarray,
@@ -282,6 +283,10 @@ def write_mesh(path: str | Path, pattern: Pattern, positions: np.ndarray,
     if ext not in MESH_OUTPUT_EXTENSIONS:
         raise PatternError(f"{path}: cannot write mesh format '{ext or '(none)'}'; "
                            f"valid extensions: {', '.join(MESH_OUTPUT_EXTENSIONS)}")
+    if ext == ".fold":  # the crease pattern and a "foldedForm" frame of the positions
+        from paperpbd.pattern.fold import write_fold
+
+        return write_fold(path, pattern, positions)
     data = {"rest": np.asarray(pattern.rest), "uv": np.asarray(pattern.uv)}
     data.update(point_data or {})
     if ext == ".obj":
