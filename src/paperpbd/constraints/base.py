@@ -80,7 +80,7 @@ class RowConstraints:
         if self.kernels is not None:
             return getattr(self.kernels, name)(*args)
         generic = {"project": rows.project_rows, "assemble": rows.assemble_rows,
-                   "energy": rows.rows_energy, "error": rows.max_row_error}[name]
+                   "measure": rows.measure_rows}[name]
         return generic(args[0], self.residual, *args[1:])
 
     def _t(self, target):
@@ -95,14 +95,16 @@ class RowConstraints:
         return self._call("assemble", x, self.verts, self.params, self._t(target), weight,
                           self.mode, self.n_rows, dof, slots, data, grad)
 
-    def error(self, x, weight, target=None) -> float:
-        """max |c| / scale over the rows that are on (see rows.max_row_error)."""
-        return self._call("error", x, self.verts, self.params, self._t(target), weight,
+    def measure(self, x, weight, target=None) -> tuple[float, float]:
+        """(energy, max |c| / scale) over the rows that are on (rows.measure_rows)."""
+        return self._call("measure", x, self.verts, self.params, self._t(target), weight,
                           self.mode, self.n_rows, self.scale)
 
+    def error(self, x, weight, target=None) -> float:
+        return self.measure(x, weight, target)[1]
+
     def energy(self, x, weight, target=None) -> float:
-        return self._call("energy", x, self.verts, self.params, self._t(target), weight,
-                          self.mode, self.n_rows)
+        return self.measure(x, weight, target)[0]
 
     def pd_rhs(self, x, weight, row, rhs, target=None) -> float:
         """The kind's gradient term of a preconditioned PD step (its Gauss-Newton

@@ -132,18 +132,11 @@ def _crease_assemble(x, verts, params, target, weight, mode, n_rows, dof, slots,
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def _crease_energy(x, verts, params, target, weight, mode, n_rows):
-    return rows.rows_energy(x, crease_residual, verts, params, target, weight, mode, n_rows)
+def _crease_measure(x, verts, params, target, weight, mode, n_rows, scale):
+    return rows.measure_rows(x, crease_residual, verts, params, target, weight, mode, n_rows, scale)
 
 
-@nb.njit(cache=True, fastmath=FASTMATH)
-def _crease_error(x, verts, params, target, weight, mode, n_rows, scale):
-    return rows.max_row_error(x, crease_residual, verts, params, target, weight, mode, n_rows,
-                              scale)
-
-
-CREASE_KERNELS = rows.RowKernels(_crease_project, _crease_assemble, _crease_energy,
-                                _crease_error)
+CREASE_KERNELS = rows.RowKernels(_crease_project, _crease_assemble, _crease_measure)
 
 
 

@@ -97,18 +97,11 @@ def _glue_assemble(x, verts, params, target, weight, mode, n_rows, dof, slots, d
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def _glue_energy(x, verts, params, target, weight, mode, n_rows):
-    return rows.rows_energy(x, glue_residual, verts, params, target, weight, mode, n_rows)
+def _glue_measure(x, verts, params, target, weight, mode, n_rows, scale):
+    return rows.measure_rows(x, glue_residual, verts, params, target, weight, mode, n_rows, scale)
 
 
-@nb.njit(cache=True, fastmath=FASTMATH)
-def _glue_error(x, verts, params, target, weight, mode, n_rows, scale):
-    return rows.max_row_error(x, glue_residual, verts, params, target, weight, mode, n_rows,
-                              scale)
-
-
-GLUE_KERNELS = rows.RowKernels(_glue_project, _glue_assemble, _glue_energy,
-                                _glue_error)
+GLUE_KERNELS = rows.RowKernels(_glue_project, _glue_assemble, _glue_measure)
 
 
 

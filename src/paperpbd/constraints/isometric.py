@@ -82,18 +82,12 @@ def _isometric_assemble(x, verts, params, target, weight, mode, n_rows, dof, slo
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def _isometric_energy(x, verts, params, target, weight, mode, n_rows):
-    return rows.rows_energy(x, isometric_residual, verts, params, target, weight, mode, n_rows)
+def _isometric_measure(x, verts, params, target, weight, mode, n_rows, scale):
+    return rows.measure_rows(x, isometric_residual, verts, params, target, weight, mode,
+                             n_rows, scale)
 
 
-@nb.njit(cache=True, fastmath=FASTMATH)
-def _isometric_error(x, verts, params, target, weight, mode, n_rows, scale):
-    return rows.max_row_error(x, isometric_residual, verts, params, target, weight, mode, n_rows,
-                              scale)
-
-
-ISOMETRIC_KERNELS = rows.RowKernels(_isometric_project, _isometric_assemble, _isometric_energy,
-                                _isometric_error)
+ISOMETRIC_KERNELS = rows.RowKernels(_isometric_project, _isometric_assemble, _isometric_measure)
 
 
 

@@ -13,7 +13,8 @@ angle); ``x`` (N, 3) float64 positions.
 
 The kernels below turn that one function into the three things every solver needs:
 a position-based projection sweep (``project_rows``), the Gauss-Newton residual
-with its Jacobian rows (``assemble_rows``) and the energy (``rows_energy``), plus
+with its Jacobian rows (``assemble_rows``), the energy and the error
+(``measure_rows``), plus
 the gradient term of a projective-dynamics step (the assembly without its matrix:
 ``NO_SLOTS``).
 ``mode`` is BILATERAL (c = 0) or PUSH_ONLY (c >= 0, active while c < 0).
@@ -44,8 +45,7 @@ class RowKernels(NamedTuple):
 
     project: Any
     assemble: Any
-    energy: Any
-    error: Any
+    measure: Any
 
 
 @nb.njit(cache=True, inline="always")
@@ -137,33 +137,14 @@ def assemble_rows(x, residual, verts, params, target, weight, mode, n_rows, dof,
 
 
 @nb.njit(cache=True, fastmath=FASTMATH, inline="always")
-def rows_energy(x, residual, verts, params, target, weight, mode, n_rows):
-    """sum 0.5 w c^2 over active rows."""
+def measure_rows(x, residual, verts, params, target, weight, mode, n_rows, scale):
+    """(energy, error) over the active rows of constraints with weight > 0: the energy
+    sum 0.5 w c^2, and max |c| / scale[k], how far the kind is from satisfied in the
+    units of edge strain (a crease's c / l_h is its angle error in radians; a glue gap
+    over the mean edge length).  NaN propagates into the error."""
     c = np.zeros(n_rows)
     g = np.zeros((n_rows, verts.shape[1], 3))
     energy = 0.0
-    for k in range(verts.shape[0]):
-        if weight[k] == 0.0:
-            continue
-        r = residual(x, verts, params, target, k, c, g)
-        for q in range(r):
-            if row_active(mode, c[q]):
-                energy += 0.5 * weight[k] * c[q] * c[q]
-    return energy
-
-
-#: slots and data of an assembly that wants the gradient only (no matrix)
-NO_SLOTS = np.zeros((0, 1, 1, 3, 3), np.int64)
-NO_DATA = np.zeros(0)
-
-
-@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
-def max_row_error(x, residual, verts, params, target, weight, mode, n_rows, scale):
-    """max |c| / scale[k] over the active rows of constraints with weight > 0: how far
-    the kind is from satisfied, in the units of edge strain (a crease's c / l_h is its
-    angle error in radians; a glue gap over the mean edge length).  NaN propagates."""
-    c = np.zeros(n_rows)
-    g = np.zeros((n_rows, verts.shape[1], 3))
     worst = 0.0
     for k in range(verts.shape[0]):
         if weight[k] == 0.0:
@@ -171,7 +152,20 @@ def max_row_error(x, residual, verts, params, target, weight, mode, n_rows, scal
         r = residual(x, verts, params, target, k, c, g)
         for q in range(r):
             if row_active(mode, c[q]):
+                energy += 0.5 * weight[k] * c[q] * c[q]
                 e = abs(c[q]) / scale[k]
                 if not e <= worst:
                     worst = e
-    return worst
+    return energy, worst
+
+
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
+def rows_energy(x, residual, verts, params, target, weight, mode, n_rows):
+    """sum 0.5 w c^2 over active rows (``measure_rows``'s energy)."""
+    return measure_rows(x, residual, verts, params, target, weight, mode, n_rows,
+                        np.ones(verts.shape[0]))[0]
+
+
+#: slots and data of an assembly that wants the gradient only (no matrix)
+NO_SLOTS = np.zeros((0, 1, 1, 3, 3), np.int64)
+NO_DATA = np.zeros(0)
