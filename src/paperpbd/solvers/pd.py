@@ -107,16 +107,15 @@ class ProjectiveDynamics(Solver):
         one = self.link_weight[: len(e)]
         parts = [sp.coo_matrix((np.r_[one, one, -one, -one],
                                 (np.r_[i, j, i, j], np.r_[i, j, j, i])), shape=(n, n))]
-        self._gradient_rows = []
+        self._gradient_rows, self._linear_rows = [], []
         for kind in self.model.rows:
             w = row_weights(kind, control, LINEAR_ROW_WEIGHT)
             if kind.linear:
-                parts.append(_linear_rows_matrix(kind, np.minimum(w, LINEAR_ROW_WEIGHT), n))
+                w = np.minimum(w, LINEAR_ROW_WEIGHT)
+                parts.append(_linear_rows_matrix(kind, w, n))
+                self._linear_rows.append((kind, w))
             else:
                 self._gradient_rows.append((kind, np.minimum(w, GRADIENT_ROW_WEIGHT)))
-        self._linear_rows = [(k, np.minimum(row_weights(k, control, LINEAR_ROW_WEIGHT),
-                                            LINEAR_ROW_WEIGHT))
-                             for k in self.model.rows if k.linear]
         lap = sum(parts[1:], parts[0]).tocsr()
         self._lap_fixed = lap[free][:, ~free].tocsr()
         self._fixed = np.flatnonzero(~free)
