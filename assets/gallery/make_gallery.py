@@ -1,8 +1,9 @@
 """Draw the gallery's nets with known geometry (run from the repository root):
 
-    PYTHONPATH=src python assets/gallery/make_gallery.py [--picture]
+    PYTHONPATH=src python assets/gallery/make_gallery.py [--textures] [--picture]
 
-Writes the SVGs next to this script; --picture also meshes them and draws gallery.png
+Writes the SVGs next to this script; --textures the drawings as PNG (the scenes'
+textures); --picture also meshes them and draws gallery.png
 (mesh grey, mountain folds red, valley blue, outline black, cuts green, seams orange,
 the drawing as drawn dotted: glue tabs that were cut off show there).
 Every coordinate is computed here, so tests and scenes can rely on the exact geometry.
@@ -239,6 +240,21 @@ SPACING = {"cube_net.svg": 4.0, "cube_net_tabs.svg": 4.0, "pyramid_two_pieces.sv
            "lampshade_band.svg": 4.0, "cone.svg": 4.0, "waterbomb.svg": 10.0, "popup_card.svg": 5.0}
 
 
+#: the printed textures of the gallery scenes (the drawings as drawn, page box = uv)
+TEXTURES = ["cube_net.svg", "cube_net_tabs.svg", "pyramid_two_pieces.svg",
+            "lampshade_band.svg", "cone.svg", "waterbomb.svg", "popup_card.svg"]
+
+
+def textures() -> None:
+    """Write NAME.png beside each net in TEXTURES: its drawing rendered by
+    ``render_drawing`` (1024 px on the long side), the texture its scene names."""
+    from paperpbd.pattern.svg import layout_svg, render_drawing
+
+    for name in TEXTURES:
+        _, drawing = layout_svg(HERE / name, spacing=SPACING[name], tabs="keep")
+        render_drawing(drawing, HERE / name.replace(".svg", ".png"), max_px=1024)
+
+
 def picture(out: Path) -> None:
     import time
 
@@ -291,5 +307,7 @@ if __name__ == "__main__":
 
     for name, make in NETS.items():
         (HERE / name).write_text(make())
+    if "--textures" in sys.argv:
+        textures()
     if "--picture" in sys.argv:
         picture(HERE / "gallery.png")
