@@ -1,13 +1,15 @@
-"""Pictures of nets made by unfold, folded and zipped by the plain XPBD row driver of
-tests/test_assemble.py (not yet the scene's solvers): docs/images/unfold_*_net.png,
-assemble_*.png and assemble_icosahedron.gif; prints vertices, pieces, wall time and the
-largest distance from the model after a rigid fit.
+"""Pictures of nets made by unfold, assembled by the scene runner (what
+`python -m paperpbd unfold MODEL -o NET.obj --scene ASSEMBLE.json` then `run ASSEMBLE.json`
+do): docs/images/unfold_*_net.png, assemble_*.png and assemble_icosahedron.gif; prints
+vertices, pieces, the run's wall time (simulation only, as `run --metrics` reports it),
+strain, seam gap, crease error and the largest distance from the model after a rigid fit
+(in edge lengths).
 
     PYTHONPATH=src python docs/make_assembly_pictures.py
 """
 
 import sys
-import time
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -17,51 +19,12 @@ OUT = ROOT / "docs" / "images"
 SIZE = (480, 400)
 
 
-def frames(points, faces, fold_frames=60, glue_frames=40, per_frame=20, final=2000):
-    """Yield (net, positions) flat, after each fold and zip frame, and at the end."""
-    from tests.test_assemble import sweep
-    from tests.test_crease import stretch_rows
-
-    from paperpbd.constraints.crease import crease_constraints
-    from paperpbd.constraints.glue import seam_constraints, zip_activation
-    from paperpbd.pattern.marks import Creases
-    from paperpbd.pattern.unfold import unfold_mesh
-
-    net = unfold_mesh(points, faces)
-    pat = net.pattern
-    creases = crease_constraints(pat)
-    nf = len(net.flat_edges)
-    flat = crease_constraints(pat, Creases(net.flat_edges, ["V"] * nf, np.zeros(nf),
-                                           np.zeros(nf, np.int64)))
-    glue = seam_constraints(pat)
-    stretch = stretch_rows(pat)[0]
-    x = np.column_stack([pat.rest, np.zeros(pat.n_vertices)])
-    inv = np.ones(pat.n_vertices)
-    inv[np.unique(pat.triangles[net.triangle_face == net.triangle_face[0]])] = 0.0
-
-    def frame(fold_target, activation, iterations):
-        for _ in range(iterations):
-            sweep(creases, x, inv, fold_target)
-            sweep(flat, x, inv, flat.target)
-            sweep(glue, x, inv, activation)
-            sweep(stretch, x, inv, stretch.target, 3)
-
-    yield net, x
-    for f in range(1, fold_frames + 1):
-        frame(creases.target * f / fold_frames, np.zeros(len(glue)), per_frame)
-        yield net, x
-    for f in range(1, glue_frames + 1):
-        frame(creases.target, zip_activation(glue, f / glue_frames), per_frame)
-        yield net, x
-    frame(creases.target, np.ones(len(glue)), final)
-    yield net, x
-
-
 def main():
     sys.path.insert(0, str(ROOT))
     from tests.test_assemble import rigid_fit
     from tests.test_unfold import bumpy_sphere, cube, icosahedron, octahedron
 
+    from paperpbd.pattern.unfold import unfold_mesh, write_net
     from paperpbd.render.offscreen import (
         GifWriter,
         SheetView,
@@ -72,17 +35,18 @@ def main():
         screenshot,
     )
     from paperpbd.render.view import View
+    from paperpbd.scene import load_scene, run_scene
 
     view = View(window_size=SIZE, direction=(0.6, -1.0, 0.8))
     aspect = SIZE[0] / SIZE[1]
 
-    def sheet(plotter, net, x):
-        p = net.pattern
-        return SheetView(plotter, p.triangles, p.uv, x, None, p.rest, view, p.size)
+    def sheet(plotter, pattern, x):
+        return SheetView(plotter, pattern.triangles, pattern.uv, x, None, pattern.rest, view,
+                         pattern.size)
 
-    def still(net, x, path):
+    def still(pattern, x, path):
         plotter = make_plotter(view)
-        sv = sheet(plotter, net, x)
+        sv = sheet(plotter, pattern, x)
         sv.update(x)
         sv.set_camera(auto_camera(x, view, aspect))
         save_png(path, screenshot(plotter))
@@ -92,31 +56,40 @@ def main():
               "bumpy_sphere": bumpy_sphere}
     for name, solid in solids.items():
         pts, fcs = solid()[:2]
-        start = time.time()
-        kw = {"final": 40000} if name == "bumpy_sphere" else {}
-        gif = GifWriter(OUT / f"assemble_{name}.gif", fps=20) if name == "icosahedron" else None
-        plotter = sv = None
-        for k, (net, x) in enumerate(frames(pts, fcs, **kw)):
-            if k == 0:
-                still(net, x, OUT / f"unfold_{name}_net.png")
-            if gif is not None and k % 2 == 0:
-                if plotter is None:
-                    plotter = make_plotter(view)
-                    sv = sheet(plotter, net, x)
-                    box = scene_points(net.pattern.rest)
-                    box[:, 2] *= -0.8  # mountain folds: the model forms below the held face
-                    sv.set_camera(auto_camera(box, view, aspect))
-                sv.update(x)
+        net = unfold_mesh(pts, fcs)
+        with tempfile.TemporaryDirectory() as tmp:
+            write_net(net, Path(tmp) / "net.obj", Path(tmp) / "assemble.json")
+            scene = load_scene(Path(tmp) / "assemble.json")
+        pattern = scene.pattern
+        flat = np.column_stack([pattern.rest[:, :2], np.zeros(pattern.n_vertices)])
+        still(pattern, flat, OUT / f"unfold_{name}_net.png")
+        frames = []  # positions after every other frame, for the GIF
+        on_frame = (lambda sim: frames.append(sim.positions.copy())
+                    if sim.frames % 2 == 0 else None) if name == "icosahedron" else None
+        run = run_scene(scene, on_frame=on_frame)
+        x = run.sim.positions
+        m = run.metrics()
+        if frames:
+            gif = GifWriter(OUT / f"assemble_{name}.gif", fps=20)
+            plotter = make_plotter(view)
+            sv = sheet(plotter, pattern, flat)
+            box = scene_points(pattern.rest)
+            box[:, 2] *= -0.8  # mountain folds: the model forms below the held face
+            sv.set_camera(auto_camera(box, view, aspect))
+            for p in [flat, *frames, x]:
+                sv.update(p)
                 gif.add(screenshot(plotter))
-        wall = time.time() - start
-        if gif is not None:
             plotter.close()
             gif.close()
-        still(net, x, OUT / f"assemble_{name}.png")
+        still(pattern, x, OUT / f"assemble_{name}.png")
         y = pts[net.model_vertex]
-        err = np.linalg.norm(rigid_fit(x, y) - y, axis=1).max()
-        print(f"{name}: {net.pattern.n_vertices} net vertices, {net.n_pieces} piece(s), "
-              f"{wall:.2f} s (with pictures), max distance from the model {err:.2g}")
+        edge = float(np.mean(scene.sheet.edge_rest_length))
+        err = np.linalg.norm(rigid_fit(x, y) - y, axis=1).max() / edge
+        print(f"{name}: {m['vertices']} net vertices, {m['pieces']} piece(s), "
+              f"{m['frames']} frames, method {m['method']}, wall {m['wall_time']:.2f} s, "
+              f"max strain {m['max_strain']:.2g}, seam gap {m['max_seam_gap'] / edge:.2g} "
+              f"edges, crease error {m['max_crease_error_deg']:.2g} deg, "
+              f"max distance from the model {err:.2g} edges")
 
 
 if __name__ == "__main__":
