@@ -64,7 +64,7 @@ def main():
         flat = np.column_stack([pattern.rest[:, :2], np.zeros(pattern.n_vertices)])
         still(pattern, flat, OUT / f"unfold_{name}_net.png")
         frames = []  # positions after every other frame, for the GIF
-        on_frame = (lambda sim: frames.append(sim.positions.copy())
+        on_frame = (lambda sim, frames=frames: frames.append(sim.positions.copy())
                     if sim.frames % 2 == 0 else None) if name == "icosahedron" else None
         run = run_scene(scene, on_frame=on_frame)
         x = run.sim.positions
