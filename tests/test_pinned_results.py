@@ -1,7 +1,21 @@
-"""The constraints-as-data refactor (issue 10) changed no result: final positions of a
-few bundled scenes, one per solver path (newton, hybrid's Gauss-Newton and PD phases,
-gs), equal those the code gave before it (commit 24d93e6, stored in
-tests/data/pinned_positions.npz by running these scenes there)."""
+"""No solver change moves a result unnoticed: final positions of a few bundled scenes,
+one per solver path (newton, hybrid's Gauss-Newton and PD phases, gs), equal those
+stored in tests/data/pinned_positions.npz.
+
+The pins were first made before the constraints-as-data refactor (commit 24d93e6) and
+matched it to the bit on that machine; on an AMD EPYC the same code differed by up to
+6e-8 of the sheet size (another CPU's rounding, carried through hundreds of
+iterations), and newton's optional CHOLMOD factorisation (scikit-sparse) moved the
+hybrid strip drag by 5e-5 (a different rounding of the same Gauss-Newton steps, each
+frame solved to its tolerance, not to the bit).  So the bound is 1e-4 of the size:
+rounding and factorisation backends pass, a changed method does not (the point-grab
+weights moved these scenes by 4e-2).  A change meant to move a result re-pins with
+``python tests/test_pinned_results.py`` (with scikit-sparse absent: the default
+install, SuperLU) and says so in its commit (last: PD's
+point-grab weights and hybrid's patch hand-over, which moved the hybrid scenes).
+The newton strip drag is not pinned: its Levenberg-Marquardt accept/reject decisions
+flip on rounding, and two CPUs ended 1.6e-2 of the size apart with equally converged
+frames."""
 
 from pathlib import Path
 
@@ -11,10 +25,8 @@ import pytest
 from paperpbd.scene import load_scene, parse_scene, run_scene
 
 ROOT = Path(__file__).resolve().parents[1]
-REFERENCE = np.load(ROOT / "tests" / "data" / "pinned_positions.npz")
 
 PINNED = {
-    "strip_drag__newton": ("assets/scenes/strip_drag.json", "newton"),
     "fig11_compress": ("assets/scenes/fig11_compress.json", None),
     "strip_free_drag": ("assets/scenes/strip_free_drag.json", None),
     "strip_drag__hybrid": ("assets/scenes/strip_drag.json", "hybrid"),
@@ -32,11 +44,26 @@ PINNED = {
 
 @pytest.mark.parametrize("key", sorted(PINNED))
 def test_scene_gives_the_pinned_result(key):
+    reference = np.load(ROOT / "tests" / "data" / "pinned_positions.npz")[key]
+    assert np.abs(_run(key) - reference).max() <= 1e-4 * scene_size(key)
+
+
+def _scene(key: str):
     source, method = PINNED[key]
     scene = load_scene(ROOT / source) if isinstance(source, str) else parse_scene(source)
     if method is not None:
         scene.method = method
-    x = run_scene(scene).sim.positions
-    # "to rounding": the same operations in the same order give the same bits; 1e-9 of
-    # the sheet size leaves room for a reordered floating-point sum, nothing more
-    assert np.abs(x - REFERENCE[key]).max() <= 1e-9 * scene.pattern.size
+    return scene
+
+
+def scene_size(key: str) -> float:
+    return _scene(key).pattern.size
+
+
+def _run(key: str) -> np.ndarray:
+    return run_scene(_scene(key)).sim.positions
+
+
+if __name__ == "__main__":  # re-pin
+    np.savez_compressed(ROOT / "tests" / "data" / "pinned_positions.npz",
+                        **{key: _run(key) for key in PINNED})

@@ -130,6 +130,20 @@ def test_an_unconverged_solve_says_why(tmp_path):
         {"solve": {"tolerance": 1e-12, "max_iterations": 5}}]}, "s.json", tmp_path))
     s = taut.solves[0]
     assert not s["converged"] and "farther apart than the paper" in s["reason"]
+    # isometric bending of weight 1 against newton's stretch penalty: its equilibrium
+    # keeps strain ~1e-4, so a solve to 1e-9 stops once it stops progressing
+    floor = pp.run_scene(pp.scene.parse_scene({
+        "pattern": {"generator": "rectangle", "width": 1.0, "height": 0.1, "nx": 40, "ny": 4},
+        "material": {"bending": "isometric", "isometric_stiffness": 1.0},
+        "solver": {"method": "newton"},
+        "steps": [{"grab": [{"near": [0, 0.05]}, {"near": [1, 0.05]}]},
+                  {"drag": {"vertex": {"near": [1, 0.05]}, "to": [0.8, 0.05, 0.0],
+                            "frames": 10}},
+                  {"solve": {"tolerance": 1e-9, "max_iterations": 1000}}]},
+        "s.json", tmp_path))
+    s = floor.solves[0]
+    assert not s["converged"] and s["iterations"] < 1000
+    assert s["reason"].startswith("the solver stopped making progress after")
 
 
 def test_material_presets_and_the_isometric_bending_option(tmp_path):

@@ -254,7 +254,11 @@ def _run_solve(step: Solve, sim: Simulator, run: SceneRun) -> None:
         record["reason"] = (
             f"the grabbed vertices {infeasible[:5].tolist()} are asked to be farther apart "
             "than the paper between them allows" if infeasible.size else
-            f"the iteration cap ({step.max_iterations}) was reached")
+            f"the iteration cap ({step.max_iterations}) was reached"
+            if done >= step.max_iterations else
+            f"the solver stopped making progress after {done} iterations at residual "
+            f"{residual:.1e}: the model's equilibrium is not within the tolerance here "
+            "(constraints that fight, or a bending weight against the stretch penalty)")
     run.solves.append(record)
     run.frame_done(sim)
 

@@ -11,7 +11,12 @@ local error of very short or sliver edges, whose absolute length errors the
 least-squares energy barely sees.
 
 The sparsity pattern depends only on the grab set: it is built once per grab set
-and every iteration refills its values in place.  (A backtracking line search on a
+and every iteration refills its values in place.  Where scikit-sparse is installed
+(``pip install -e ".[cholmod]"``, which needs SuiteSparse from the system), the matrix
+is factored by CHOLMOD's supernodal Cholesky with its symbolic analysis made once per
+pattern (10k-vertex strip, with OpenBLAS: 0.23 s against SuperLU's 0.40 s,
+``python bench/factorisations.py``); otherwise, or where CHOLMOD finds the damped
+matrix not positive definite, by SuperLU.  (A backtracking line search on a
 rejected step, instead of a new factorisation with more damping, was tried: the
 strip drag took 327 Gauss-Newton iterations instead of 141.)
 """
@@ -20,10 +25,16 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.sparse import csc_matrix
-from scipy.sparse.linalg import splu
+
+try:  # optional: no wheel, it builds against the system's SuiteSparse
+    from sksparse.cholmod import CholmodError, analyze
+except ImportError:  # pragma: no cover - depends on the machine
+    analyze = None
+    CholmodError = Exception
 
 from paperpbd.model import Model
 from paperpbd.solvers.base import Solver, residual, row_target, row_weights
+from paperpbd.solvers.factor import symmetric_lu
 from paperpbd.state import Control, State
 
 #: stretch weight over the largest bend weight: high enough that the penalty's strain
@@ -41,6 +52,13 @@ DAMPING_START, DAMPING_MIN, DAMPING_MAX = 1e-6, 1e-12, 1e6
 DAMPING_DOWN, DAMPING_UP = 3.0, 10.0
 #: factorisations tried per iteration before it gives up lowering the energy
 MAX_FACTORISATIONS = 8
+#: a call with a tolerance stops once FLAT_ITERATIONS iterations in a row did not take
+#: the residual below PROGRESS of its best: the energy's minimum is not within the
+#: tolerance (an isometric bending weight against the stretch penalty left a 10k
+#: elastica at strain 3.8e-4, and a solve to 1e-6 then ran its whole cap -- thousands
+#: of iterations of 0.3 s)
+PROGRESS = 0.99
+FLAT_ITERATIONS = 50
 
 
 class GaussNewtonSolver(Solver):
@@ -65,6 +83,7 @@ class GaussNewtonSolver(Solver):
         self.dof[free] = 3 * np.arange(int(free.sum()))
         self.n_dof = 3 * int(free.sum())
         self._slots = None  # the sparsity pattern, built at the first iteration that needs it
+        self._cholmod = None  # CHOLMOD's analysis of that pattern, when scikit-sparse is here
 
     def _build_pattern(self) -> None:
         """CSR pattern of J^T J over every kind, and each kind's (K, A, A, 3, 3) slots."""
@@ -123,9 +142,16 @@ class GaussNewtonSolver(Solver):
         if self._slots is None:
             self._build_pattern()
         weights = self._weights(control)
+        best, flat = np.inf, 0
         for _ in range(int(iterations)):
-            if tolerance > 0 and residual(self, x, control) < tolerance:
-                break
+            if tolerance > 0:
+                r = residual(self, x, control)
+                if r < tolerance:
+                    break
+                flat = 0 if r < PROGRESS * best else flat + 1
+                best = min(best, r)
+                if flat >= FLAT_ITERATIONS:
+                    break  # the energy's floor: more iterations will not reach it
             self._data[:] = 0.0
             self._grad[:] = 0.0
             e0 = 0.0
@@ -138,8 +164,7 @@ class GaussNewtonSolver(Solver):
                 self._data[self._diag_slot] = diag + self.damping * scale
                 h = csc_matrix((self._data, self._indices, self._indptr),
                                shape=(self.n_dof, self.n_dof))
-                step = splu(h, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                            options={"SymmetricMode": True}).solve(-self._grad)
+                step = self._solve(h, -self._grad)
                 trial = x.copy()
                 trial[free] += step.reshape(-1, 3)
                 if self.energy(trial, control) <= e0:
@@ -153,6 +178,17 @@ class GaussNewtonSolver(Solver):
             self._polish(x, POLISH_SWEEPS if accepted else STALLED_SWEEPS)
             done += 1
         return done
+
+    def _solve(self, h: csc_matrix, b: np.ndarray) -> np.ndarray:
+        if analyze is not None:
+            try:
+                if self._cholmod is None:
+                    self._cholmod = analyze(h, mode="supernodal")
+                self._cholmod.cholesky_inplace(h)
+                return self._cholmod(b)
+            except CholmodError:
+                pass  # not positive definite at this damping: SuperLU's LU takes it
+        return symmetric_lu(h).solve(b)
 
     def _polish(self, x: np.ndarray, sweeps: int) -> None:
         self._polish_links.project(x, self.inv_mass, self._edge_lam,

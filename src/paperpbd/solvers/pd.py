@@ -22,12 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import splu
+from scipy.spatial import cKDTree
 
 from paperpbd.constraints.links import extrapolated_projections
 from paperpbd.model import Model
 from paperpbd.solvers import kernels
 from paperpbd.solvers.base import Solver, row_target, row_weights
+from paperpbd.solvers.factor import Factor
 from paperpbd.state import Control, State
 
 #: weight of bend links relative to stretch links in the PD energy: small, so that the
@@ -40,6 +41,16 @@ PD_BEND_WEIGHT = 1e-3
 #: relax to 1e-4 in 0.72 s instead of 1.31 s; weight 10 helped the drag more and
 #: slowed the relax)
 PD_BOUNDARY_WEIGHT = 3.0
+#: PD weight of the edges about a point grab: 1 + POINT_GRAB_WEIGHT * h / d at rest
+#: distance d from it (h: the mean edge length).  A point pulls the sheet through the
+#: few edges around it: in a membrane the stress falls off as 1 / d, so with uniform
+#: weights PD's max strain sat on the grabbed vertex's own edges and the sheet folded
+#: there.  Measured (auto, Simulator defaults: 30 steps, 1e-4), 10k jittered strip
+#: point drag, 40 frames: worst frame 5.0e-2 -> 3.5e-3, final max dihedral 91 -> 16
+#: degrees; assets/scenes/rect10k_drag60.json: final strain 2.1e-3 -> 1.4e-3.  A cut-off
+#: weight, max(1, 10 h / d), folded that scene at the cut-off ring (154 degrees, 9.5 h
+#: from the grab); 3 helped less (8.6e-3), 20 folded more (93 against 64 degrees)
+POINT_GRAB_WEIGHT = 10.0
 #: PD weight of the rows of a linear kind (glue) in the matrix: a stretch link's
 LINEAR_ROW_WEIGHT = 1.0
 #: PD weight cap of non-linear rows (creases), which enter as gradient terms: above a
@@ -83,7 +94,8 @@ class ProjectiveDynamics(Solver):
         links = model.links
         w = np.where(links.is_bend, PD_BEND_WEIGHT, 1.0)
         w[: links.n_edges][self._boundary_edge_mask()] = PD_BOUNDARY_WEIGHT
-        self.link_weight = np.ascontiguousarray(w)
+        self._base_weight = np.ascontiguousarray(w)
+        self.link_weight = self._base_weight
         self._lu = None
         self._d_g = None
         self._prev_end = self._end = None
@@ -91,6 +103,25 @@ class ProjectiveDynamics(Solver):
     def _boundary_edge_mask(self) -> np.ndarray:
         """(E,) bool: the mesh edges on the sheet's boundary (one triangle only)."""
         return self.sheet.edge_triangles[:, 1] < 0
+
+    def _grab_weight(self, grabbed: np.ndarray) -> np.ndarray:
+        """(E,) PD weight factor of each edge for this grab set: 1 + POINT_GRAB_WEIGHT
+        * h / d, d the rest distance from the edge's midpoint to the nearest point grab
+        (a grabbed vertex with no grabbed neighbour), h the mean edge length."""
+        e = self.sheet.edges
+        factor = np.ones(self.sheet.n_edges)
+        held = np.zeros(self.model.n_vertices, bool)
+        held[grabbed] = True
+        touching = np.zeros(self.model.n_vertices, bool)
+        both = held[e[:, 0]] & held[e[:, 1]]
+        touching[e[both].ravel()] = True
+        points = np.flatnonzero(held & ~touching)
+        if points.size == 0:
+            return factor
+        rest = self.sheet.rest
+        d, _ = cKDTree(rest[points]).query(0.5 * (rest[e[:, 0]] + rest[e[:, 1]]))
+        h = float(self.sheet.edge_rest_length.mean())
+        return factor + POINT_GRAB_WEIGHT * h / np.maximum(d, 0.1 * h)
 
     # ------------------------------------------------------------------ factorisation
 
@@ -102,6 +133,8 @@ class ProjectiveDynamics(Solver):
         self._prev_end = self._end = None  # frame ends, for predict()
         self.row = -np.ones(n, np.int64)
         self.row[free] = np.arange(int(free.sum()))
+        self.link_weight = self._base_weight.copy()
+        self.link_weight[: self.sheet.n_edges] *= self._grab_weight(self._grabbed)
         e = self.sheet.edges
         i, j = e[:, 0], e[:, 1]
         one = self.link_weight[: len(e)]
@@ -129,8 +162,7 @@ class ProjectiveDynamics(Solver):
             a = lap[free][:, free].tocsc()
             self._prox = PROXIMAL * float(a.diagonal().mean())
             a = (a + self._prox * sp.identity(a.shape[0], format="csc")).tocsc()
-            self._lu = splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                            options={"SymmetricMode": True})
+            self._lu = Factor(a)
         self.begin_frame()
 
     def begin_frame(self) -> None:

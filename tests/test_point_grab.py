@@ -1,0 +1,85 @@
+"""Point grabs (the paper's constraint points) under PD: the sheet stays paper next to
+the grabbed vertex, and PD's numba back-substitution solves what SuperLU solves."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from bench import cases
+from scipy.sparse.linalg import spsolve
+
+from paperpbd.constraints.links import max_strain
+from paperpbd.simulator import Simulator
+from paperpbd.solvers.factor import Factor
+
+
+def test_factor_solves_the_system():
+    rng = np.random.default_rng(3)
+    pattern = cases.jittered_rectangle(1.0, 0.5, 20, 10)
+    tri = pattern.triangles
+    i = np.r_[tri[:, 0], tri[:, 1], tri[:, 2]]
+    j = np.r_[tri[:, 1], tri[:, 2], tri[:, 0]]
+    n = pattern.n_vertices
+    w = rng.uniform(0.5, 3.0, i.size)
+    lap = sp.coo_matrix((np.r_[w, w, -w, -w], (np.r_[i, j, i, j], np.r_[i, j, j, i])),
+                        shape=(n, n)).tocsc()
+    a = (lap + 1e-3 * sp.identity(n)).tocsc()
+    b = rng.standard_normal((n, 3))
+    x = Factor(a).solve(b)
+    assert np.abs(x - spsolve(a, b)).max() <= 1e-9 * np.abs(x).max()
+    assert np.abs(a @ x - b).max() < 1e-9
+
+
+def test_point_drag_frames_stay_near_paper():
+    """The benchmark's 1k point drag (jittered Delaunay strip held by one vertex at each
+    end, one carried over a half circle), PD with 30 steps a frame: with uniform edge
+    weights the worst frame was 1.2e-2, its max strain on the grabbed vertex's own edges
+    (POINT_GRAB_WEIGHT in solvers/pd.py); now under 6e-3, away from the grabs."""
+    p = cases.drag("1k", irregular=True, points=True)
+    sim = Simulator(p.sheet, method="pd", bend_stiffness=p.bend_stiffness, iterations=30,
+                    tolerance=1e-3, positions=p.start)
+    sim.grab(p.grabbed)
+    sheet = p.sheet
+    worst, near = 0.0, []
+    h = sheet.edge_rest_length.mean()
+    for f in range(1, 61):
+        t = p.targets(f)
+        for k in p.moving:
+            sim.set_target(int(p.grabbed[k]), t[k])
+        sim.step()
+        x = sim.positions
+        s = max_strain(x, sheet.edges, sheet.edge_rest_length)
+        worst = max(worst, s)
+        length = np.linalg.norm(x[sheet.edges[:, 0]] - x[sheet.edges[:, 1]], axis=1)
+        at = sheet.edges[np.argmax(np.abs(length / sheet.edge_rest_length - 1))]
+        near.append(np.linalg.norm(sheet.rest[at[0]] - sheet.rest[p.grabbed], axis=1).min())
+    assert worst < 6e-3
+    # the worst edge of most frames is not one of the grabbed vertices' own
+    assert np.median(near) > 1.5 * h
+
+
+def test_newton_cholmod_solves_what_superlu_solves():
+    """Where scikit-sparse is installed newton factors with CHOLMOD (analysis reused
+    over the pattern); its step must be SuperLU's."""
+    pytest.importorskip("sksparse.cholmod")
+    from scipy.sparse import csc_matrix
+    from scipy.sparse.linalg import splu
+
+    import paperpbd as pp
+    from paperpbd.model import Model
+    from paperpbd.solvers.newton import GaussNewtonSolver
+    from paperpbd.state import Control, State
+
+    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 0.25, 30, 8))
+    r = sheet.rest
+    ends = np.flatnonzero((r[:, 0] < 1e-9) | (r[:, 0] > 1 - 1e-9))
+    x = np.column_stack([0.9 * r[:, 0], r[:, 1], 0.05 * np.sin(np.pi * r[:, 0])])
+    gn = GaussNewtonSolver(Model(sheet, 0.05))
+    control = Control(ends, x[ends].copy(), version=1)
+    gn.step(State(x.copy()), control, 1)
+    h = csc_matrix((gn._data, gn._indices, gn._indptr), shape=(gn.n_dof, gn.n_dof))
+    b = np.random.default_rng(1).standard_normal(gn.n_dof)
+    expected = splu(h).solve(b)
+    for _ in range(2):  # the second time on the analysis made the first
+        got = gn._solve(h, b)
+        assert gn._cholmod is not None
+        assert np.abs(got - expected).max() <= 1e-8 * np.abs(expected).max()
