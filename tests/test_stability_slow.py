@@ -29,12 +29,10 @@ def test_10k_jerk_and_taut_pull(sheet10k):
     assert len(sim.infeasible_grabs()) == 2
 
 
-@pytest.mark.xfail(strict=True, reason="measured 2026-12-15: auto (hybrid, 30 iterations a "
-                   "frame) ends the 30-frame drag at max strain 7.5e-3 and, released, stalls "
-                   "at 4.3e-3 for 40 frames; newton recovers (635 s). Reported to the solver "
-                   "owner; strict, so the fix makes this test fail until the mark goes")
 def test_10k_drag_then_release_recovers(sheet10k):
-    """With the method users get: auto (hybrid at 10k vertices)."""
+    """With the method users get: auto (hybrid at 10k vertices).  Until PD handed its
+    stalls over to Gauss-Newton on a patch about the strained edges, the released strip
+    stayed at 4.3e-3 for 40 frames (measured 2026-12-15); now 7e-4 at the second frame."""
     sim = pp.Simulator(sheet10k, method="auto")
     assert sim.method == "hybrid"
     a, b = ends(sheet10k.pattern)

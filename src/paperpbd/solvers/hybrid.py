@@ -5,8 +5,11 @@ global error cheaply but converge only linearly and weight bending differently f
 the paper's energy.  Once the strain is below SWITCH_STRAIN or PD stops making
 progress, the frame continues with the ``newton`` solver's Gauss-Newton iterations
 (same energy and safeguard as ``newton``), which converge fast from a nearly
-isometric start -- on sheets of at most GN_MAX_VERTICES vertices; larger sheets stay
-with PD, where a factorisation costs too much.
+isometric start -- on sheets of at most GN_MAX_VERTICES vertices.  On larger sheets,
+where a factorisation of the whole sheet costs too much for a frame, a stalled PD
+phase hands over to Gauss-Newton on a patch about the strained edges when the error
+is local (next to point grabs, after a release), and a long call (a ``solve``) to
+Gauss-Newton on the whole sheet when it is not.
 """
 
 from __future__ import annotations
@@ -14,8 +17,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import csr_matrix
 
 from paperpbd.constraints.links import max_strain
+from paperpbd.core.geometry import edge_strain
 from paperpbd.model import Model
 from paperpbd.solvers.base import Solver, residual
 from paperpbd.solvers.newton import GaussNewtonSolver
@@ -48,6 +53,20 @@ GN_MAX_VERTICES = 1000
 #: (a Delaunay 90-degree sector of 1330 vertices closed into a cone: PD alone stalled
 #: at strain 1.2e-3 after 3000 steps, 1.0 s; Gauss-Newton reached 6e-7 in 5 steps)
 GN_SOLVE_MAX_VERTICES = 20000
+#: on sheets too large for Gauss-Newton, a PD phase that stalls above the tolerance
+#: hands over to Gauss-Newton on a patch: the vertices of every edge strained more than
+#: PATCH_STRAIN_FRACTION of the max strain (and more than the tolerance), grown by
+#: PATCH_RINGS rings, the rest of the sheet held where PD left it -- when the patch has
+#: at most PATCH_MAX_VERTICES vertices.  What PD leaves above 1e-3 next to point
+#: grabs, and after a release, is such a local error (a released 10k strip: PD held
+#: at 2.0e-3 for 40 frames; two rounds on patches of 3.2k and 3.0k vertices gave 3e-4
+#: in 1.2 s).  Three rings were too few: the patch's held border, strained 5e-4
+#: by PD, left no isometric solution inside (1.4e-3 after four rounds).
+PATCH_STRAIN_FRACTION = 0.25
+PATCH_RINGS = 12
+PATCH_MAX_VERTICES = 5000
+#: Gauss-Newton iterations on one patch before its edges are measured again
+PATCH_ITERATIONS = 10
 
 
 @dataclass
@@ -60,6 +79,8 @@ class FramePhase:
     pd_best: float = np.inf  # best max strain of the PD steps so far
     started: bool = False  # the frame's first step call happened
     used_gn: bool = False  # Gauss-Newton ran in this frame
+    stalled: bool = False  # PD stopped making progress (or ran PD_MAX steps)
+    patch_failed: bool = False  # the error was not local enough for a patch
 
 
 class HybridSolver(Solver):
@@ -77,6 +98,12 @@ class HybridSolver(Solver):
         super().__init__(model)
         self.pd = ProjectiveDynamics(model)
         self.gn = GaussNewtonSolver(model)
+        self.patch_gn = GaussNewtonSolver(model)  # its own workspace: other grab sets
+        self.patch_steps = 0
+        self._patch_version = 0
+        self._adjacency = None
+        self._end = self._ended = None  # the last frame's end (positions, targets,
+        # version) and its FramePhase
         self.switch_strain = SWITCH_STRAIN
         self.stall_ratio = STALL_RATIO
         self.gn_steps = 0
@@ -111,7 +138,7 @@ class HybridSolver(Solver):
 
     def begin_frame(self) -> None:
         self.pd.begin_frame()
-        self.frame = FramePhase()
+        self._ended, self.frame = self.frame, FramePhase()
 
     def predict(self, state: State, control: Control, held: np.ndarray) -> bool:
         self.refresh(control)
@@ -124,9 +151,61 @@ class HybridSolver(Solver):
     def step(self, state: State, control: Control, iterations: int,
              tolerance: float = 0.0) -> int:
         self.refresh(control)
+        if not self.frame.started and self._still(state, control):
+            self.frame = self._ended  # nothing moved: this frame goes on with the last
         done = self._step(state, control, iterations, tolerance)
         self._last_used_gn = self.frame.used_gn
         self.pd.mark_end(state.positions)
+        self._end = (state.positions.copy(), control.targets.copy(), control.version)
+        return done
+
+    def _still(self, state: State, control: Control) -> bool:
+        """The frame starts where the last ended, with the same grabs and targets (a
+        sheet let go, or held still): its PD steps continue the last frame's, so
+        that a stall over several frames is seen as one (and handed over)."""
+        end = self._end
+        return (end is not None and self._ended is not None and end[2] == control.version
+                and np.array_equal(end[1], control.targets)
+                and np.array_equal(end[0], state.positions))
+
+    def _patch_steps(self, state: State, control: Control, budget: int,
+                     tolerance: float) -> int:
+        """Gauss-Newton rounds on patches about the strained edges (PATCH_*), up to
+        ``budget`` iterations; stops below the tolerance, or when the strained edges
+        no longer fit in a patch, or a round does not lower the max strain."""
+        x, sheet = state.positions, self.sheet
+        e = sheet.edges
+        if self._adjacency is None:
+            n, ptr = self.model.n_vertices, sheet.neighbors_ptr
+            self._adjacency = csr_matrix((np.ones(len(sheet.neighbors)), sheet.neighbors, ptr),
+                                         shape=(n, n))
+        held = np.zeros(self.model.n_vertices, bool)
+        held[control.grabbed] = True
+        done = 0
+        while done < budget:
+            strain = edge_strain(x, e, sheet.edge_rest_length)
+            worst = float(strain.max())
+            if not worst > tolerance:
+                break
+            patch = np.zeros(self.model.n_vertices)
+            patch[e[strain > max(tolerance, PATCH_STRAIN_FRACTION * worst)].ravel()] = 1.0
+            for _ in range(PATCH_RINGS):
+                patch = patch + self._adjacency @ patch
+            free = (patch > 0) & ~held
+            if not 0 < free.sum() <= PATCH_MAX_VERTICES:
+                break
+            fixed = np.flatnonzero(~free)
+            self._patch_version -= 1  # never a Control's own version (those count up)
+            sub = Control(fixed, x[fixed].copy(), control.row_target, control.row_scale,
+                          self._patch_version)
+            before = x.copy()
+            n = self.patch_gn.step(state, sub, min(PATCH_ITERATIONS, budget - done),
+                                   tolerance)
+            self.patch_steps += n
+            done += max(n, 1)
+            if not self._error(x, control, max_strain(x, e, sheet.edge_rest_length)) < worst:
+                x[:] = before  # the round did not help: PD's result stands
+                break
         return done
 
     def _step(self, state: State, control: Control, iterations: int, tolerance: float) -> int:
@@ -135,19 +214,42 @@ class HybridSolver(Solver):
         self.pd.refresh(control)
         if pd._lu is None:  # nothing is free
             return 0
-        edges, erest = self.sheet.edges, self.sheet.edge_rest_length
-        done, budget = 0, int(iterations)
-        strain = self._error(x, control, max_strain(x, edges, erest))
+        budget = int(iterations)
+        strain = self._error(x, control, max_strain(x, self.sheet.edges,
+                                                    self.sheet.edge_rest_length))
         if not f.started:
             f.started = True
-            if self._gn_allowed() and pd.mean_strain(x) < GN_FIRST_MEAN_STRAIN:
+            if self.model.n_vertices <= self.GN_MAX_VERTICES \
+                    and pd.mean_strain(x) < GN_FIRST_MEAN_STRAIN:
                 f.pd = False  # a small, local error on a small sheet: GN first
+        done, strain = self._pd_phase(x, control, budget, tolerance, strain)
+        if done < budget and f.stalled and self.model.n_vertices > self.GN_MAX_VERTICES:
+            # a sheet too large for Gauss-Newton frames: on a patch, if the error is local
+            n = self._patch_steps(state, control, budget - done, tolerance)
+            done += n
+            if n == 0:  # it is not: PD goes on, up to PD_MAX steps in a long call
+                f.pd, f.patch_failed = True, True
+                more, strain = self._pd_phase(x, control, budget - done, tolerance, strain)
+                done += more
+        if done < budget and self._gn_allowed() and not f.pd:
+            n = self.gn.step(state, control, budget - done, tolerance)
+            self.gn_steps += n
+            f.used_gn = f.used_gn or n > 0
+            done += n
+        return done
+
+    def _pd_phase(self, x: np.ndarray, control: Control, budget: int, tolerance: float,
+                  strain: float) -> tuple[int, float]:
+        """PD steps until the tolerance, the budget, or a hand-over (f.pd turns False;
+        f.stalled when PD stopped making progress); returns (steps, error)."""
+        pd, f = self.pd, self.frame
+        done = 0
         if f.pd:
             start, start_strain = x.copy(), strain
             pd.local = None  # x may have been moved since the last call (targets)
         while f.pd and done < budget:
             if tolerance > 0 and strain < tolerance:
-                return done
+                break
             if strain < self.switch_strain and self._gn_allowed():
                 f.pd = False
                 break
@@ -158,20 +260,16 @@ class HybridSolver(Solver):
             f.pd_best = min(f.pd_best, strain)
             if not np.isfinite(strain):
                 f.pd = False
-            elif not self._gn_allowed():
-                pass  # nothing better to hand over to
-            elif f.pd_count >= PD_MAX:
-                f.pd = False
+            elif f.pd_count >= PD_MAX and (self._gn_allowed() or not f.patch_failed):
+                f.pd, f.stalled = False, True
+            elif f.patch_failed:
+                pass  # PD goes on: Gauss-Newton only on a small sheet or after PD_MAX
             elif f.pd_count % PD_CHECK == 0:
                 # max strain oscillates under Anderson mixing: judge progress by the best
                 if f.pd_best > self.stall_ratio * f.pd_last:
-                    f.pd = False
+                    f.pd, f.stalled = False, True
                 f.pd_last = f.pd_best
             if not f.pd and not strain < start_strain:
-                x[:] = start  # PD made it worse: hand Gauss-Newton the frame's start
-        if done < budget and self._gn_allowed():
-            n = self.gn.step(state, control, budget - done, tolerance)
-            self.gn_steps += n
-            f.used_gn = f.used_gn or n > 0
-            done += n
-        return done
+                x[:] = start  # PD made it worse: hand over the frame's start
+                strain = start_strain
+        return done, strain
