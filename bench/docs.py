@@ -1,14 +1,14 @@
 """Regenerate every measured table and picture in docs/ (so that none goes stale).
 
     python bench/docs.py                  # everything (a few minutes on 2 shared cores)
-    python bench/docs.py --only pictures  # one part: shaping, strain, pictures, speed
+    python bench/docs.py --only pictures  # one part: shaping, strain, pictures, speed, bench
 
 Each generated part of a markdown file sits between ``<!-- docs.py:begin NAME -->`` and
 ``<!-- docs.py:end NAME -->`` and is rewritten whole, ending with a line that names
 the command, the git commit and the machine it came from (``provenance``);
 tests/test_docs.py checks that every measured table in docs/ carries such a line.
-Pictures go to docs/images.  docs/benchmarks.md is the full benchmark's
-(``python -m paperpbd bench``), not this script's.
+Pictures go to docs/images.  ``--only bench`` runs the quick benchmark
+(``python -m paperpbd bench --quick``) into docs/benchmarks/quick and docs/benchmarks.md.
 """
 
 from __future__ import annotations
@@ -222,7 +222,35 @@ def speed() -> None:
                   + provenance(COMMAND + " --only speed"))
 
 
-PARTS = {"shaping": shaping, "strain": strain, "pictures": pictures, "speed": speed}
+def bench() -> None:
+    """docs/benchmarks.md: the quick benchmark run whole (targets met and missed, every
+    case's table, the peers side by side, the machine), its files in docs/benchmarks/quick."""
+    import time
+
+    out = DOCS / "benchmarks" / "quick"
+    t = time.perf_counter()
+    _cli("bench", "--quick", "--out", str(out))
+    wall = time.perf_counter() - t
+    report = (out / "results.md").read_text().splitlines()
+    body = "\n".join("#" + line if line.startswith("#") else line for line in report[1:])
+    pictures = "\n".join(f"![{p.stem}](benchmarks/quick/{p.name})"
+                          for p in sorted(out.glob("*.png")))
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    replace_block(DOCS / "benchmarks.md", "quick-run", f"""
+{body}
+
+### Pictures: max strain against time per case and size
+
+{pictures}
+
+{wall:.0f} s wall, load average {load:.1f} at the end (other work on the machine makes
+times up to 2x longer; ratios within the run hold).  The report and its JSON:
+[results.md](benchmarks/quick/results.md), [results.json](benchmarks/quick/results.json).
+{provenance(COMMAND + " --only bench")}""")
+
+
+PARTS = {"shaping": shaping, "strain": strain, "pictures": pictures, "speed": speed,
+         "bench": bench}
 
 
 def main(argv=None) -> int:

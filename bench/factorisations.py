@@ -1,25 +1,31 @@
-"""Sparse factorisations of the Gauss-Newton matrix: SuperLU (scipy, what newton uses)
-against a sparse Cholesky (cholespy, CHOLMOD inside), and the time of one newton
-iteration, on a 10k-vertex strip held at both ends.
+"""Sparse factorisations: the Gauss-Newton matrix of a 10k-vertex strip held at both
+ends in SuperLU (scipy, what newton uses), cholespy and CHOLMOD (scikit-sparse, with
+its symbolic analysis done once and only the numeric factorisation repeated), the time
+of one newton iteration; and PD's back-substitution (solvers/factor.py, numba on
+SuperLU's factors) against SuperLU's own solve on the benchmark's 1k/10k/100k strips.
 
     python bench/factorisations.py [--nx 199 --ny 49] [--repeat 5]
 
-Prints medians.  scikit-sparse (CHOLMOD with a reusable symbolic analysis) does not
-build here against Debian's SuiteSparse (cholmod_common has no 'nsbounds_hit'), and
-cholespy factors from scratch every time (no symbolic reuse), so neither reuses the
-analysis across iterations; the comparison says which factorisation is faster."""
+Prints medians.  scikit-sparse has no wheel: 0.4.12 builds against Debian's
+SuiteSparse 5.12 (``apt install libsuitesparse-dev``, then ``pip install cython
+'setuptools<70'`` and ``pip install --no-build-isolation scikit-sparse==0.4.12``;
+0.4.16 fails on cholmod_common's 'nsbounds_hit'); Debian's reference BLAS makes its
+supernodal factorisation slow, OpenBLAS (``apt install libopenblas0-pthread``) fixes
+that.  cholespy factors from scratch every time."""
 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from scipy.sparse import csc_matrix
-from scipy.sparse.linalg import splu
 
 import paperpbd as pp
 from paperpbd.model import Model
+from paperpbd.solvers.factor import symmetric_lu
 from paperpbd.solvers.newton import GaussNewtonSolver
 from paperpbd.state import Control, State
 
@@ -57,10 +63,8 @@ def main() -> None:
         return float(np.median(ts))
 
     print(f"{sheet.n_vertices} vertices, {solver.n_dof} unknowns, {h.nnz} nonzeros")
-    lu = splu(h, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-              options={"SymmetricMode": True})
-    t_lu = median(lambda: splu(h, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                               options={"SymmetricMode": True}))
+    lu = symmetric_lu(h)
+    t_lu = median(lambda: symmetric_lu(h))
     print(f"SuperLU factorisation: {t_lu:.3f} s (L: {lu.L.nnz} nonzeros), "
           f"solve {median(lambda: lu.solve(-solver._grad)):.4f} s")
     try:
@@ -75,9 +79,44 @@ def main() -> None:
         t_ch = median(chol)
         print(f"cholespy factorisation: {t_ch:.3f} s ({t_ch / t_lu:.2f} x SuperLU's)")
 
+    try:
+        from sksparse.cholmod import analyze
+    except ImportError:
+        print("scikit-sparse not installed (needs libsuitesparse-dev): pip install scikit-sparse")
+    else:
+        t = time.perf_counter()
+        factor = analyze(h, mode="supernodal", ordering_method="amd")
+        t_an = time.perf_counter() - t
+        t_num = median(lambda: factor.cholesky_inplace(h))
+        t_full = median(lambda: analyze(h, mode="supernodal").cholesky(h))
+        print(f"CHOLMOD: analysis {t_an:.3f} s once, numeric refactorisation {t_num:.3f} s "
+              f"({t_num / t_lu:.3f} x SuperLU's), analysis + factorisation {t_full:.3f} s, "
+              f"solve {median(lambda: factor(-solver._grad)):.4f} s")
+
     def iteration():
         solver.step(State(x0.copy()), control, 1)
     print(f"one newton iteration: {median(iteration):.3f} s")
+    pd_back_substitution(median)
+
+
+def pd_back_substitution(median) -> None:
+    """PD's global step: SuperLU's solve against solvers/factor.py on the same factors."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from bench import cases
+    from paperpbd.simulator import Simulator
+
+    for size in ("1k", "10k", "100k"):
+        p = cases.drag(size)
+        sim = Simulator(p.sheet, method="pd", bend_stiffness=p.bend_stiffness,
+                        iterations=1, tolerance=0.0, positions=p.start)
+        sim.grab(p.grabbed)
+        sim.step()
+        pd = sim.solver
+        lu = pd._lu.superlu
+        rhs = pd.local_step(sim.state.positions, sim.control).rhs
+        t_lu, t_nb = median(lambda: lu.solve(rhs)), median(lambda: pd._lu.solve(rhs))  # noqa: B023
+        print(f"PD back-substitution, {size} ({p.sheet.n_vertices} vertices): SuperLU "
+              f"{1e3 * t_lu:.2f} ms, numba {1e3 * t_nb:.2f} ms ({t_lu / t_nb:.2f}x)")
 
 
 if __name__ == "__main__":

@@ -309,7 +309,8 @@ def markdown(results: dict, ours: str = "auto") -> str:
     cfg, mach = results["settings"], results["machine"]
     parts = [f"# paperpbd benchmark ({'quick' if results['quick'] else 'full'} run)", "",
              f"{mach['date']}, Python {mach['python']}, numpy {mach['numpy']}, scipy "
-             f"{mach['scipy']}, numba {mach['numba']} ({mach['numba_threads']} threads); "
+             f"{mach['scipy']}, numba {mach['numba']} ({mach['numba_threads']} threads), newton "
+             f"factorisation {mach.get('newton_factorisation', '?')}; "
              f"run took {results['wall_s']:.0f} s.", "", "```", mach["lscpu"], "```", "",
              f"Caps: a drag run stops after {cfg['drag_cap']} s of solver time "
              f"({cfg.get('tolerance_cap', cfg['drag_cap'])} s for a run to a tolerance; frames run "
