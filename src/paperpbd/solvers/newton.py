@@ -45,6 +45,12 @@ STRETCH_PENALTY = 1e7
 POLISH_SWEEPS = 2
 #: ... and after a step that could not lower the energy (the penalty's floor reached)
 STALLED_SWEEPS = 20
+#: ... which may take back at most this fraction of what the accepted step gained:
+#: against a crease that fights the bending, they undid it all and the two cycled for
+#: ever (a creased square, isometric weight 1: stuck at strain 5.9e-3, with the guard
+#: 1.6e-3, the energy's minimum); 0.5 kept too little of their work (a released
+#: random sheet, tests/test_fuzz.py, stalled at 6.7e-3)
+POLISH_GIVE_BACK = 0.9
 #: Levenberg-Marquardt damping, relative to the mean diagonal: start, floor, ceiling,
 #: and the factors it is divided by after an accepted step / multiplied by after a
 #: rejected one (Nielsen's classic 1/3 and 10)
@@ -167,15 +173,19 @@ class GaussNewtonSolver(Solver):
                 step = self._solve(h, -self._grad)
                 trial = x.copy()
                 trial[free] += step.reshape(-1, 3)
-                if self.energy(trial, control) <= e0:
+                e1 = self.energy(trial, control)
+                if e1 <= e0:
                     x[:] = trial
                     self.damping = max(self.damping / DAMPING_DOWN, DAMPING_MIN)
                     accepted = True
                     break
                 self.damping = min(self.damping * DAMPING_UP, DAMPING_MAX)
             # at the penalty's floor Gauss-Newton cannot lower the energy any more; the
-            # hard sweeps still lower the strain, so they run either way
+            # hard sweeps still lower the strain, so they run either way (within
+            # POLISH_GIVE_BACK of the step's gain)
             self._polish(x, POLISH_SWEEPS if accepted else STALLED_SWEEPS)
+            if accepted and self.energy(x, control) > e1 + POLISH_GIVE_BACK * (e0 - e1):
+                x[:] = trial
             done += 1
         return done
 
