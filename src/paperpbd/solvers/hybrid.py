@@ -38,7 +38,11 @@ PD_MAX = 400
 #: GN_FIRST_MEAN_STRAIN skips the PD phase: a small, local error (a grabbed vertex
 #: moved a little) is removed in a few Gauss-Newton steps, while PD would spend the
 #: frame's budget before handing over (assets/scenes/strip_drag.json, 451 vertices:
-#: worst frame 9.2e-5 against 1.5e-1 with PD first)
+#: worst frame 9.2e-5 against 1.5e-1 with PD first).  The same on larger sheets in a
+#: solve to a tolerance below SWITCH_STRAIN, which only Gauss-Newton reaches (shaped
+#: Delaunay cones to 1e-6, bench/shape.py: 1271 vertices 1.9 s -> 0.68 s, 9884
+#: vertices 48.7 s -> 11.3 s); not in a frame to 1e-3, which PD reaches (the 10k
+#: edge drag's buckling frame: 1.15 s with PD, 14.2 s with whole-sheet Gauss-Newton)
 GN_FIRST_MEAN_STRAIN = 1e-2
 #: Gauss-Newton runs only on sheets of at most this many vertices.  Above, one
 #: factorisation costs more than a hundred PD steps (0.3 s at 10k vertices against
@@ -47,7 +51,8 @@ GN_FIRST_MEAN_STRAIN = 1e-2
 #: vertices (the benchmark's 1k drag) a step costs 17 ms against 0.2 ms for PD,
 #: and PD with predict() keeps every frame at 30 steps under 1.5e-3 (median 2e-5).
 GN_MAX_VERTICES = 1000
-#: ... except in a long call (a ``solve``: more than PD_MAX iterations asked), where PD
+#: ... except in a solve (a call asking more than PD_MAX iterations, or a tolerance
+#: below SWITCH_STRAIN, which only Gauss-Newton reaches in its time), where PD
 #: hands over to Gauss-Newton once it stops making progress on sheets of up to this
 #: many vertices: a few factorisations cost less than thousands of stalled PD steps
 #: (a Delaunay 90-degree sector of 1330 vertices closed into a cone: PD alone stalled
@@ -210,7 +215,7 @@ class HybridSolver(Solver):
 
     def _step(self, state: State, control: Control, iterations: int, tolerance: float) -> int:
         pd, f, x = self.pd, self.frame, state.positions
-        self._long_call = int(iterations) > PD_MAX
+        self._long_call = int(iterations) > PD_MAX or 0.0 < tolerance < self.switch_strain
         self.pd.refresh(control)
         if pd._lu is None:  # nothing is free
             return 0
@@ -219,9 +224,10 @@ class HybridSolver(Solver):
                                                     self.sheet.edge_rest_length))
         if not f.started:
             f.started = True
-            if self.model.n_vertices <= self.GN_MAX_VERTICES \
+            tight = 0.0 < tolerance < self.switch_strain
+            if self._gn_allowed() and (tight or self.model.n_vertices <= self.GN_MAX_VERTICES) \
                     and pd.mean_strain(x) < GN_FIRST_MEAN_STRAIN:
-                f.pd = False  # a small, local error on a small sheet: GN first
+                f.pd = False  # a small error, and Gauss-Newton is what gets there: GN first
         done, strain = self._pd_phase(x, control, budget, tolerance, strain)
         if done < budget and f.stalled and self.model.n_vertices > self.GN_MAX_VERTICES:
             # a sheet too large for Gauss-Newton frames: on a patch, if the error is local
