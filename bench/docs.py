@@ -224,13 +224,19 @@ def speed() -> None:
 
 def bench() -> None:
     """docs/benchmarks.md: the quick benchmark run whole (targets met and missed, every
-    case's table, the peers side by side, the machine), its files in docs/benchmarks/quick."""
+    case's table, the peers side by side, the machine) and the net assemblies of
+    bench/assembly.py, its files in docs/benchmarks/quick."""
     import time
 
     out = DOCS / "benchmarks" / "quick"
     t = time.perf_counter()
     _cli("bench", "--quick", "--out", str(out))
     wall = time.perf_counter() - t
+    from bench import assembly
+
+    nets = io.StringIO()
+    with contextlib.redirect_stdout(nets):
+        assembly.main()
     report = (out / "results.md").read_text().splitlines()
     body = "\n".join("#" + line if line.startswith("#") else line for line in report[1:])
     pictures = "\n".join(f"![{p.stem}](benchmarks/quick/{p.name})"
@@ -238,6 +244,16 @@ def bench() -> None:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     replace_block(DOCS / "benchmarks.md", "quick-run", f"""
 {body}
+
+### Net assembly: unfolded models folded and glued by their scenes (`python bench/assembly.py`)
+
+Each model unfolded (`unfold`), its scene (fold 60 frames, glue 40 frames, solve to
+1e-6) played by the scene runner with the default method; errors in mean edge lengths
+after a rigid fit to the model.
+
+```
+{nets.getvalue().strip()}
+```
 
 ### Pictures: max strain against time per case and size
 

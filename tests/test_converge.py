@@ -1,12 +1,13 @@
 """The default solver converges on irregular, shaped patterns (issue 13): a jittered
 Delaunay sector closed into a cone and solved with `auto` reaches its tolerance, as do
-fuzzed irregular strips with point grabs."""
+fuzzed irregular strips with point grabs, and 20 fuzzed sheets with cuts."""
 
 import numpy as np
 import pytest
 from scipy.spatial import Delaunay
 
 import paperpbd as pp
+from paperpbd.pattern.generate import slit_rectangle
 from paperpbd.pattern.pattern import Pattern
 from paperpbd.shaping import shape_simulator
 
@@ -68,4 +69,55 @@ def test_point_grab_drags_on_fuzzed_irregular_strips_converge(seed):
     sim.grab([a, b])
     sim.drag(b, [0.6, 0.125, 0.3], frames=10)
     sim.solve(1e-6, 2000)
+    assert sim.max_strain() < 1e-6
+
+
+def fuzzed_cut_sheet(seed):
+    """A random rectangle (1-2 x 0.3-1, 16-60 cells across) with 0-2 random slits (from
+    the bottom edge, or both tips inside), its interior vertices jittered by up to 0.2
+    of a cell (slit lips and the outline stay, so no triangle flips): 150-1500
+    vertices, irregular, cut like a net.  Returns (pattern, the seed's rng)."""
+    rng = np.random.default_rng(seed)
+    w, height = rng.uniform(1.0, 2.0), rng.uniform(0.3, 1.0)
+    nx = int(rng.integers(16, 60))
+    ny = max(4, int(round(nx * height / w * rng.uniform(0.8, 1.25))))
+    slits, columns = [], set()
+    for _ in range(int(rng.integers(0, 3))):
+        x = rng.uniform(0.2, 0.8) * w
+        slit = ((x, 0.0, rng.uniform(0.3, 0.7) * height) if rng.random() < 0.5 else
+                (x, rng.uniform(0.2, 0.4) * height, rng.uniform(0.6, 0.8) * height))
+        column = int(round(x / (w / nx)))
+        if column not in columns and 0 < column < nx:
+            columns.add(column)
+            slits.append(slit)
+    p = slit_rectangle(w, height, nx, ny, slits=tuple(slits))
+    sheet = pp.SheetModel(p)
+    outline = np.zeros(sheet.n_vertices, bool)
+    outline[sheet.edges[sheet.edge_triangles[:, 1] < 0].ravel()] = True
+    rest = p.rest.copy()
+    rest[~outline] += rng.uniform(-0.2, 0.2, (int((~outline).sum()), 2)) * [w / nx, height / ny]
+    return Pattern.from_arrays(rest, p.triangles), rng
+
+
+@pytest.mark.parametrize("seed", [s if s < 6 else pytest.param(s, marks=pytest.mark.slow)
+                                  for s in range(20)])
+def test_point_grab_drags_on_fuzzed_cut_sheets_converge(seed):
+    """Two random vertices grabbed, one carried 10 frames towards the other (10-50%
+    closer) and lifted, Simulator defaults; then `auto`'s solve reaches 1e-6.  Measured
+    2026-12-17: all 20 converge (150-1485 vertices, 3 of them through hybrid); seed 16
+    (950 vertices, two boundary points pushed together: the sheet buckles) takes 212
+    Gauss-Newton iterations in its solve and 15-18 s in all, the others at most 292
+    hybrid steps and 3.4 s.  Seeds 6-19 are marked slow."""
+    p, rng = fuzzed_cut_sheet(seed)
+    sheet = pp.SheetModel(p)
+    piece = np.flatnonzero(sheet.piece == np.argmax(np.bincount(sheet.piece)))
+    a, b = rng.choice(piece, 2, replace=False)
+    ra, rb = p.rest[a], p.rest[b]
+    closer = rng.uniform(0.5, 0.9)
+    to = np.r_[ra + closer * (rb - ra), rng.uniform(0.1, 0.4) * np.linalg.norm(rb - ra)]
+    sim = pp.Simulator(sheet)  # method auto
+    sim.grab([a, b])
+    sim.drag(b, to, frames=10)
+    sim.solve(1e-6, 5000)
+    assert sim.infeasible_grabs().size == 0
     assert sim.max_strain() < 1e-6
