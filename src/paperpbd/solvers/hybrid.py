@@ -9,11 +9,13 @@ isometric start -- on sheets of at most GN_MAX_VERTICES vertices.  On larger she
 where a factorisation of the whole sheet costs too much for a frame, a stalled PD
 phase hands over to Gauss-Newton on a patch about the strained edges when the error
 is local (next to point grabs, after a release), and a long call (a ``solve``) to
-Gauss-Newton on the whole sheet when it is not.
+Gauss-Newton on the whole sheet when it is not -- for as long as Gauss-Newton makes
+faster progress per second than PD did (a buckling, crumpling sheet: it does not).
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,6 +74,12 @@ PATCH_RINGS = 12
 PATCH_MAX_VERTICES = 5000
 #: Gauss-Newton iterations on one patch before its edges are measured again
 PATCH_ITERATIONS = 10
+#: on a sheet above GN_MAX_VERTICES, whole-sheet Gauss-Newton after a PD phase runs
+#: GN_CHUNK steps at a time and hands the frame back to PD once its progress per
+#: second (ln of the error's drop) is below PD's over its last PD_CHECK steps: on a
+#: square compressed by 20% (bench relax, 10k) Gauss-Newton took 25 s from 1e-4 to
+#: 1e-5 where PD alone takes 14 s, and on its jittered Delaunay twin 400 s to 1.3e-3
+GN_CHUNK = 3
 
 
 @dataclass
@@ -86,6 +94,9 @@ class FramePhase:
     used_gn: bool = False  # Gauss-Newton ran in this frame
     stalled: bool = False  # PD stopped making progress (or ran PD_MAX steps)
     patch_failed: bool = False  # the error was not local enough for a patch
+    pd_rate: float | None = None  # PD's progress, ln(error drop) per second, last window
+    window: tuple[float, float] | None = None  # (time, best error) of that window's start
+    pd_only: bool = False  # Gauss-Newton was slower than PD: PD to the frame's end
 
 
 class HybridSolver(Solver):
@@ -238,11 +249,50 @@ class HybridSolver(Solver):
                 more, strain = self._pd_phase(x, control, budget - done, tolerance, strain)
                 done += more
         if done < budget and self._gn_allowed() and not f.pd:
-            n = self.gn.step(state, control, budget - done, tolerance)
+            done += self._gn_phase(state, control, budget - done, tolerance)
+        return done
+
+    def _gn_phase(self, state: State, control: Control, budget: int, tolerance: float) -> int:
+        """Gauss-Newton on the whole sheet.  On a sheet above GN_MAX_VERTICES, after a PD
+        phase, it runs GN_CHUNK steps at a time and hands the frame back to PD for good
+        once its progress per second falls below PD's last (GN_CHUNK)."""
+        f, x = self.frame, state.positions
+        if f.pd_rate is None or self.model.n_vertices <= self.GN_MAX_VERTICES:
+            n = self.gn.step(state, control, budget, tolerance)
+            self.gn_steps += n
+            f.used_gn = f.used_gn or n > 0
+            return n
+        done = 0
+        error = self._error(x, control, max_strain(x, self.sheet.edges,
+                                                   self.sheet.edge_rest_length))
+        while done < budget:
+            t0, chunk = time.perf_counter(), min(GN_CHUNK, budget - done)
+            n = self.gn.step(state, control, chunk, tolerance)
             self.gn_steps += n
             f.used_gn = f.used_gn or n > 0
             done += n
+            if n < chunk:  # at the tolerance (or nothing free)
+                break
+            after = self._error(x, control, max_strain(x, self.sheet.edges,
+                                                       self.sheet.edge_rest_length))
+            rate = np.log(error / after) / (time.perf_counter() - t0) if after < error else 0.0
+            error = after
+            if not rate >= f.pd_rate:
+                f.pd, f.pd_only = True, True
+                more, _ = self._pd_phase(x, control, budget - done, tolerance, error)
+                done += more
+                break
         return done
+
+    @staticmethod
+    def _measure_pd(f: FramePhase) -> None:
+        """PD's progress since the window's start, ln(error drop) per second, and a new
+        window; a hand-over between checks keeps the last full window's rate."""
+        now, (t0, best0) = time.perf_counter(), f.window
+        if f.pd_rate is None or f.pd_count % PD_CHECK == 0:
+            f.pd_rate = float(np.log(best0 / f.pd_best) / (now - t0)) \
+                if f.pd_best < best0 and now > t0 else 0.0
+        f.window = (now, f.pd_best)
 
     def _pd_phase(self, x: np.ndarray, control: Control, budget: int, tolerance: float,
                   strain: float) -> tuple[int, float]:
@@ -253,11 +303,14 @@ class HybridSolver(Solver):
         if f.pd:
             start, start_strain = x.copy(), strain
             pd.local = None  # x may have been moved since the last call (targets)
+        if f.pd and f.window is None:
+            f.window = (time.perf_counter(), strain)
         while f.pd and done < budget:
             if tolerance > 0 and strain < tolerance:
                 break
-            if strain < self.switch_strain and self._gn_allowed():
+            if strain < self.switch_strain and self._gn_allowed() and not f.pd_only:
                 f.pd = False
+                self._measure_pd(f)
                 break
             pd.anderson_step(x, control)
             done += 1
@@ -266,8 +319,11 @@ class HybridSolver(Solver):
             f.pd_best = min(f.pd_best, strain)
             if not np.isfinite(strain):
                 f.pd = False
+            elif f.pd_only:
+                pass  # Gauss-Newton was slower in this frame
             elif f.pd_count >= PD_MAX and (self._gn_allowed() or not f.patch_failed):
                 f.pd, f.stalled = False, True
+                self._measure_pd(f)
             elif f.patch_failed:
                 pass  # PD goes on: Gauss-Newton only on a small sheet or after PD_MAX
             elif f.pd_count % PD_CHECK == 0:
@@ -275,6 +331,7 @@ class HybridSolver(Solver):
                 if f.pd_best > self.stall_ratio * f.pd_last:
                     f.pd, f.stalled = False, True
                 f.pd_last = f.pd_best
+                self._measure_pd(f)
             if not f.pd and not strain < start_strain:
                 x[:] = start  # PD made it worse: hand over the frame's start
                 strain = start_strain
