@@ -145,6 +145,19 @@ class HybridSolver(Solver):
         n = self.model.n_vertices
         return n <= self.GN_MAX_VERTICES or (self._long_call and n <= GN_SOLVE_MAX_VERTICES)
 
+    def _error_of(self, x: np.ndarray, control: Control) -> float:
+        """``_error`` with the max strain measured here."""
+        return self._error(x, control, max_strain(x, self.sheet.edges,
+                                                  self.sheet.edge_rest_length))
+
+    def _run_gn(self, state: State, control: Control, iterations: int,
+                tolerance: float) -> int:
+        """Whole-sheet Gauss-Newton steps, counted."""
+        n = self.gn.step(state, control, iterations, tolerance)
+        self.gn_steps += n
+        self.frame.used_gn = self.frame.used_gn or n > 0
+        return n
+
     def _error(self, x: np.ndarray, control: Control, strain: float) -> float:
         """The frame's convergence measure: max strain, or the rows' error where larger."""
         if not self.model.rows:
@@ -219,7 +232,7 @@ class HybridSolver(Solver):
                                    tolerance)
             self.patch_steps += n
             done += max(n, 1)
-            if not self._error(x, control, max_strain(x, e, sheet.edge_rest_length)) < worst:
+            if not self._error_of(x, control) < worst:
                 x[:] = before  # the round did not help: PD's result stands
                 break
         return done
@@ -231,8 +244,7 @@ class HybridSolver(Solver):
         if pd._lu is None:  # nothing is free
             return 0
         budget = int(iterations)
-        strain = self._error(x, control, max_strain(x, self.sheet.edges,
-                                                    self.sheet.edge_rest_length))
+        strain = self._error_of(x, control)
         if not f.started:
             f.started = True
             tight = 0.0 < tolerance < self.switch_strain
@@ -258,23 +270,16 @@ class HybridSolver(Solver):
         once its progress per second falls below PD's last (GN_CHUNK)."""
         f, x = self.frame, state.positions
         if f.pd_rate is None or self.model.n_vertices <= self.GN_MAX_VERTICES:
-            n = self.gn.step(state, control, budget, tolerance)
-            self.gn_steps += n
-            f.used_gn = f.used_gn or n > 0
-            return n
+            return self._run_gn(state, control, budget, tolerance)
         done = 0
-        error = self._error(x, control, max_strain(x, self.sheet.edges,
-                                                   self.sheet.edge_rest_length))
+        error = self._error_of(x, control)
         while done < budget:
             t0, chunk = time.perf_counter(), min(GN_CHUNK, budget - done)
-            n = self.gn.step(state, control, chunk, tolerance)
-            self.gn_steps += n
-            f.used_gn = f.used_gn or n > 0
+            n = self._run_gn(state, control, chunk, tolerance)
             done += n
             if n < chunk:  # at the tolerance (or nothing free)
                 break
-            after = self._error(x, control, max_strain(x, self.sheet.edges,
-                                                       self.sheet.edge_rest_length))
+            after = self._error_of(x, control)
             rate = np.log(error / after) / (time.perf_counter() - t0) if after < error else 0.0
             error = after
             if not rate >= f.pd_rate:
