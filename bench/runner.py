@@ -139,10 +139,8 @@ def machine() -> dict:
     import numba
     import scipy
 
-    from paperpbd.solvers import newton
-    factor = ("CHOLMOD (scikit-sparse)" if newton.analyze is not None
-              else "SuperLU (scikit-sparse not installed)")
-    return {"newton_factorisation": factor, "lscpu": "\n".join(lscpu.splitlines()[:12]),
+    return {"newton_factorisation": "supernodal Cholesky (solvers/cholesky.py)",
+            "lscpu": "\n".join(lscpu.splitlines()[:12]),
             "python": platform.python_version(),
             "numpy": np.__version__, "scipy": scipy.__version__, "numba": numba.__version__,
             "numba_threads": numba.get_num_threads(), "date": time.strftime("%Y-%m-%d %H:%M UTC",

@@ -5,14 +5,14 @@ stored in tests/data/pinned_positions.npz.
 The pins were first made before the constraints-as-data refactor (commit 24d93e6) and
 matched it to the bit on that machine; on an AMD EPYC the same code differed by up to
 6e-8 of the sheet size (another CPU's rounding, carried through hundreds of
-iterations), and newton's optional CHOLMOD factorisation (scikit-sparse) moved the
-hybrid strip drag by 5e-5 (a different rounding of the same Gauss-Newton steps, each
-frame solved to its tolerance, not to the bit).  So the bound is 1e-4 of the size:
-rounding and factorisation backends pass, a changed method does not (the point-grab
-weights moved these scenes by 4e-2).  A change meant to move a result re-pins with
-``python tests/test_pinned_results.py`` (with scikit-sparse absent: the default
-install, SuperLU) and says so in its commit (last: PD's
-point-grab weights and hybrid's patch hand-over, which moved the hybrid scenes).
+iterations), and a different factorisation (CHOLMOD, then solvers/cholesky.py, for
+SuperLU) moved the hybrid strip drag by 5e-5 (a different rounding of the same Gauss-
+Newton steps, each frame solved to its tolerance, not to the bit). So the bound is
+1e-4 of the size: rounding and factorisation backends pass, a changed method does not
+(the point-grab weights moved these scenes by 4e-2). A change meant to move a result
+re-pins with ``python tests/test_pinned_results.py`` and says so in its commit (last:
+PD's point-grab weights and hybrid's patch hand-over, which moved the hybrid scenes).
+
 The newton strip drag is not pinned: its Levenberg-Marquardt accept/reject decisions
 flip on rounding, and two CPUs ended 1.6e-2 of the size apart with equally converged
 frames."""

@@ -2,7 +2,6 @@
 the grabbed vertex, and PD's numba back-substitution solves what SuperLU solves."""
 
 import numpy as np
-import pytest
 import scipy.sparse as sp
 from bench import cases
 from scipy.sparse.linalg import spsolve
@@ -55,31 +54,3 @@ def test_point_drag_frames_stay_near_paper():
     assert worst < 6e-3
     # the worst edge of most frames is not one of the grabbed vertices' own
     assert np.median(near) > 1.5 * h
-
-
-def test_newton_cholmod_solves_what_superlu_solves():
-    """Where scikit-sparse is installed newton factors with CHOLMOD (analysis reused
-    over the pattern); its step must be SuperLU's."""
-    pytest.importorskip("sksparse.cholmod")
-    from scipy.sparse import csc_matrix
-    from scipy.sparse.linalg import splu
-
-    import paperpbd as pp
-    from paperpbd.model import Model
-    from paperpbd.solvers.newton import GaussNewtonSolver
-    from paperpbd.state import Control, State
-
-    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 0.25, 30, 8))
-    r = sheet.rest
-    ends = np.flatnonzero((r[:, 0] < 1e-9) | (r[:, 0] > 1 - 1e-9))
-    x = np.column_stack([0.9 * r[:, 0], r[:, 1], 0.05 * np.sin(np.pi * r[:, 0])])
-    gn = GaussNewtonSolver(Model(sheet, 0.05))
-    control = Control(ends, x[ends].copy(), version=1)
-    gn.step(State(x.copy()), control, 1)
-    h = csc_matrix((gn._data, gn._indices, gn._indptr), shape=(gn.n_dof, gn.n_dof))
-    b = np.random.default_rng(1).standard_normal(gn.n_dof)
-    expected = splu(h).solve(b)
-    for _ in range(2):  # the second time on the analysis made the first
-        got = gn._solve(h, b)
-        assert gn._cholmod is not None
-        assert np.abs(got - expected).max() <= 1e-8 * np.abs(expected).max()

@@ -11,12 +11,11 @@ local error of very short or sliver edges, whose absolute length errors the
 least-squares energy barely sees.
 
 The sparsity pattern depends only on the grab set: it is built once per grab set
-and every iteration refills its values in place.  Where scikit-sparse is installed
-(``pip install -e ".[cholmod]"``, which needs SuiteSparse from the system), the matrix
-is factored by CHOLMOD's supernodal Cholesky with its symbolic analysis made once per
-pattern (10k-vertex strip, with OpenBLAS: 0.23 s against SuperLU's 0.40 s,
-``python bench/factorisations.py``); otherwise, or where CHOLMOD finds the damped
-matrix not positive definite, by SuperLU.  (A backtracking line search on a
+and every iteration refills its values in place.  The matrix is factored by our
+supernodal Cholesky (solvers/cholesky.py) with its symbolic analysis made once per
+pattern (a 1.3k-vertex Delaunay cone's matrix: 4.8 ms against SuperLU's 32 ms; 10k:
+86 ms against 0.53 s, ``python bench/factorisations.py``); where a damped matrix is
+not numerically positive definite, by SuperLU's LU.  (A backtracking line search on a
 rejected step, instead of a new factorisation with more damping, was tried: the
 strip drag took 327 Gauss-Newton iterations instead of 141.)
 """
@@ -26,14 +25,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse import csc_matrix
 
-try:  # optional: no wheel, it builds against the system's SuiteSparse
-    from sksparse.cholmod import CholmodError, analyze
-except ImportError:  # pragma: no cover - depends on the machine
-    analyze = None
-    CholmodError = Exception
-
 from paperpbd.model import Model
 from paperpbd.solvers.base import Solver, residual, row_target, row_weights
+from paperpbd.solvers.cholesky import NotPositiveDefinite, SparseCholesky
 from paperpbd.solvers.factor import symmetric_lu
 from paperpbd.state import Control, State
 
@@ -89,7 +83,6 @@ class GaussNewtonSolver(Solver):
         self.dof[free] = 3 * np.arange(int(free.sum()))
         self.n_dof = 3 * int(free.sum())
         self._slots = None  # the sparsity pattern, built at the first iteration that needs it
-        self._cholmod = None  # CHOLMOD's analysis of that pattern, when scikit-sparse is here
 
     def _build_pattern(self) -> None:
         """CSR pattern of J^T J over every kind, and each kind's (K, A, A, 3, 3) slots."""
@@ -126,6 +119,7 @@ class GaussNewtonSolver(Solver):
             .astype(np.int32)
         self._data = np.zeros(uniq.shape[0])
         self._grad = np.zeros(self.n_dof)
+        self._cholesky = None  # its analysis, made at the first factorisation
 
     def _weights(self, control: Control) -> list:
         return [(self.link_weight, None)] + [
@@ -190,15 +184,13 @@ class GaussNewtonSolver(Solver):
         return done
 
     def _solve(self, h: csc_matrix, b: np.ndarray) -> np.ndarray:
-        if analyze is not None:
-            try:
-                if self._cholmod is None:
-                    self._cholmod = analyze(h, mode="supernodal")
-                self._cholmod.cholesky_inplace(h)
-                return self._cholmod(b)
-            except CholmodError:
-                pass  # not positive definite at this damping: SuperLU's LU takes it
-        return symmetric_lu(h).solve(b)
+        if self._cholesky is None:
+            self._cholesky = SparseCholesky(self._indptr, self._indices, self.n_dof, block=3)
+        try:
+            self._cholesky.factor(self._data)
+            return self._cholesky.solve(b)
+        except NotPositiveDefinite:
+            return symmetric_lu(h).solve(b)  # LU takes an indefinite matrix
 
     def _polish(self, x: np.ndarray, sweeps: int) -> None:
         self._polish_links.project(x, self.inv_mass, self._edge_lam,

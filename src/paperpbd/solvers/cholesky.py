@@ -1,0 +1,537 @@
+"""Sparse Cholesky for symmetric positive definite matrices that share one pattern.
+
+Supernodal and multifrontal: the columns of L that share a row structure are one
+dense panel, factored by LAPACK / BLAS (scipy's OpenBLAS, called from numba), and each
+panel hands its Schur complement up the elimination tree.  Everything that depends
+only on the pattern -- the fill-reducing order, the elimination tree, the supernodes,
+where each entry of the matrix lands in its front -- is worked out once, in
+``SparseCholesky(indptr, indices, n, block)``; ``factor(data)`` then only does
+arithmetic.  This is what CHOLMOD does; scikit-sparse, which wraps it, has no wheel,
+and SuperLU (scipy's) has no Cholesky, no dense kernels and no reuse of its analysis.
+
+``block`` is the number of unknowns per node (3 for a vertex's x, y, z): the order
+and the supernodes are made on the node graph, which is block^2 times smaller.  The
+order is SuperLU's minimum degree on that graph (scipy exposes no ordering on its
+own).  Amalgamation follows CHOLMOD's default relaxation rule.
+"""
+
+from __future__ import annotations
+
+import llvmlite.binding as ll
+import numba as nb
+import numpy as np
+from numba import types
+from numba.extending import get_cython_function_address
+from scipy.sparse import csc_matrix
+from scipy.sparse.linalg import splu
+
+# LAPACK / BLAS from scipy, as external symbols: numba caches a kernel that calls a
+# named symbol (a ctypes pointer would be a "dynamic global" and stop the cache)
+for _module, _name in (("cython_lapack", "dpotrf"), ("cython_blas", "dtrsm"),
+                       ("cython_blas", "dsyrk"), ("cython_blas", "dgemm")):
+    ll.add_symbol(f"paperpbd_{_name}",
+                  get_cython_function_address(f"scipy.linalg.{_module}", _name))
+_vp = types.voidptr
+_dpotrf = types.ExternalFunction("paperpbd_dpotrf", types.void(*[_vp] * 5))
+_dtrsm = types.ExternalFunction("paperpbd_dtrsm", types.void(*[_vp] * 11))
+_dsyrk = types.ExternalFunction("paperpbd_dsyrk", types.void(*[_vp] * 10))
+_dgemm = types.ExternalFunction("paperpbd_dgemm", types.void(*[_vp] * 13))
+
+#: CHOLMOD's relaxed amalgamation (nrelax, zrelax): a child panel joins its parent
+#: while the joint panel has at most this many node columns, or its share of explicit
+#: zeros is below the bound
+RELAX_ALWAYS = 4
+RELAX_RULES = ((16, 0.8), (48, 0.1))
+RELAX_ANY_SIZE = 0.05
+
+
+class NotPositiveDefinite(ValueError):
+    """The matrix handed to ``factor`` has a non-positive pivot."""
+
+
+class SparseCholesky:
+    """L L^T = P A P^T for SPD matrices with the sparsity pattern (indptr, indices) of
+    a full symmetric CSR (or CSC) matrix of size n = nodes x block."""
+
+    def __init__(self, indptr: np.ndarray, indices: np.ndarray, n: int, block: int = 1):
+        if n % block:
+            raise ValueError(f"matrix size {n} is not a multiple of the block {block}")
+        indptr = np.asarray(indptr, np.int64)
+        indices = np.asarray(indices, np.int64)
+        self.n, self.block = int(n), int(block)
+        nodes = n // block
+        rows = np.repeat(np.arange(n), np.diff(indptr)) // block
+        keys = np.unique(rows * nodes + indices // block)
+        graph_ptr, graph_idx = _csr(keys // nodes, keys % nodes, nodes)
+        order = _min_degree_order(graph_ptr, graph_idx, nodes)
+        # the order postordered by its elimination tree (same fill, panels contiguous)
+        inv = np.empty(nodes, np.int64)
+        inv[order] = np.arange(nodes)
+        pptr, pidx = _csr(inv[keys // nodes], inv[keys % nodes], nodes)
+        post = _postorder(_etree(pptr, pidx))
+        order = order[post]
+        inv[order] = np.arange(nodes)
+        pptr, pidx = _csr(inv[keys // nodes], inv[keys % nodes], nodes)
+        parent = _etree(pptr, pidx)
+        lp, li = _l_pattern(pptr, pidx, parent)
+        first, sparent = _supernodes(parent, lp)
+        node_rows_ptr, node_rows = _panel_rows(first, lp, li)
+        b = self.block
+        # unknown-level panels: a node r becomes rows b r .. b r + b - 1
+        self.rows_ptr = b * node_rows_ptr
+        self.rows = (b * node_rows[:, None] + np.arange(b)[None, :]).ravel()
+        self.ncols = b * np.diff(first)
+        self.nrows = np.diff(self.rows_ptr)
+        self.l_ptr = np.concatenate([[0], np.cumsum(self.nrows * self.ncols)])
+        self.children_ptr, self.children = _children(sparent)
+        self.rel_ptr, self.rel = _relative_rows(self.rows_ptr, self.rows, self.ncols,
+                                                self.children_ptr, self.children, n)
+        self.order = (b * order[:, None] + np.arange(b)[None, :]).ravel()  # new -> old
+        inv_dof = np.empty(n, np.int64)
+        inv_dof[self.order] = np.arange(n)
+        col_of = np.repeat(np.arange(len(self.ncols)), self.ncols)  # panel of each column
+        self.a_ptr, self.a_src, self.a_dst = _assembly_map(
+            indptr, indices, np.repeat(np.arange(n), np.diff(indptr)), inv_dof, col_of,
+            self.rows_ptr, self.rows, b * first[:-1], n)
+        self.stack_size = _stack_size(self.nrows, self.ncols, self.children_ptr,
+                                      self.children)
+        self.nnz = int(self.l_ptr[-1])
+        self._lx = np.empty(self.nnz)
+        self._front = np.empty(int((self.nrows ** 2).max()) if len(self.nrows) else 0)
+        self._stack = np.empty(max(self.stack_size, 1))
+        self.factored = False
+
+    def factor(self, data: np.ndarray) -> None:
+        """Numeric factorisation of the matrix with these values (the pattern's order);
+        raises NotPositiveDefinite."""
+        self.factored = False
+        bad = _factor(np.ascontiguousarray(data, dtype=np.float64), self.a_ptr,
+                      self.a_src, self.a_dst, self.nrows, self.ncols, self.l_ptr,
+                      self.children_ptr, self.children, self.rel_ptr, self.rel,
+                      self._lx, self._front, self._stack)
+        if bad:
+            raise NotPositiveDefinite(f"pivot block {bad - 1} is not positive definite")
+        self.factored = True
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """x with A x = b for b of shape (n,) or (n, k) (a new array)."""
+        if not self.factored:
+            raise RuntimeError("factor() has not succeeded on this pattern")
+        b = np.asarray(b, dtype=np.float64)
+        x = np.ascontiguousarray(b.reshape(self.n, -1)[self.order])
+        _solve(self._lx, self.l_ptr, self.nrows, self.ncols, self.rows_ptr, self.rows, x)
+        out = np.empty_like(x)
+        out[self.order] = x
+        return out.reshape(b.shape)
+
+    __call__ = solve
+
+
+def _csr(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted CSR pattern of the (row, col) pairs."""
+    key = np.unique(rows.astype(np.int64) * n + cols)
+    ptr = np.concatenate([[0], np.cumsum(np.bincount(key // n, minlength=n))])
+    return ptr.astype(np.int64), (key % n).astype(np.int64)
+
+
+def _min_degree_order(ptr: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
+    """Old node at each new position: SuperLU's minimum degree on A + A^T, run on the
+    graph's Laplacian plus the identity (positive definite, so no pivoting moves it)."""
+    if n <= 1:
+        return np.arange(n)
+    rows = np.repeat(np.arange(n), np.diff(ptr))
+    degree = np.bincount(rows, minlength=n)
+    vals = np.where(rows == idx, degree[rows] + 1.0, -1.0)
+    m = csc_matrix((vals, idx, ptr), shape=(n, n))
+    lu = splu(m, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+              options={"SymmetricMode": True})
+    return np.argsort(lu.perm_c)
+
+
+@nb.njit(cache=True)
+def _etree(ptr, idx):
+    """Elimination tree of a symmetric pattern (Liu's algorithm, path compression)."""
+    n = len(ptr) - 1
+    parent = -np.ones(n, np.int64)
+    ancestor = -np.ones(n, np.int64)
+    for i in range(n):
+        for p in range(ptr[i], ptr[i + 1]):
+            r = idx[p]
+            if r >= i:
+                continue
+            while ancestor[r] != -1 and ancestor[r] != i:
+                t = ancestor[r]
+                ancestor[r] = i
+                r = t
+            if ancestor[r] == -1:
+                ancestor[r] = i
+                parent[r] = i
+    return parent
+
+
+@nb.njit(cache=True)
+def _postorder(parent):
+    """Nodes in a depth-first postorder of the forest, children in increasing order."""
+    n = len(parent)
+    head = -np.ones(n, np.int64)
+    nxt = -np.ones(n, np.int64)
+    for j in range(n - 1, -1, -1):
+        p = parent[j]
+        if p >= 0:
+            nxt[j] = head[p]
+            head[p] = j
+    post = np.empty(n, np.int64)
+    stack = np.empty(n, np.int64)
+    k = 0
+    for root in range(n):
+        if parent[root] != -1:
+            continue
+        top = 0
+        stack[0] = root
+        while top >= 0:
+            j = stack[top]
+            c = head[j]
+            if c == -1:
+                top -= 1
+                post[k] = j
+                k += 1
+            else:
+                head[j] = nxt[c]
+                top += 1
+                stack[top] = c
+    return post
+
+
+@nb.njit(cache=True)
+def _l_pattern(ptr, idx, parent):
+    """Column pattern of L (CSC, rows sorted, diagonal first) from row subtrees."""
+    n = len(ptr) - 1
+    count = np.ones(n, np.int64)
+    mark = -np.ones(n, np.int64)
+    for sweep in range(2):
+        if sweep == 1:
+            lp = np.zeros(n + 1, np.int64)
+            lp[1:] = np.cumsum(count)
+            li = np.empty(lp[n], np.int64)
+            fill = lp[:-1].copy()
+            for j in range(n):
+                li[fill[j]] = j
+                fill[j] += 1
+            mark[:] = -1
+        for i in range(n):  # rows in increasing order: each column's rows come sorted
+            mark[i] = i
+            for p in range(ptr[i], ptr[i + 1]):
+                k = idx[p]
+                if k >= i:
+                    continue
+                while mark[k] != i:  # i is an ancestor of k: the walk ends there
+                    if sweep == 0:
+                        count[k] += 1
+                    else:
+                        li[fill[k]] = i
+                        fill[k] += 1
+                    mark[k] = i
+                    k = parent[k]
+    return lp, li
+
+
+@nb.njit(cache=True)
+def _supernodes(parent, lp):
+    """First column of each relaxed supernode (and n at the end), and each supernode's
+    parent (-1 at a root)."""
+    n = len(parent)
+    count = lp[1:] - lp[:-1]
+    nchild = np.zeros(n, np.int64)
+    for j in range(n):
+        if parent[j] >= 0:
+            nchild[parent[j]] += 1
+    # fundamental supernodes: a chain of columns whose structures nest exactly
+    sn_of = np.empty(n, np.int64)
+    s = -1
+    for j in range(n):
+        if j > 0 and parent[j - 1] == j and count[j - 1] == count[j] + 1 and nchild[j] == 1:
+            sn_of[j] = s
+        else:
+            s += 1
+            sn_of[j] = s
+    ns = s + 1
+    first = np.empty(ns, np.int64)
+    ncols = np.zeros(ns, np.int64)
+    nz = np.zeros(ns, np.float64)
+    for j in range(n - 1, -1, -1):
+        first[sn_of[j]] = j
+    for j in range(n):
+        ncols[sn_of[j]] += 1
+        nz[sn_of[j]] += count[j]
+    sparent = -np.ones(ns, np.int64)
+    noff = np.empty(ns, np.int64)
+    for s in range(ns):
+        last = first[s] + ncols[s] - 1
+        noff[s] = count[last] - 1
+        if parent[last] >= 0:
+            sparent[s] = sn_of[parent[last]]
+    # relaxed amalgamation: a child whose columns end where its parent's begin joins it
+    into = np.arange(ns)
+    for s in range(ns):  # children before parents
+        p = sparent[s]
+        if p < 0 or first[s] + ncols[s] != first[p]:
+            continue
+        nc = ncols[s] + ncols[p]
+        dense = nc * (nc + 1) / 2 + nc * noff[p]
+        zeros = 1.0 - (nz[s] + nz[p]) / dense
+        if (nc <= RELAX_ALWAYS or zeros < RELAX_ANY_SIZE
+                or (nc <= RELAX_RULES[0][0] and zeros < RELAX_RULES[0][1])
+                or (nc <= RELAX_RULES[1][0] and zeros < RELAX_RULES[1][1])):
+            first[p] = first[s]
+            ncols[p] = nc
+            nz[p] += nz[s]
+            into[s] = p
+    kept = 0
+    for s in range(ns):
+        if into[s] == s:
+            kept += 1
+    out_first = np.empty(kept + 1, np.int64)
+    new_id = -np.ones(ns, np.int64)
+    k = 0
+    for s in range(ns):
+        if into[s] == s:
+            out_first[k] = first[s]
+            new_id[s] = k
+            k += 1
+    out_first[kept] = n
+    out_parent = -np.ones(kept, np.int64)
+    for s in range(ns):
+        if into[s] != s:
+            continue
+        p = sparent[s]
+        while p >= 0 and into[p] != p:
+            p = into[p]
+        if p >= 0:
+            out_parent[new_id[s]] = new_id[p]
+    return out_first, out_parent
+
+
+@nb.njit(cache=True)
+def _panel_rows(first, lp, li):
+    """Sorted rows of each panel: the union of its columns' patterns."""
+    ns = len(first) - 1
+    n = len(lp) - 1
+    mark = -np.ones(n, np.int64)
+    ptr = np.zeros(ns + 1, np.int64)
+    for s in range(ns):
+        c = 0
+        for j in range(first[s], first[s + 1]):
+            for p in range(lp[j], lp[j + 1]):
+                if mark[li[p]] != s:
+                    mark[li[p]] = s
+                    c += 1
+        ptr[s + 1] = ptr[s] + c
+    rows = np.empty(ptr[ns], np.int64)
+    mark[:] = -1
+    for s in range(ns):
+        c = ptr[s]
+        for j in range(first[s], first[s + 1]):
+            for p in range(lp[j], lp[j + 1]):
+                if mark[li[p]] != s:
+                    mark[li[p]] = s
+                    rows[c] = li[p]
+                    c += 1
+        rows[ptr[s]:ptr[s + 1]] = np.sort(rows[ptr[s]:ptr[s + 1]])
+    return ptr, rows
+
+
+@nb.njit(cache=True)
+def _children(sparent):
+    """Each supernode's children, in increasing order (CSR)."""
+    ns = len(sparent)
+    ptr = np.zeros(ns + 1, np.int64)
+    for s in range(ns):
+        if sparent[s] >= 0:
+            ptr[sparent[s] + 1] += 1
+    ptr = np.cumsum(ptr)
+    fill = ptr[:-1].copy()
+    out = np.empty(ptr[ns], np.int64)
+    for s in range(ns):
+        p = sparent[s]
+        if p >= 0:
+            out[fill[p]] = s
+            fill[p] += 1
+    return ptr, out
+
+
+@nb.njit(cache=True)
+def _relative_rows(rows_ptr, rows, ncols, children_ptr, children, n):
+    """Where each row of a child's update lands in its parent's front."""
+    ns = len(ncols)
+    rel_ptr = np.zeros(ns + 1, np.int64)
+    for s in range(ns):
+        rel_ptr[s + 1] = rel_ptr[s] + (rows_ptr[s + 1] - rows_ptr[s] - ncols[s])
+    rel = np.empty(rel_ptr[ns], np.int64)
+    pos = np.empty(n, np.int64)
+    for p in range(ns):
+        for a in range(rows_ptr[p], rows_ptr[p + 1]):
+            pos[rows[a]] = a - rows_ptr[p]
+        for ci in range(children_ptr[p], children_ptr[p + 1]):
+            c = children[ci]
+            start = rows_ptr[c] + ncols[c]
+            for a in range(start, rows_ptr[c + 1]):
+                rel[rel_ptr[c] + a - start] = pos[rows[a]]
+    return rel_ptr, rel
+
+
+@nb.njit(cache=True)
+def _assembly_map(indptr, indices, row_of, inv, col_of, rows_ptr, rows, first_col, n):
+    """For each panel, the entries of A's lower triangle that it takes: their index in
+    the data array and their place in the (column-major) front."""
+    ns = len(first_col)
+    count = np.zeros(ns + 1, np.int64)
+    for i in range(n):
+        for p in range(indptr[i], indptr[i + 1]):
+            r, c = inv[i], inv[indices[p]]
+            if r >= c:
+                count[col_of[c] + 1] += 1
+    ptr = np.cumsum(count)
+    src = np.empty(ptr[ns], np.int64)
+    fill = ptr[:-1].copy()
+    for i in range(n):
+        for p in range(indptr[i], indptr[i + 1]):
+            r, c = inv[i], inv[indices[p]]
+            if r >= c:
+                s = col_of[c]
+                src[fill[s]] = p
+                fill[s] += 1
+    dst = np.empty(ptr[ns], np.int64)
+    pos = np.empty(n, np.int64)
+    for s in range(ns):
+        m = rows_ptr[s + 1] - rows_ptr[s]
+        for a in range(rows_ptr[s], rows_ptr[s + 1]):
+            pos[rows[a]] = a - rows_ptr[s]
+        for e in range(ptr[s], ptr[s + 1]):
+            p = src[e]
+            r, c = inv[row_of[p]], inv[indices[p]]
+            dst[e] = pos[r] + (c - first_col[s]) * m
+    return ptr, src, dst
+
+
+@nb.njit(cache=True)
+def _stack_size(nrows, ncols, children_ptr, children):
+    """Most floats the update stack holds at once in ``_factor``'s order."""
+    ns = len(nrows)
+    at = np.empty(ns, np.int64)
+    sp = 0
+    most = 0
+    for s in range(ns):
+        if children_ptr[s + 1] > children_ptr[s]:
+            sp = at[children[children_ptr[s]]]
+        u = nrows[s] - ncols[s]
+        at[s] = sp
+        sp += u * u
+        most = max(most, sp)
+    return most
+
+
+@nb.njit(cache=True)
+def _factor(data, a_ptr, a_src, a_dst, nrows, ncols, l_ptr, children_ptr, children,
+            rel_ptr, rel, lx, front, stack):
+    """Multifrontal numeric factorisation; 0, or 1 + the panel with a bad pivot."""
+    ns = len(nrows)
+    at = np.empty(ns, np.int64)
+    sp = 0
+    lower = np.array([ord("L")], np.uint8)
+    right = np.array([ord("R")], np.uint8)
+    trans = np.array([ord("T")], np.uint8)
+    notrans = np.array([ord("N")], np.uint8)
+    one = np.ones(1)
+    minus = -np.ones(1)
+    dims = np.zeros(3, np.int32)
+    info = np.zeros(1, np.int32)
+    for s in range(ns):
+        m, k = nrows[s], ncols[s]
+        u = m - k
+        front[:m * m] = 0.0
+        for e in range(a_ptr[s], a_ptr[s + 1]):
+            front[a_dst[e]] += data[a_src[e]]
+        c0, c1 = children_ptr[s], children_ptr[s + 1]
+        if c1 > c0:
+            sp = at[children[c0]]  # the children's updates are the top of the stack
+        for ci in range(c0, c1):
+            c = children[ci]
+            uc = nrows[c] - ncols[c]
+            base = at[c]
+            r0 = rel_ptr[c]
+            for b in range(uc):
+                col = rel[r0 + b] * m
+                for a in range(b, uc):
+                    front[rel[r0 + a] + col] += stack[base + a + b * uc]
+        dims[0] = k
+        dims[1] = m
+        dims[2] = u
+        _dpotrf(lower.ctypes, dims[0:].ctypes, front.ctypes, dims[1:].ctypes, info.ctypes)
+        if info[0] != 0:
+            return s + 1
+        if u > 0:
+            below = front[k:]
+            _dtrsm(right.ctypes, lower.ctypes, trans.ctypes, notrans.ctypes,
+                   dims[2:].ctypes, dims[0:].ctypes, one.ctypes, front.ctypes,
+                   dims[1:].ctypes, below.ctypes, dims[1:].ctypes)
+            schur = front[k + k * m:]
+            _dsyrk(lower.ctypes, notrans.ctypes, dims[2:].ctypes, dims[0:].ctypes,
+                   minus.ctypes, below.ctypes, dims[1:].ctypes, one.ctypes,
+                   schur.ctypes, dims[1:].ctypes)
+        lx[l_ptr[s]:l_ptr[s + 1]] = front[:m * k]
+        at[s] = sp
+        for b in range(u):
+            col = k + (k + b) * m
+            for a in range(b, u):
+                stack[sp + a + b * u] = front[a + col]
+        sp += u * u
+    return 0
+
+
+@nb.njit(cache=True)
+def _solve(lx, l_ptr, nrows, ncols, rows_ptr, rows, x):
+    """x = L^-T L^-1 x in place (x permuted, (n, nrhs)), panel by panel with BLAS."""
+    ns = len(nrows)
+    nrhs = x.shape[1]
+    work = np.empty(int(np.max(nrows)) * nrhs if ns else 0)
+    lower = np.array([ord("L")], np.uint8)
+    trans = np.array([ord("T")], np.uint8)
+    notrans = np.array([ord("N")], np.uint8)
+    one = np.ones(1)
+    minus = -np.ones(1)
+    dims = np.zeros(4, np.int32)  # k, nrhs, m, u
+    for sweep in range(2):
+        for q in range(ns):
+            s = q if sweep == 0 else ns - 1 - q
+            m, k, r0 = nrows[s], ncols[s], rows_ptr[s]
+            u = m - k
+            panel = lx[l_ptr[s]:]
+            below = panel[k:]
+            for a in range(m):  # gather this panel's rows, column-major (m, nrhs)
+                for t in range(nrhs):
+                    work[a + t * m] = x[rows[r0 + a], t]
+            rest = work[k:]
+            dims[0], dims[1], dims[2], dims[3] = k, nrhs, m, u
+            if sweep == 0:  # L11 y = b1, then b2 -= L21 y
+                _dtrsm(lower.ctypes, lower.ctypes, notrans.ctypes, notrans.ctypes,
+                       dims[0:].ctypes, dims[1:].ctypes, one.ctypes, panel.ctypes,
+                       dims[2:].ctypes, work.ctypes, dims[2:].ctypes)
+                if u > 0:
+                    _dgemm(notrans.ctypes, notrans.ctypes, dims[3:].ctypes, dims[1:].ctypes,
+                           dims[0:].ctypes, minus.ctypes, below.ctypes, dims[2:].ctypes,
+                           work.ctypes, dims[2:].ctypes, one.ctypes, rest.ctypes,
+                           dims[2:].ctypes)
+                top = m
+            else:  # y1 -= L21^T x2, then L11^T x1 = y1
+                if u > 0:
+                    _dgemm(trans.ctypes, notrans.ctypes, dims[0:].ctypes, dims[1:].ctypes,
+                           dims[3:].ctypes, minus.ctypes, below.ctypes, dims[2:].ctypes,
+                           rest.ctypes, dims[2:].ctypes, one.ctypes, work.ctypes,
+                           dims[2:].ctypes)
+                _dtrsm(lower.ctypes, lower.ctypes, trans.ctypes, notrans.ctypes,
+                       dims[0:].ctypes, dims[1:].ctypes, one.ctypes, panel.ctypes,
+                       dims[2:].ctypes, work.ctypes, dims[2:].ctypes)
+                top = k
+            for a in range(top):
+                for t in range(nrhs):
+                    x[rows[r0 + a], t] = work[a + t * m]

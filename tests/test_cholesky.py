@@ -1,0 +1,120 @@
+"""solvers/cholesky.py against scipy's direct solvers on the matrices newton builds."""
+
+import numpy as np
+import pytest
+from bench import cases
+from scipy.sparse import csr_matrix, identity, kron
+from scipy.sparse.linalg import splu, spsolve
+
+import paperpbd as pp
+from paperpbd.model import Model
+from paperpbd.solvers.cholesky import NotPositiveDefinite, SparseCholesky
+from paperpbd.solvers.newton import GaussNewtonSolver
+from paperpbd.state import Control, State
+
+
+def mesh_matrix(sheet, seed=0, shift=1e-3):
+    """SPD, 3x3 blocks on the sheet's vertex graph: a random block Laplacian plus a
+    small multiple of the identity."""
+    rng = np.random.default_rng(seed)
+    i, j = sheet.edges[:, 0], sheet.edges[:, 1]
+    n = sheet.n_vertices
+    rows, cols, vals = [], [], []
+    diag = np.zeros((n, 3, 3))
+    for a, b in zip(i, j, strict=True):
+        g = rng.standard_normal((3, 3))
+        w = g @ g.T  # a PSD block per edge: (e_a - e_b) (e_a - e_b)^T kron w
+        for r, c, s in ((a, b, -1.0), (b, a, -1.0)):
+            rows.append(r)
+            cols.append(c)
+            vals.append(s * w)
+        diag[a] += w
+        diag[b] += w
+    rows += list(range(n))
+    cols += list(range(n))
+    vals += list(diag + shift * np.eye(3))
+    blocks = np.array(vals)
+    r = (3 * np.array(rows)[:, None, None] + np.arange(3)[None, :, None]).repeat(3, 2)
+    c = (3 * np.array(cols)[:, None, None] + np.arange(3)[None, None, :]).repeat(3, 1)
+    return csr_matrix((blocks.ravel(), (r.ravel(), c.ravel())), shape=(3 * n, 3 * n))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_solves_match_scipy_on_a_jittered_mesh(seed):
+    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 0.4, 25, 10, seed=seed))
+    a = mesh_matrix(sheet, seed)
+    a.sort_indices()
+    chol = SparseCholesky(a.indptr, a.indices, a.shape[0], block=3)
+    rng = np.random.default_rng(seed)
+    for refill in range(2):  # the second time: new values on the same analysis
+        values = a.copy()
+        values.data *= 1.0 + refill  # still SPD
+        chol.factor(values.data)
+        b = rng.standard_normal((a.shape[0], 3))
+        expected = spsolve(values.tocsc(), b)
+        got = chol.solve(b)
+        assert np.abs(got - expected).max() <= 1e-8 * np.abs(expected).max()
+        one = chol.solve(b[:, 0])
+        assert one.shape == (a.shape[0],)
+        assert np.abs(one - expected[:, 0]).max() <= 1e-8 * np.abs(expected).max()
+
+
+def test_fill_is_close_to_superlus():
+    """The minimum-degree order is applied the right way round: a wrong one (the
+    inverse permutation) had ten times the fill."""
+    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 1.0, 30, 30))
+    a = mesh_matrix(sheet).tocsc()
+    a.sort_indices()
+    chol = SparseCholesky(a.indptr, a.indices, a.shape[0], block=3)
+    lu = splu(a, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+              options={"SymmetricMode": True})
+    assert chol.nnz < 2.0 * lu.L.nnz
+
+
+def test_separate_pieces_scalar_blocks_and_one_node():
+    # two disconnected paths (a forest of two trees), block 1
+    lap = np.diag([2.0] * 6) - np.diag([1.0, 1.0, 0.0, 1.0, 1.0], 1) \
+        - np.diag([1.0, 1.0, 0.0, 1.0, 1.0], -1)
+    a = csr_matrix(lap + 0.1 * np.eye(6))
+    chol = SparseCholesky(a.indptr, a.indices, 6)
+    chol.factor(a.data)
+    b = np.arange(6.0)
+    assert np.allclose(chol.solve(b), np.linalg.solve(a.toarray(), b), atol=1e-12)
+    one = csr_matrix(np.array([[4.0, 1.0, 0.0], [1.0, 3.0, 0.5], [0.0, 0.5, 2.0]]))
+    chol = SparseCholesky(one.indptr, one.indices, 3, block=3)
+    chol.factor(one.data)
+    assert np.allclose(chol.solve(np.ones(3)), np.linalg.solve(one.toarray(), np.ones(3)))
+
+
+def test_an_indefinite_matrix_is_refused_and_not_solved():
+    a = csr_matrix(kron(identity(4), np.array([[1.0, 2.0], [2.0, 1.0]])))
+    chol = SparseCholesky(a.indptr, a.indices, 8, block=2)
+    with pytest.raises(NotPositiveDefinite):
+        chol.factor(a.data)
+    with pytest.raises(RuntimeError, match="factor"):
+        chol.solve(np.ones(8))
+    with pytest.raises(ValueError, match="multiple"):
+        SparseCholesky(a.indptr, a.indices, 8, block=3)
+
+
+def test_newton_step_is_superlus():
+    """newton factors with SparseCholesky, its analysis reused over the pattern; its
+    step must be SuperLU's on the same matrix."""
+    from scipy.sparse import csc_matrix
+
+    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 0.25, 30, 8))
+    r = sheet.rest
+    ends = np.flatnonzero((r[:, 0] < 1e-9) | (r[:, 0] > 1 - 1e-9))
+    x = np.column_stack([0.9 * r[:, 0], r[:, 1], 0.05 * np.sin(np.pi * r[:, 0])])
+    gn = GaussNewtonSolver(Model(sheet, 0.05))
+    control = Control(ends, x[ends].copy(), version=1)
+    gn.step(State(x.copy()), control, 1)
+    h = csc_matrix((gn._data, gn._indices, gn._indptr), shape=(gn.n_dof, gn.n_dof))
+    b = np.random.default_rng(1).standard_normal(gn.n_dof)
+    expected = splu(h).solve(b)
+    analysis = gn._cholesky
+    assert analysis is not None
+    for _ in range(2):
+        got = gn._solve(h, b)
+        assert gn._cholesky is analysis  # made once per pattern
+        assert np.abs(got - expected).max() <= 1e-8 * np.abs(expected).max()
