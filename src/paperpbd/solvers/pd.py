@@ -12,8 +12,8 @@ weight 1e-3 << 1).  These steps move the whole sheet at once -- the global error
 local sweeps cannot remove -- and follow large rotations exactly, but converge only
 linearly; Anderson acceleration (Peng et al. 2018, "Anderson acceleration for geometry
 optimization and physics simulation") mixes the last ``anderson_depth`` steps and is
-kept only when it lowers the PD energy, else the plain step is taken (so the PD
-energy never rises).
+kept only when it lowers the PD energy, else the plain step is taken, halved while it
+raises the energy (so the PD energy never rises).
 """
 
 from __future__ import annotations
@@ -53,9 +53,15 @@ PD_BOUNDARY_WEIGHT = 3.0
 POINT_GRAB_WEIGHT = 10.0
 #: PD weight of the rows of a linear kind (glue) in the matrix: a stretch link's
 LINEAR_ROW_WEIGHT = 1.0
-#: PD weight cap of non-linear rows (creases), which enter as gradient terms: above a
-#: stretch link's weight the gradient step would overshoot
-GRADIENT_ROW_WEIGHT = 1.0
+#: PD weight cap of non-linear rows (creases), which enter as gradient terms.  PD's
+#: minimum trades them against stretch at this ratio, where the paper's energy holds
+#: stretch 1e4 times stiffer (newton.py): a 4.2k-vertex pop-up card with flat faces
+#: (gallery popup_card_fold.json at spacing 3.5), 30 PD steps a frame, at frame 40
+#: of its fold: weight 1 -> strain 3.6e-2, crease error 0.15 rad, 0.16 s a frame; 0.1
+#: -> 5.0e-3, 0.056 rad, 0.07 s; 0.01 -> 2.4e-3 but 0.18 rad (the fold lags)
+GRADIENT_ROW_WEIGHT = 0.1
+#: halvings of a plain step that raised the PD energy before it is given up
+PLAIN_BACKTRACKS = 8
 #: past steps Anderson acceleration mixes (Peng et al. use 5)
 ANDERSON_DEPTH = 5
 #: weight of the proximal term of the global step, relative to the mean degree
@@ -97,6 +103,7 @@ class ProjectiveDynamics(Solver):
         self._base_weight = np.ascontiguousarray(w)
         self.link_weight = self._base_weight
         self._lu = None
+        self.capped_rows = False
         self._d_g = None
         self._prev_end = self._end = None
 
@@ -149,6 +156,10 @@ class ProjectiveDynamics(Solver):
                 self._linear_rows.append((kind, w))
             else:
                 self._gradient_rows.append((kind, np.minimum(w, GRADIENT_ROW_WEIGHT)))
+        # rows weighted less here than in the paper's energy: PD's minimum is not its
+        self.capped_rows = any((w > GRADIENT_ROW_WEIGHT).any() for w in
+                               (row_weights(k, control, LINEAR_ROW_WEIGHT)
+                                for k, _ in self._gradient_rows))
         lap = sum(parts[1:], parts[0]).tocsr()
         self._lap_fixed = lap[free][:, ~free].tocsr()
         self._fixed = np.flatnonzero(~free)
@@ -225,8 +236,24 @@ class ProjectiveDynamics(Solver):
             # to 22 s; clearing after 3 rejections in a row stalled the 10k relax at
             # 1.3e-5 (full benchmark runs, docs/benchmarks.md)
             self._anderson_state[:2] = 0
+        local = self.local_step(g, control)
+        if not local.energy <= e_x:
+            # the gradient terms overshoot where M does not dominate their Hessian
+            # (creases on most edges: a 4.2k-vertex pop-up card with flat faces went
+            # to strain 94 in its fold): halve the step until the energy does not rise
+            self._anderson_state[:2] = 0
+            step = g - x
+            for _ in range(PLAIN_BACKTRACKS):
+                step *= 0.5
+                np.add(x, step, out=cand)
+                local = self.local_step(cand, control)
+                if local.energy <= e_x:
+                    g = cand
+                    break
+            else:
+                return  # no descent along the step: x stays (a stall, handed over)
         x[:] = g
-        self.local = self.local_step(x, control)
+        self.local = local
 
     def step(self, state: State, control: Control, iterations: int,
              tolerance: float = 0.0) -> int:
