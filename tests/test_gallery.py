@@ -203,3 +203,28 @@ def test_gallery_scene_closes(name):
         assert m["max_crease_error_deg"] < 0.5
     assert m["seams"] or m["creases"]  # every gallery scene glues or folds
     CHECKS[name](run.sim.positions, scene.pattern.rest[:, :2], scene.pattern.triangles)
+
+
+@pytest.mark.slow
+def test_a_fine_popup_card_folds_through_hybrid_and_closes():
+    """The pop-up card meshed finer (spacing 3.5: 4223 vertices, over GN_MAX_VERTICES,
+    so ``auto`` is hybrid: PD frames, whole-sheet Gauss-Newton in the solve).  Measured
+    2026-12-17 before the fixes: 270 s, and then (fold frames taken for one frame, PD
+    gradient steps that raised the energy) frames at strain 94.  Now: every frame under
+    5.1e-3, the solve converged in 291 Gauss-Newton steps, 23 s in all."""
+    import json
+
+    raw = json.loads((GALLERY / "popup_card_fold.json").read_text())
+    raw["pattern"]["spacing"] = 3.5
+    from paperpbd.scene import parse_scene
+
+    scene = parse_scene(raw, "popup_card_fine", GALLERY)
+    assert scene.sheet.n_vertices > 4000
+    strains = []
+    run = run_scene(scene, on_frame=lambda sim: strains.append(sim.max_strain()))
+    assert run.sim.method == "hybrid"
+    m = run.metrics()
+    assert max(strains[:-1]) < 1e-2
+    assert all(s["converged"] for s in m["solves"])
+    assert m["max_strain"] < 1e-4
+    check_popup(run.sim.positions, scene.sheet.rest, scene.sheet.triangles)

@@ -358,7 +358,7 @@ def test_whole_sheet_gauss_newton_gives_the_frame_back_when_pd_was_faster(pd_rat
     """Above GN_MAX_VERTICES, whole-sheet Gauss-Newton after a PD phase runs GN_CHUNK
     steps at a time and hands the frame back to PD once its progress per second is
     below PD's (pd_rate): never faster than an infinite rate, always than 0."""
-    from paperpbd.solvers.hybrid import GN_CHUNK, FramePhase
+    from paperpbd.solvers.hybrid import GN_CHUNK, GN_CHUNKS_JUDGED, FramePhase
 
     sheet = SheetModel(rectangle(1.0, 1.0, 34, 34))  # 1225 vertices
     solver = HybridSolver(Model(sheet))
@@ -374,5 +374,65 @@ def test_whole_sheet_gauss_newton_gives_the_frame_back_when_pd_was_faster(pd_rat
     done = solver._gn_phase(State(x), solver.test_control, 12, 0.0)
     assert done == 12  # the whole budget, spent by one method or the other
     assert solver.frame.pd_only is hands_back
-    assert solver.gn_steps == (GN_CHUNK if hands_back else 12)
+    assert solver.gn_steps == (GN_CHUNKS_JUDGED * GN_CHUNK if hands_back else 12)
     assert np.isfinite(x).all()
+
+
+def _creased_card(spacing=10.0):
+    """The gallery's pop-up card (flat faces: a crease on nearly every edge), its left
+    edge held, every crease's target its full drawn angle: a simulator and control."""
+    import json
+    from pathlib import Path
+
+    from paperpbd.scene import parse_scene
+
+    gallery = Path(__file__).resolve().parents[1] / "assets" / "gallery"
+    raw = json.loads((gallery / "popup_card_fold.json").read_text())
+    raw["pattern"]["spacing"] = spacing
+    raw["steps"] = raw["steps"][:1]  # the grab
+    scene = parse_scene(raw, "card", gallery)
+    sim = scene.simulator()
+    for step in scene.steps:
+        from paperpbd.scene import STEP_KINDS
+        STEP_KINDS[step[0]].run(step[1], sim, None)
+    kind = sim.model.row("crease")
+    sim.set_row_target("crease", kind.target.copy())
+    return sim
+
+
+def test_pd_steps_never_raise_the_energy_on_a_creased_card(monkeypatch):
+    """Creases enter PD as gradient terms; where they sit on most edges the plain step
+    overshoots (M does not dominate their Hessian) and is halved until the PD energy
+    does not rise.  Checked at the old weight cap, 1, where a fine card blew up."""
+    from paperpbd.solvers import pd as pd_module
+    from paperpbd.solvers.pd import ProjectiveDynamics
+
+    monkeypatch.setattr(pd_module, "GRADIENT_ROW_WEIGHT", 1.0)
+    sim = _creased_card()
+    pd = ProjectiveDynamics(sim.model)
+    control = sim.control
+    pd.refresh(control)
+    x = sim.positions.copy()
+    energies = []
+    for _ in range(60):
+        pd.anderson_step(x, control)
+        energies.append(pd.local.energy)
+    assert all(b <= a for a, b in zip(energies, energies[1:], strict=False))
+    assert energies[-1] < energies[0]
+    assert max_strain(x, sim.sheet.edges, sim.sheet.edge_rest_length) < 0.5
+
+
+def test_a_fold_frame_is_a_new_frame():
+    """A frame that moves only row targets (a fold) is not the last frame going on:
+    taken for one, a fine pop-up card ran its whole fold on the first frame's phase."""
+    sim = _creased_card()
+    solver = HybridSolver(sim.model)
+    state = State(sim.positions.copy())
+    control = sim.control.copy()
+    solver.begin_frame()
+    solver.step(state, control, 5, 1e-4)
+    solver.begin_frame()
+    assert solver._still(state, control)  # nothing moved: the same frame goes on
+    target = control.row_target["crease"].copy()
+    control.row_target["crease"] = 0.5 * target
+    assert not solver._still(state, control)

@@ -72,6 +72,8 @@ GN_SOLVE_MAX_VERTICES = 20000
 PATCH_STRAIN_FRACTION = 0.25
 PATCH_RINGS = 12
 PATCH_MAX_VERTICES = 5000
+#: a patch of more than this fraction of the free vertices is the whole sheet
+PATCH_WHOLE_FRACTION = 0.5
 #: Gauss-Newton iterations on one patch before its edges are measured again
 PATCH_ITERATIONS = 10
 #: on a sheet above GN_MAX_VERTICES, whole-sheet Gauss-Newton after a PD phase runs
@@ -80,6 +82,14 @@ PATCH_ITERATIONS = 10
 #: square compressed by 20% (bench relax, 10k) Gauss-Newton took 25 s from 1e-4 to
 #: 1e-5 where PD alone takes 14 s, and on its jittered Delaunay twin 400 s to 1.3e-3
 GN_CHUNK = 3
+#: ``_patch_steps``' answer when the patch is most of the sheet in a call where
+#: whole-sheet Gauss-Newton runs
+WHOLE_SHEET = -1
+#: ... and is judged first after this many chunks, on its rate since it began.  Not
+#: with creases: PD caps their weight (GRADIENT_ROW_WEIGHT), so its minimum is not
+#: the paper's and it cannot finish the frame (a 4.2k-vertex pop-up card's solve,
+#: handed back, ended at strain 2.1e-2; Gauss-Newton converged in 340 steps)
+GN_CHUNKS_JUDGED = 2
 
 
 @dataclass
@@ -96,7 +106,9 @@ class FramePhase:
     patch_failed: bool = False  # the error was not local enough for a patch
     pd_rate: float | None = None  # PD's progress, ln(error drop) per second, last window
     window: tuple[float, float] | None = None  # (time, best error) of that window's start
-    pd_only: bool = False  # Gauss-Newton was slower than PD: PD to the frame's end
+    pd_only: bool = False  # Gauss-Newton was slower than PD and handed the frame back
+    handbacks: int = 0  # ... this many times
+    retry_at: int = 0  # PD runs to this pd_count before it hands over again
 
 
 class HybridSolver(Solver):
@@ -185,16 +197,21 @@ class HybridSolver(Solver):
         done = self._step(state, control, iterations, tolerance)
         self._last_used_gn = self.frame.used_gn
         self.pd.mark_end(state.positions)
-        self._end = (state.positions.copy(), control.targets.copy(), control.version)
+        self._end = (state.positions.copy(), control.targets.copy(), control.version,
+                     {k: v.copy() for k, v in control.row_target.items()})
         return done
 
     def _still(self, state: State, control: Control) -> bool:
-        """The frame starts where the last ended, with the same grabs and targets (a
-        sheet let go, or held still): its PD steps continue the last frame's, so
-        that a stall over several frames is seen as one (and handed over)."""
+        """The frame starts where the last ended, with the same grabs, targets and row
+        targets (a sheet let go, or held still): its PD steps continue the last
+        frame's, so that a stall over several frames is seen as one (and handed over).
+        A fold's frame moves only its row targets: it is a new frame (taken for the
+        last one, a 4.2k-vertex pop-up card ran PD alone through its fold, strain 94)."""
         end = self._end
         return (end is not None and self._ended is not None and end[2] == control.version
                 and np.array_equal(end[1], control.targets)
+                and end[3].keys() == control.row_target.keys()
+                and all(np.array_equal(v, control.row_target[k]) for k, v in end[3].items())
                 and np.array_equal(end[0], state.positions))
 
     def _patch_steps(self, state: State, control: Control, budget: int,
@@ -211,6 +228,7 @@ class HybridSolver(Solver):
         held = np.zeros(self.model.n_vertices, bool)
         held[control.grabbed] = True
         done = 0
+        error = self._error_of(x, control)  # a round must lower this, rows and all
         while done < budget:
             strain = edge_strain(x, e, sheet.edge_rest_length)
             worst = float(strain.max())
@@ -223,18 +241,29 @@ class HybridSolver(Solver):
             free = (patch > 0) & ~held
             if not 0 < free.sum() <= PATCH_MAX_VERTICES:
                 break
-            fixed = np.flatnonzero(~free)
-            self._patch_version -= 1  # never a Control's own version (those count up)
-            sub = Control(fixed, x[fixed].copy(), control.row_target, control.row_scale,
-                          self._patch_version)
             before = x.copy()
-            n = self.patch_gn.step(state, sub, min(PATCH_ITERATIONS, budget - done),
-                                   tolerance)
+            rounds = min(PATCH_ITERATIONS, budget - done)
+            if free.sum() > PATCH_WHOLE_FRACTION * (~held).sum():
+                # the patch is most of the sheet: the whole sheet's pattern is made once
+                # (a patch's, every round: a 4.2k-vertex pop-up card spent 17 s of its
+                # 56 s fold making patterns and their analyses); in a solve, the
+                # whole-sheet phase takes it, with its own judgement of progress
+                if done == 0 and self._gn_allowed():
+                    return WHOLE_SHEET
+                n = self._run_gn(state, control, rounds, tolerance)
+            else:
+                fixed = np.flatnonzero(~free)
+                self._patch_version -= 1  # never a Control's own version (those count up)
+                sub = Control(fixed, x[fixed].copy(), control.row_target,
+                              control.row_scale, self._patch_version)
+                n = self.patch_gn.step(state, sub, rounds, tolerance)
             self.patch_steps += n
             done += max(n, 1)
-            if not self._error_of(x, control) < worst:
+            after = self._error_of(x, control)
+            if not after < error:
                 x[:] = before  # the round did not help: PD's result stands
                 break
+            error = after
         return done
 
     def _step(self, state: State, control: Control, iterations: int, tolerance: float) -> int:
@@ -255,7 +284,7 @@ class HybridSolver(Solver):
         if done < budget and f.stalled and self.model.n_vertices > self.GN_MAX_VERTICES:
             # a sheet too large for Gauss-Newton frames: on a patch, if the error is local
             n = self._patch_steps(state, control, budget - done, tolerance)
-            done += n
+            done += max(n, 0)
             if n == 0:  # it is not: PD goes on, up to PD_MAX steps in a long call
                 f.pd, f.patch_failed = True, True
                 more, strain = self._pd_phase(x, control, budget - done, tolerance, strain)
@@ -266,27 +295,43 @@ class HybridSolver(Solver):
 
     def _gn_phase(self, state: State, control: Control, budget: int, tolerance: float) -> int:
         """Gauss-Newton on the whole sheet.  On a sheet above GN_MAX_VERTICES, after a PD
-        phase, it runs GN_CHUNK steps at a time and hands the frame back to PD for good
-        once its progress per second falls below PD's last (GN_CHUNK)."""
+        phase, it runs GN_CHUNK steps at a time and hands the frame back to PD once its
+        progress per second falls below PD's last (GN_CHUNK, GN_CHUNKS_JUDGED); PD gives
+        it back when it stalls again, after twice as many steps as the time before."""
         f, x = self.frame, state.positions
-        if f.pd_rate is None or self.model.n_vertices <= self.GN_MAX_VERTICES:
+        if f.pd_rate is None or self.model.n_vertices <= self.GN_MAX_VERTICES \
+                or self.pd.capped_rows:
             return self._run_gn(state, control, budget, tolerance)
         done = 0
-        error = self._error_of(x, control)
         while done < budget:
-            t0, chunk = time.perf_counter(), min(GN_CHUNK, budget - done)
-            n = self._run_gn(state, control, chunk, tolerance)
-            done += n
-            if n < chunk:  # at the tolerance (or nothing free)
-                break
-            after = self._error_of(x, control)
-            rate = np.log(error / after) / (time.perf_counter() - t0) if after < error else 0.0
-            error = after
-            if not rate >= f.pd_rate:
-                f.pd, f.pd_only = True, True
-                more, _ = self._pd_phase(x, control, budget - done, tolerance, error)
-                done += more
-                break
+            chunks = 0
+            t0, error = time.perf_counter(), self._error_of(x, control)
+            while done < budget:
+                chunk = min(GN_CHUNK, budget - done)
+                n = self._run_gn(state, control, chunk, tolerance)
+                done += n
+                chunks += 1
+                if n < chunk:  # at the tolerance (or nothing free)
+                    return done
+                # the rate since the phase began, judged from the second chunk: from a
+                # stretched start Gauss-Newton's first steps lower the energy, not yet
+                # the max strain
+                after = self._error_of(x, control)
+                rate = np.log(error / after) / (time.perf_counter() - t0) \
+                    if after < error else 0.0
+                if chunks >= GN_CHUNKS_JUDGED and not rate >= f.pd_rate:
+                    break
+            else:
+                return done
+            f.handbacks += 1
+            f.pd, f.pd_only = True, True
+            f.retry_at = f.pd_count + PD_CHECK * 2 ** f.handbacks
+            more, _ = self._pd_phase(x, control, budget - done, tolerance, after)
+            done += more
+            if f.pd or more == 0:
+                break  # PD ran to the budget or the tolerance
+            # PD stalled again: Gauss-Newton once more (a fuzzed 1.5k-vertex cut sheet's
+            # solve, handed back for good, ran PD for 5000 steps and ended at 1.1e-3)
         return done
 
     @staticmethod
@@ -313,7 +358,8 @@ class HybridSolver(Solver):
         while f.pd and done < budget:
             if tolerance > 0 and strain < tolerance:
                 break
-            if strain < self.switch_strain and self._gn_allowed() and not f.pd_only:
+            if strain < self.switch_strain and self._gn_allowed() \
+                    and f.pd_count >= f.retry_at:
                 f.pd = False
                 self._measure_pd(f)
                 break
@@ -324,8 +370,8 @@ class HybridSolver(Solver):
             f.pd_best = min(f.pd_best, strain)
             if not np.isfinite(strain):
                 f.pd = False
-            elif f.pd_only:
-                pass  # Gauss-Newton was slower in this frame
+            elif f.pd_count < f.retry_at:
+                pass  # Gauss-Newton was slower: PD's turn
             elif f.pd_count >= PD_MAX and (self._gn_allowed() or not f.patch_failed):
                 f.pd, f.stalled = False, True
                 self._measure_pd(f)

@@ -52,11 +52,13 @@ DAMPING_START, DAMPING_MIN, DAMPING_MAX = 1e-6, 1e-12, 1e6
 DAMPING_DOWN, DAMPING_UP = 3.0, 10.0
 #: factorisations tried per iteration before it gives up lowering the energy
 MAX_FACTORISATIONS = 8
-#: a call with a tolerance stops once FLAT_ITERATIONS iterations in a row did not take
-#: the residual below PROGRESS of its best: the energy's minimum is not within the
-#: tolerance (an isometric bending weight against the stretch penalty left a 10k
-#: elastica at strain 3.8e-4, and a solve to 1e-6 then ran its whole cap -- thousands
-#: of iterations of 0.3 s)
+#: a call with a tolerance stops once FLAT_ITERATIONS iterations in a row took neither
+#: the residual nor the energy below PROGRESS of its best: the energy's minimum is not
+#: within the tolerance (an isometric bending weight against the stretch penalty left
+#: a 10k elastica at strain 3.8e-4, and a solve to 1e-6 then ran its whole cap --
+#: thousands of iterations of 0.3 s).  The energy too: from PD's end, a creased sheet's
+#: residual first rises to Gauss-Newton's own path and takes more than 50 steps to come
+#: back while the energy falls 1-2% a step (a 4.2k-vertex pop-up card stopped at 2.4e-4)
 PROGRESS = 0.99
 FLAT_ITERATIONS = 50
 
@@ -142,21 +144,23 @@ class GaussNewtonSolver(Solver):
         if self._slots is None:
             self._build_pattern()
         weights = self._weights(control)
-        best, flat = np.inf, 0
+        best, best_energy, flat = np.inf, np.inf, 0
         for _ in range(int(iterations)):
             if tolerance > 0:
                 r = residual(self, x, control)
                 if r < tolerance:
                     break
-                flat = 0 if r < PROGRESS * best else flat + 1
-                best = min(best, r)
-                if flat >= FLAT_ITERATIONS:
-                    break  # the energy's floor: more iterations will not reach it
             self._data[:] = 0.0
             self._grad[:] = 0.0
             e0 = 0.0
             for kind, slots, (w, t) in zip(self.model.kinds, self._slots, weights, strict=True):
                 e0 += kind.assemble(x, w, self.dof, slots, self._data, self._grad, t)
+            if tolerance > 0:
+                progress = r < PROGRESS * best or e0 < PROGRESS * best_energy
+                flat = 0 if progress else flat + 1
+                best, best_energy = min(best, r), min(best_energy, e0)
+                if flat >= FLAT_ITERATIONS:
+                    break  # the energy's floor: more iterations will not reach it
             diag = self._data[self._diag_slot].copy()
             scale = float(diag.mean()) if diag.size else 1.0
             accepted = False
