@@ -61,6 +61,19 @@ MAX_FACTORISATIONS = 8
 #: back while the energy falls 1-2% a step (a 4.2k-vertex pop-up card stopped at 2.4e-4)
 PROGRESS = 0.99
 FLAT_ITERATIONS = 50
+#: a call with a tolerance starts with the stretch penalty (and every hard row) this
+#: much softer, while the residual is above SOFT_ABOVE and, of the last SOFT_FLAT
+#: iterations, one at least lowered that energy by more than 1 - PROGRESS.  Under large
+#: rotations (flaps turned about their creases) the stiff penalty holds each linearised
+#: step to the length it stretches at second order: from a PD end a 4.2k-vertex pop-up
+#: card took 340 Gauss-Newton steps to converge, with a penalty 100 times softer 60.
+#: Only on a sheet with creases: on a released, crumpled sheet the soft phase ended
+#: stretched (its floor against the bending, strain 2.9e-2) and the stiff one then did
+#: not reach 1e-3 in 300 iterations (tests/test_fuzz.py, seed 7; stiff from the start,
+#: it does)
+SOFT_PENALTY = 1e-2
+SOFT_ABOVE = 1e-3
+SOFT_FLAT = 5
 
 
 class GaussNewtonSolver(Solver):
@@ -76,6 +89,7 @@ class GaussNewtonSolver(Solver):
         self.link_weight = np.where(links.is_bend, self.w_bend, self.w_stretch)
         self.damping = DAMPING_START
         self._polish_links = links.stretch_only()
+        self._folds = any(not kind.linear for kind in model.rows)  # creases: SOFT_PENALTY
         self._edge_lam = np.zeros(self.sheet.n_edges)
         self._slots = None
 
@@ -123,15 +137,19 @@ class GaussNewtonSolver(Solver):
         self._grad = np.zeros(self.n_dof)
         self._cholesky = None  # its analysis, made at the first factorisation
 
-    def _weights(self, control: Control) -> list:
-        return [(self.link_weight, None)] + [
-            (row_weights(r, control, self.w_stretch), row_target(r, control))
-            for r in self.model.rows]
+    def _weights(self, control: Control, soft: bool = False) -> list:
+        hard = self.w_stretch * (SOFT_PENALTY if soft else 1.0)
+        links = self.link_weight if not soft else \
+            np.where(self.model.links.is_bend, self.w_bend, hard)
+        return [(links, None)] + [(row_weights(r, control, hard), row_target(r, control))
+                                  for r in self.model.rows]
 
-    def energy(self, x: np.ndarray, control: Control | None = None) -> float:
+    def energy(self, x: np.ndarray, control: Control | None = None,
+               weights: list | None = None) -> float:
         control = Control() if control is None else control
+        weights = self._weights(control) if weights is None else weights
         return sum(kind.energy(x, w, t) for kind, (w, t)
-                   in zip(self.model.kinds, self._weights(control), strict=True))
+                   in zip(self.model.kinds, weights, strict=True))
 
     def step(self, state: State, control: Control, iterations: int,
              tolerance: float = 0.0) -> int:
@@ -143,18 +161,28 @@ class GaussNewtonSolver(Solver):
         done = 0
         if self._slots is None:
             self._build_pattern()
-        weights = self._weights(control)
+        full = self._weights(control)
+        weights, soft, last_soft, soft_flat = full, tolerance > 0 and self._folds, np.inf, 0
         best, best_energy, flat = np.inf, np.inf, 0
         for _ in range(int(iterations)):
             if tolerance > 0:
                 r = residual(self, x, control)
                 if r < tolerance:
                     break
+                if soft and not r > SOFT_ABOVE:
+                    soft = False
+                if (weights is not full) != soft:
+                    weights = self._weights(control, soft) if soft else full
+                    best_energy = np.inf  # another energy
             self._data[:] = 0.0
             self._grad[:] = 0.0
             e0 = 0.0
             for kind, slots, (w, t) in zip(self.model.kinds, self._slots, weights, strict=True):
                 e0 += kind.assemble(x, w, self.dof, slots, self._data, self._grad, t)
+            if soft:
+                # the soft energy's floor: the stiff penalty from here on
+                soft_flat = 0 if e0 < PROGRESS * last_soft else soft_flat + 1
+                soft, last_soft = soft_flat < SOFT_FLAT, min(last_soft, e0)
             if tolerance > 0:
                 progress = r < PROGRESS * best or e0 < PROGRESS * best_energy
                 flat = 0 if progress else flat + 1
@@ -171,7 +199,7 @@ class GaussNewtonSolver(Solver):
                 step = self._solve(h, -self._grad)
                 trial = x.copy()
                 trial[free] += step.reshape(-1, 3)
-                e1 = self.energy(trial, control)
+                e1 = self.energy(trial, control, weights)
                 if e1 <= e0:
                     x[:] = trial
                     self.damping = max(self.damping / DAMPING_DOWN, DAMPING_MIN)
@@ -182,7 +210,8 @@ class GaussNewtonSolver(Solver):
             # hard sweeps still lower the strain, so they run either way (within
             # POLISH_GIVE_BACK of the step's gain)
             self._polish(x, POLISH_SWEEPS if accepted else STALLED_SWEEPS)
-            if accepted and self.energy(x, control) > e1 + POLISH_GIVE_BACK * (e0 - e1):
+            if accepted and self.energy(x, control, weights) \
+                    > e1 + POLISH_GIVE_BACK * (e0 - e1):
                 x[:] = trial
             done += 1
         return done
