@@ -211,7 +211,8 @@ def test_a_fine_popup_card_folds_through_hybrid_and_closes():
     so ``auto`` is hybrid: PD frames, whole-sheet Gauss-Newton in the solve).  Measured
     2026-12-17 before the fixes: 270 s, and then (fold frames taken for one frame, PD
     gradient steps that raised the energy) frames at strain 94.  Now: every frame under
-    5.1e-3, the solve converged in 291 Gauss-Newton steps, 23 s in all."""
+    5.1e-3, the solve converged in 79 Gauss-Newton steps (newton's soft start), 11 s
+    in all."""
     import json
 
     raw = json.loads((GALLERY / "popup_card_fold.json").read_text())
