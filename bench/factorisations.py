@@ -1,8 +1,9 @@
 """Sparse factorisations: the Gauss-Newton matrix of a 10k-vertex strip held at both
-ends in SuperLU (scipy, what newton uses), cholespy and CHOLMOD (scikit-sparse, with
-its symbolic analysis done once and only the numeric factorisation repeated), the time
-of one newton iteration; and PD's back-substitution (solvers/factor.py, numba on
-SuperLU's factors) against SuperLU's own solve on the benchmark's 1k/10k/100k strips.
+ends in our supernodal Cholesky (solvers/cholesky.py, what newton uses: analysis once,
+numeric factorisation repeated), SuperLU (scipy, newton's fallback), cholespy and
+CHOLMOD (scikit-sparse, analysis once), the time of one newton iteration; and PD's
+back-substitution (solvers/factor.py, numba on SuperLU's factors) against SuperLU's own
+solve on the benchmark's 1k/10k/100k strips.
 
     python bench/factorisations.py [--nx 199 --ny 49] [--repeat 5]
 
@@ -25,6 +26,7 @@ from scipy.sparse import csc_matrix
 
 import paperpbd as pp
 from paperpbd.model import Model
+from paperpbd.solvers.cholesky import SparseCholesky
 from paperpbd.solvers.factor import symmetric_lu
 from paperpbd.solvers.newton import GaussNewtonSolver
 from paperpbd.state import Control, State
@@ -67,6 +69,13 @@ def main() -> None:
     t_lu = median(lambda: symmetric_lu(h))
     print(f"SuperLU factorisation: {t_lu:.3f} s (L: {lu.L.nnz} nonzeros), "
           f"solve {median(lambda: lu.solve(-solver._grad)):.4f} s")
+    t = time.perf_counter()
+    ours = SparseCholesky(h.indptr, h.indices, h.shape[0], block=3)
+    t_an = time.perf_counter() - t
+    t_ours = median(lambda: ours.factor(h.data))
+    print(f"supernodal Cholesky (solvers/cholesky.py): analysis {t_an:.3f} s once, "
+          f"factorisation {t_ours:.3f} s ({t_ours / t_lu:.2f} x SuperLU's; L: {ours.nnz} "
+          f"nonzeros), solve {median(lambda: ours.solve(-solver._grad)):.4f} s")
     try:
         import cholespy
     except ImportError:
