@@ -74,6 +74,13 @@ FLAT_ITERATIONS = 50
 SOFT_PENALTY = 1e-2
 SOFT_ABOVE = 1e-3
 SOFT_FLAT = 5
+#: ... and goes on with it FLOOR_BOOST times stiffer when it goes flat within
+#: FLOOR_NEAR times the tolerance: the penalty's own strain floor (the bundled strip's
+#: solve to 1e-6 after a drag sat at 1.07e-6 with another BLAS rounding; 3e7
+#: converges in 2 iterations).  Not from the start: 1e8 throughout left the isometric
+#: elastica (tests/test_isometric_elastica.py) at 2.1e-3
+FLOOR_BOOST = 10.0
+FLOOR_NEAR = 10.0
 
 
 class GaussNewtonSolver(Solver):
@@ -137,9 +144,10 @@ class GaussNewtonSolver(Solver):
         self._grad = np.zeros(self.n_dof)
         self._cholesky = None  # its analysis, made at the first factorisation
 
-    def _weights(self, control: Control, soft: bool = False) -> list:
-        hard = self.w_stretch * (SOFT_PENALTY if soft else 1.0)
-        links = self.link_weight if not soft else \
+    def _weights(self, control: Control, scale: float = 1.0) -> list:
+        """Every kind's weights, the stretch penalty (and hard rows) times ``scale``."""
+        hard = self.w_stretch * scale
+        links = self.link_weight if scale == 1.0 else \
             np.where(self.model.links.is_bend, self.w_bend, hard)
         return [(links, None)] + [(row_weights(r, control, hard), row_target(r, control))
                                   for r in self.model.rows]
@@ -161,9 +169,9 @@ class GaussNewtonSolver(Solver):
         done = 0
         if self._slots is None:
             self._build_pattern()
-        full = self._weights(control)
-        weights, soft, last_soft, soft_flat = full, tolerance > 0 and self._folds, np.inf, 0
-        best, best_energy, flat = np.inf, np.inf, 0
+        weights, penalty = self._weights(control), 1.0
+        soft, last_soft, soft_flat = tolerance > 0 and self._folds, np.inf, 0
+        boost, best, best_energy, flat = 1.0, np.inf, np.inf, 0
         for _ in range(int(iterations)):
             if tolerance > 0:
                 r = residual(self, x, control)
@@ -171,8 +179,9 @@ class GaussNewtonSolver(Solver):
                     break
                 if soft and not r > SOFT_ABOVE:
                     soft = False
-                if (weights is not full) != soft:
-                    weights = self._weights(control, soft) if soft else full
+                if (SOFT_PENALTY if soft else boost) != penalty:
+                    penalty = SOFT_PENALTY if soft else boost
+                    weights = self._weights(control, penalty)
                     best_energy = np.inf  # another energy
             self._data[:] = 0.0
             self._grad[:] = 0.0
@@ -188,6 +197,9 @@ class GaussNewtonSolver(Solver):
                 flat = 0 if progress else flat + 1
                 best, best_energy = min(best, r), min(best_energy, e0)
                 if flat >= FLAT_ITERATIONS:
+                    if boost == 1.0 and not soft and r < FLOOR_NEAR * tolerance:
+                        boost, flat = FLOOR_BOOST, 0  # the penalty's floor: stiffer
+                        continue
                     break  # the energy's floor: more iterations will not reach it
             diag = self._data[self._diag_slot].copy()
             scale = float(diag.mean()) if diag.size else 1.0
