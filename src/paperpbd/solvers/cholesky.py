@@ -24,6 +24,7 @@ from numba import types
 from numba.extending import get_cython_function_address
 from scipy.sparse import csc_matrix
 from scipy.sparse.linalg import splu
+from threadpoolctl import ThreadpoolController
 
 # LAPACK / BLAS from scipy, as external symbols: numba caches a kernel that calls a
 # named symbol (a ctypes pointer would be a "dynamic global" and stop the cache)
@@ -43,6 +44,19 @@ _dgemm = types.ExternalFunction("paperpbd_dgemm", types.void(*[_vp] * 13))
 RELAX_ALWAYS = 4
 RELAX_RULES = ((16, 0.8), (48, 0.1))
 RELAX_ANY_SIZE = 0.05
+
+
+_blas = None
+
+
+def _one_blas_thread():
+    """A context in which BLAS runs on one thread (30 us to enter).  The panels are
+    small: on the 10k strip's matrix (bench/factorisations.py) one thread factors in
+    0.091 s against 0.12 s with two, and with the other core busy two took 0.46 s."""
+    global _blas
+    if _blas is None:
+        _blas = ThreadpoolController().select(user_api="blas")
+    return _blas.limit(limits=1)
 
 
 class NotPositiveDefinite(ValueError):
@@ -105,10 +119,11 @@ class SparseCholesky:
         """Numeric factorisation of the matrix with these values (the pattern's order);
         raises NotPositiveDefinite."""
         self.factored = False
-        bad = _factor(np.ascontiguousarray(data, dtype=np.float64), self.a_ptr,
-                      self.a_src, self.a_dst, self.nrows, self.ncols, self.l_ptr,
-                      self.children_ptr, self.children, self.rel_ptr, self.rel,
-                      self._lx, self._front, self._stack)
+        with _one_blas_thread():
+            bad = _factor(np.ascontiguousarray(data, dtype=np.float64), self.a_ptr,
+                          self.a_src, self.a_dst, self.nrows, self.ncols, self.l_ptr,
+                          self.children_ptr, self.children, self.rel_ptr, self.rel,
+                          self._lx, self._front, self._stack)
         if bad:
             raise NotPositiveDefinite(f"pivot block {bad - 1} is not positive definite")
         self.factored = True
@@ -119,7 +134,8 @@ class SparseCholesky:
             raise RuntimeError("factor() has not succeeded on this pattern")
         b = np.asarray(b, dtype=np.float64)
         x = np.ascontiguousarray(b.reshape(self.n, -1)[self.order])
-        _solve(self._lx, self.l_ptr, self.nrows, self.ncols, self.rows_ptr, self.rows, x)
+        with _one_blas_thread():
+            _solve(self._lx, self.l_ptr, self.nrows, self.ncols, self.rows_ptr, self.rows, x)
         out = np.empty_like(x)
         out[self.order] = x
         return out.reshape(b.shape)
