@@ -74,6 +74,9 @@ PATCH_RINGS = 12
 PATCH_MAX_VERTICES = 5000
 #: a patch of more than this fraction of the free vertices is the whole sheet
 PATCH_WHOLE_FRACTION = 0.5
+#: ``_patch_steps``' answer when the patch is most of the sheet in a call where
+#: whole-sheet Gauss-Newton runs
+WHOLE_SHEET = -1
 #: Gauss-Newton iterations on one patch before its edges are measured again
 PATCH_ITERATIONS = 10
 #: on a sheet above GN_MAX_VERTICES, whole-sheet Gauss-Newton after a PD phase runs
@@ -82,9 +85,6 @@ PATCH_ITERATIONS = 10
 #: square compressed by 20% (bench relax, 10k) Gauss-Newton took 25 s from 1e-4 to
 #: 1e-5 where PD alone takes 14 s, and on its jittered Delaunay twin 400 s to 1.3e-3
 GN_CHUNK = 3
-#: ``_patch_steps``' answer when the patch is most of the sheet in a call where
-#: whole-sheet Gauss-Newton runs
-WHOLE_SHEET = -1
 #: ... and is judged first after this many chunks, on its rate since it began.  Not
 #: with creases: PD caps their weight (GRADIENT_ROW_WEIGHT), so its minimum is not
 #: the paper's and it cannot finish the frame (a 4.2k-vertex pop-up card's solve,
@@ -106,9 +106,13 @@ class FramePhase:
     patch_failed: bool = False  # the error was not local enough for a patch
     pd_rate: float | None = None  # PD's progress, ln(error drop) per second, last window
     window: tuple[float, float] | None = None  # (time, best error) of that window's start
-    pd_only: bool = False  # Gauss-Newton was slower than PD and handed the frame back
-    handbacks: int = 0  # ... this many times
+    handbacks: int = 0  # times Gauss-Newton, slower than PD, handed the frame back
     retry_at: int = 0  # PD runs to this pd_count before it hands over again
+
+    @property
+    def pd_only(self) -> bool:
+        """Gauss-Newton handed the frame back to PD at least once."""
+        return self.handbacks > 0
 
 
 class HybridSolver(Solver):
@@ -268,7 +272,8 @@ class HybridSolver(Solver):
 
     def _step(self, state: State, control: Control, iterations: int, tolerance: float) -> int:
         pd, f, x = self.pd, self.frame, state.positions
-        self._long_call = int(iterations) > PD_MAX or 0.0 < tolerance < self.switch_strain
+        tight = 0.0 < tolerance < self.switch_strain  # only Gauss-Newton gets there
+        self._long_call = int(iterations) > PD_MAX or tight
         self.pd.refresh(control)
         if pd._lu is None:  # nothing is free
             return 0
@@ -276,7 +281,6 @@ class HybridSolver(Solver):
         strain = self._error_of(x, control)
         if not f.started:
             f.started = True
-            tight = 0.0 < tolerance < self.switch_strain
             if self._gn_allowed() and (tight or self.model.n_vertices <= self.GN_MAX_VERTICES) \
                     and pd.mean_strain(x) < GN_FIRST_MEAN_STRAIN:
                 f.pd = False  # a small error, and Gauss-Newton is what gets there: GN first
@@ -324,7 +328,7 @@ class HybridSolver(Solver):
             else:
                 return done
             f.handbacks += 1
-            f.pd, f.pd_only = True, True
+            f.pd = True
             f.retry_at = f.pd_count + PD_CHECK * 2 ** f.handbacks
             more, _ = self._pd_phase(x, control, budget - done, tolerance, after)
             done += more

@@ -148,6 +148,8 @@ class ProjectiveDynamics(Solver):
         parts = [sp.coo_matrix((np.r_[one, one, -one, -one],
                                 (np.r_[i, j, i, j], np.r_[i, j, j, i])), shape=(n, n))]
         self._gradient_rows, self._linear_rows = [], []
+        # rows weighted less here than in the paper's energy: PD's minimum is not its
+        self.capped_rows = False
         for kind in self.model.rows:
             w = row_weights(kind, control, LINEAR_ROW_WEIGHT)
             if kind.linear:
@@ -156,10 +158,7 @@ class ProjectiveDynamics(Solver):
                 self._linear_rows.append((kind, w))
             else:
                 self._gradient_rows.append((kind, np.minimum(w, GRADIENT_ROW_WEIGHT)))
-        # rows weighted less here than in the paper's energy: PD's minimum is not its
-        self.capped_rows = any((w > GRADIENT_ROW_WEIGHT).any() for w in
-                               (row_weights(k, control, LINEAR_ROW_WEIGHT)
-                                for k, _ in self._gradient_rows))
+                self.capped_rows = self.capped_rows or bool((w > GRADIENT_ROW_WEIGHT).any())
         lap = sum(parts[1:], parts[0]).tocsr()
         self._lap_fixed = lap[free][:, ~free].tocsr()
         self._fixed = np.flatnonzero(~free)
