@@ -74,8 +74,8 @@ class SparseCholesky:
         indices = np.asarray(indices, np.int64)
         self.n, self.block = int(n), int(block)
         nodes = n // block
-        rows = np.repeat(np.arange(n), np.diff(indptr)) // block
-        keys = np.unique(rows * nodes + indices // block)
+        row_of = np.repeat(np.arange(n), np.diff(indptr))  # each entry's row
+        keys = np.unique(row_of // block * nodes + indices // block)
         graph_ptr, graph_idx = _csr(keys // nodes, keys % nodes, nodes)
         order = _min_degree_order(graph_ptr, graph_idx, nodes)
         # the order postordered by its elimination tree (same fill, panels contiguous)
@@ -105,7 +105,7 @@ class SparseCholesky:
         inv_dof[self.order] = np.arange(n)
         col_of = np.repeat(np.arange(len(self.ncols)), self.ncols)  # panel of each column
         self.a_ptr, self.a_src, self.a_dst = _assembly_map(
-            indptr, indices, np.repeat(np.arange(n), np.diff(indptr)), inv_dof, col_of,
+            indptr, indices, row_of, inv_dof, col_of,
             self.rows_ptr, self.rows, b * first[:-1], n)
         self.stack_size = _stack_size(self.nrows, self.ncols, self.children_ptr,
                                       self.children)
