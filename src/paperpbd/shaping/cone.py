@@ -80,11 +80,24 @@ def _path_length(rest: np.ndarray, loop: np.ndarray, i: int, j: int) -> float:
     return float(np.linalg.norm(np.diff(rest[idx], axis=0), axis=1).sum())
 
 
-def _angle(u: np.ndarray, v: np.ndarray) -> float:
-    nu, nv = np.linalg.norm(u), np.linalg.norm(v)
-    if nu == 0 or nv == 0:
-        return np.pi
-    return float(np.arccos(np.clip(u @ v / (nu * nv), -1.0, 1.0)))
+def _direction_errors(rest: np.ndarray, loop: np.ndarray, at: np.ndarray, a: int,
+                      b: int) -> tuple[np.ndarray, np.ndarray]:
+    """For the loop vertices at positions ``at``: (error, A forward) -- the angle sum
+    between the two boundary edges at the vertex and the directions to A and B, the
+    better of the two ways round, and whether A lies forward along the loop in it."""
+    n = len(loop)
+    q = rest[loop[at]]
+
+    def angle(u, v):
+        nu, nv = np.linalg.norm(u, axis=1), np.linalg.norm(v, axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos = np.einsum("ij,ij->i", u, v) / (nu * nv)
+        return np.where((nu == 0) | (nv == 0), np.pi, np.arccos(np.clip(cos, -1.0, 1.0)))
+
+    to_next, to_prev = rest[loop[(at + 1) % n]] - q, rest[loop[(at - 1) % n]] - q
+    fwd_a = angle(to_next, rest[a] - q) + angle(to_prev, rest[b] - q)
+    fwd_b = angle(to_next, rest[b] - q) + angle(to_prev, rest[a] - q)
+    return np.minimum(fwd_a, fwd_b), fwd_a <= fwd_b
 
 
 def apex_check(sheet: SheetModel, apex: int, a: int, b: int) -> dict:
@@ -105,17 +118,13 @@ def apex_check(sheet: SheetModel, apex: int, a: int, b: int) -> dict:
     if ia is None or ib is None or not np.array_equal(ia[0], loop) \
             or not np.array_equal(ib[0], loop):
         return out
-    n = len(loop)
-    nxt, prv = loop[(i + 1) % n], loop[(i - 1) % n]
     q = rest[apex]
-    fwd_a = _angle(rest[nxt] - q, rest[a] - q) + _angle(rest[prv] - q, rest[b] - q)
-    fwd_b = _angle(rest[nxt] - q, rest[b] - q) + _angle(rest[prv] - q, rest[a] - q)
-    if fwd_a <= fwd_b:  # A lies forward along the boundary, B backward
+    errors, forward = _direction_errors(rest, loop, np.array([i]), a, b)
+    err = errors[0]
+    if forward[0]:  # A lies forward along the boundary, B backward
         la, lb = _path_length(rest, loop, i, ia[1]), _path_length(rest, loop, ib[1], i)
-        err = fwd_a
     else:
         la, lb = _path_length(rest, loop, ia[1], i), _path_length(rest, loop, i, ib[1])
-        err = fwd_b
     vis = ~segments_cross(sheet, np.stack([q, q]), rest[[a, b]], p_vertex=apex,
                           q_vertex=[a, b])
     out.update(direction_error=float(err),
@@ -162,9 +171,12 @@ def find_apex(sheet: SheetModel, a: int, b: int) -> tuple[int, dict]:
     report = {"rule": "paper", "paper_apex": first, **check}
     if check["valid"]:
         return first, report
-    found = _loop_of(sheet, a)
+    loop = _loop_of(sheet, a)[0]
+    # only vertices whose boundary edges point at A and B can be valid: the full check
+    # (paths, visibility) on those (a 1.3k-vertex sector: 130 checks took 49 ms)
+    errors = _direction_errors(sheet.rest, loop, np.arange(len(loop)), a, b)[0]
     best = None
-    for v in found[0]:
+    for v in loop[errors <= 2 * DIRECTION_TOLERANCE]:
         c = apex_check(sheet, int(v), a, b)
         if c["valid"] and (best is None or c["path_a"] + c["path_b"] <
                            best["path_a"] + best["path_b"]):
