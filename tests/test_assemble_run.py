@@ -63,8 +63,9 @@ def test_a_four_piece_low_poly_model_assembles_through_the_scene(tmp_path):
 def test_the_soft_start_folds_a_net_in_fewer_iterations(tmp_path, monkeypatch):
     """newton starts a call on a creased sheet with a 100 times softer stretch penalty
     (SOFT_PENALTY): the flaps turn in longer steps.  The cube net's scene (fold, glue,
-    solve) measured 2026-12-17: 120 iterations, against 457 with the stiff penalty
-    throughout; both end within the solve's tolerance."""
+    solve) measured 2026-12-17: 120 iterations, against 187 with the stiff penalty
+    throughout (457 before newton's geodesic correction of rejected steps; the bumpy
+    sphere's net: 224 against 1806); both end within the solve's tolerance."""
     from paperpbd.solvers import newton
 
     points, faces = cube()[:2]
@@ -76,4 +77,4 @@ def test_the_soft_start_folds_a_net_in_fewer_iterations(tmp_path, monkeypatch):
         assert all(s["converged"] for s in run.metrics()["solves"])
         assert r["position_error"] < 1e-5 and r["strain"] < 1e-6
         runs[soft] = run.metrics()["iterations"]
-    assert runs[default] < 0.5 * runs[1.0], runs
+    assert runs[default] < 0.75 * runs[1.0], runs

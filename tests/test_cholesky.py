@@ -115,6 +115,6 @@ def test_newton_step_is_superlus():
     analysis = gn._cholesky
     assert analysis is not None
     for _ in range(2):
-        got = gn._solve(h, b)
+        got = gn._solve(h, b)[0]
         assert gn._cholesky is analysis  # made once per pattern
         assert np.abs(got - expected).max() <= 1e-8 * np.abs(expected).max()

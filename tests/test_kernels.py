@@ -122,3 +122,40 @@ def test_shepard_spread_matches_numpy(rng):
     want = x.copy()
     want[verts] += (w @ moves) / w.sum(1, keepdims=True)
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-13)
+
+
+def test_links_second_order_is_the_length_change_beyond_the_linear(rng):
+    """links_second_order adds J(x)^T W r2 with r2 = C(x + s) - C(x) - J(x) s for each
+    link active at x; a small turn of a link stretches it by |s_perp|^2 / (2 L)."""
+    sheet = pp.SheetModel(pp.patterns.rectangle(1, 0.5, 4, 2))
+    x, _ = _random_state(sheet, rng, amp=0.02)
+    step = 0.01 * rng.standard_normal(x.shape)
+    n = sheet.n_vertices
+    dof = 3 * np.arange(n, dtype=np.int64)
+    dof[[0, 3]] = -1  # grabbed: no rows
+    weight = rng.uniform(0.5, 2.0, len(sheet.links))
+    got = np.zeros(3 * n)
+    link_kernels.links_second_order(x, step, sheet.links, sheet.link_rest_length,
+                                    sheet.link_is_bend, weight, dof, got)
+    want = np.zeros((n, 3))
+    for k, (i, j) in enumerate(sheet.links):
+        d = x[i] - x[j]
+        length = np.linalg.norm(d)
+        if sheet.link_is_bend[k] and length >= sheet.link_rest_length[k]:
+            continue  # a stretched bend link is inactive
+        u = d / length
+        ds = step[i] - step[j]
+        r2 = np.linalg.norm(d + ds) - length - u @ ds
+        want[i] += weight[k] * r2 * u
+        want[j] -= weight[k] * r2 * u
+    want[[0, 3]] = 0.0
+    assert np.abs(got - want.ravel()).max() < 1e-14
+    assert np.abs(got).max() > 0
+    # one link turned by a small perpendicular step: r2 = |s|^2 / (2 L) to third order
+    pair = np.array([[0, 1]], np.int64)
+    y = np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0]])
+    s = np.array([[0.0, 0.0, 0.0], [0.0, 1e-3, 0.0]])
+    out = np.zeros(6)
+    link_kernels.links_second_order(y, s, pair, np.array([0.3]), np.array([False]),
+                                    np.ones(1), np.array([0, 3], np.int64), out)
+    assert abs(out[3] - 1e-6 / 0.6) < 1e-11  # at vertex 1: -r2 along (x_0 - x_1) / L

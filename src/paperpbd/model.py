@@ -66,6 +66,12 @@ class Links:
         return link_kernels.assemble_links(x, self.verts, self.rest, self.is_bend, weight, dof,
                                            _link_slots(slots), data, grad)
 
+    def second_order(self, x, step, weight, dof, out) -> None:
+        """out += J(x)^T W r2, r2 the links' length change beyond the linear over
+        ``step`` (constraints/links.py ``links_second_order``)."""
+        link_kernels.links_second_order(x, step, self.verts, self.rest, self.is_bend, weight,
+                                        dof, out)
+
     def energy(self, x, weight, target=None) -> float:
         return link_kernels.links_energy(x, self.verts, self.rest, self.is_bend, weight)
 

@@ -119,6 +119,39 @@ def max_strain(x, edges, rest):
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
+def links_second_order(x, step, links, rest, is_bend, weight, dof, out):
+    """out += J(x)^T W r2 over the links active at x, r2 = C(x + step) - C(x) - J(x) step:
+    what a step changes in the links' lengths beyond the linear (the stretch of a
+    large turn), for the geodesic correction of a Gauss-Newton step (newton.py).
+
+    step: (N, 3) float64 (zero at grabbed vertices).  out: (n_dof,) float64.
+    """
+    for k in range(links.shape[0]):
+        i = links[k, 0]
+        j = links[k, 1]
+        d0, d1, d2, length = link_vector(x, i, j)
+        if not link_active(is_bend[k], length - rest[k]) or length <= 0.0:
+            continue
+        s0 = step[i, 0] - step[j, 0]
+        s1 = step[i, 1] - step[j, 1]
+        s2 = step[i, 2] - step[j, 2]
+        t0, t1, t2 = d0 + s0, d1 + s1, d2 + s2
+        n0, n1, n2 = d0 / length, d1 / length, d2 / length
+        r2 = np.sqrt(t0 * t0 + t1 * t1 + t2 * t2) - length - (n0 * s0 + n1 * s1 + n2 * s2)
+        f = weight[k] * r2
+        di = dof[i]
+        dj = dof[j]
+        if di >= 0:
+            out[di] += f * n0
+            out[di + 1] += f * n1
+            out[di + 2] += f * n2
+        if dj >= 0:
+            out[dj] -= f * n0
+            out[dj + 1] -= f * n1
+            out[dj + 2] -= f * n2
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
 def assemble_links(x, links, rest, is_bend, weight, dof, slots, data, grad):
     """Gauss-Newton terms of E = sum 0.5 w_k C_k^2 over stretch and active bend links:
     grad += J^T W C, data += J^T W J (both accumulate; zero them first).

@@ -17,7 +17,12 @@ pattern (a 1.3k-vertex Delaunay cone's matrix: 4.8 ms against SuperLU's 32 ms; 1
 86 ms against 0.53 s, ``python bench/factorisations.py``); where a damped matrix is
 not numerically positive definite, by SuperLU's LU.  (A backtracking line search on a
 rejected step, instead of a new factorisation with more damping, was tried: the
-strip drag took 327 Gauss-Newton iterations instead of 141.)
+strip drag took 327 Gauss-Newton iterations instead of 141.)  A rejected step first
+gets its geodesic correction, one more back-substitution (CORRECTION_MAX); it covers
+the distance links, whose second-order stretch under large turns is what rejects
+steps, while the rows (creases, glue) enter linearly.  (Applying the correction to
+every step, not only rejected ones, halved a net's iterations but left the 1k drags'
+3-iteration frames more stretched: 5.9e-3 -> 1.8e-2.)
 """
 
 from __future__ import annotations
@@ -52,6 +57,21 @@ DAMPING_START, DAMPING_MIN, DAMPING_MAX = 1e-6, 1e-12, 1e6
 DAMPING_DOWN, DAMPING_UP = 3.0, 10.0
 #: factorisations tried per iteration before it gives up lowering the energy
 MAX_FACTORISATIONS = 8
+#: a step the energy rejects gets its geodesic correction (Transtrum & Sethna 2012,
+#: "Geodesic acceleration and the small-curvature approximation for nonlinear least
+#: squares": what the step stretches the links beyond the linear, taken back with the
+#: same factorisation) before a new factorisation with more damping -- when the
+#: correction is at most this fraction of the step (their 2|a|/|v| <= 0.75).  A large
+#: turn's rejected steps are mostly that stretch: factorisations, shaped 1.3k-vertex
+#: Delaunay cone 16 -> 11, bumpy-sphere net 847 -> 224.  Without the bound, corrected
+#: steps carried a creased strip fighting isometric weight 10 onto another branch
+#: (fold -28 instead of 78 degrees, tests/test_material_shape.py)
+CORRECTION_MAX = 0.375
+#: ... and when it gains at least this fraction of what the step's quadratic model
+#: predicts (the classic trust-region ratio): with any gain accepted, corrected steps
+#: that barely lowered the energy ended a fuzzed drag's solve flat at 1.5e-2
+#: (tests/test_fuzz.py seed 0; plain LM 3e-7, with the ratio 1e-6)
+ACCEPT_RATIO = 0.25
 #: a call with a tolerance stops once FLAT_ITERATIONS iterations in a row took neither
 #: the residual nor the energy below PROGRESS of its best: the energy's minimum is not
 #: within the tolerance (an isometric bending weight against the stretch penalty left
@@ -211,10 +231,11 @@ class GaussNewtonSolver(Solver):
             scale = float(diag.mean()) if diag.size else 1.0
             accepted = False
             for _attempt in range(MAX_FACTORISATIONS):
-                self._data[self._diag_slot] = diag + self.damping * scale
+                damping = self.damping
+                self._data[self._diag_slot] = diag + damping * scale
                 h = csc_matrix((self._data, self._indices, self._indptr),
                                shape=(self.n_dof, self.n_dof))
-                step = self._solve(h, -self._grad)
+                step, solve = self._solve(h, -self._grad)
                 trial = x.copy()
                 trial[free] += step.reshape(-1, 3)
                 e1 = self.energy(trial, control, weights)
@@ -224,6 +245,20 @@ class GaussNewtonSolver(Solver):
                     accepted = True
                     break
                 self.damping = min(self.damping * DAMPING_UP, DAMPING_MAX)
+                # rejected: its geodesic correction before a new factorisation (the
+                # damping goes up either way, as for any rejected step)
+                correction = solve(self._second_order(x, trial, weights))
+                if not np.linalg.norm(correction) <= CORRECTION_MAX * np.linalg.norm(step):
+                    continue
+                trial[free] -= correction.reshape(-1, 3)
+                e1 = self.energy(trial, control, weights)
+                # the model's predicted gain of the step, 0.5 (-g.s + damping |s|^2)
+                predicted = 0.5 * (float(-self._grad @ step)
+                                   + damping * scale * float(step @ step))
+                if e0 - e1 >= ACCEPT_RATIO * predicted:
+                    x[:] = trial
+                    accepted = True
+                    break
             # at the penalty's floor Gauss-Newton cannot lower the energy any more; the
             # hard sweeps still lower the strain, so they run either way (within
             # POLISH_GIVE_BACK of the step's gain)
@@ -234,14 +269,23 @@ class GaussNewtonSolver(Solver):
             done += 1
         return done
 
-    def _solve(self, h: csc_matrix, b: np.ndarray) -> np.ndarray:
+    def _second_order(self, x: np.ndarray, trial: np.ndarray, weights: list) -> np.ndarray:
+        """J^T W r2 of the links at x, r2 what the step to ``trial`` changes in their
+        lengths beyond the linear: -H^-1 of it is the step's geodesic correction."""
+        out = np.zeros(self.n_dof)
+        self.model.links.second_order(x, trial - x, weights[0][0], self.dof, out)
+        return out
+
+    def _solve(self, h: csc_matrix, b: np.ndarray):
+        """(h^-1 b, the solve of this factorisation for other right-hand sides)."""
         if self._cholesky is None:
             self._cholesky = SparseCholesky(self._indptr, self._indices, self.n_dof, block=3)
         try:
             self._cholesky.factor(self._data)
-            return self._cholesky.solve(b)
+            solve = self._cholesky.solve
         except NotPositiveDefinite:
-            return symmetric_lu(h).solve(b)  # LU takes an indefinite matrix
+            solve = symmetric_lu(h).solve  # LU takes an indefinite matrix
+        return solve(b), solve
 
     def _polish(self, x: np.ndarray, sweeps: int) -> None:
         self._polish_links.project(x, self.inv_mass, self._edge_lam,
