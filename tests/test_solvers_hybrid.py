@@ -403,7 +403,8 @@ def _creased_card(spacing=10.0):
 def test_pd_steps_never_raise_the_energy_on_a_creased_card(monkeypatch):
     """Creases enter PD as gradient terms; where they sit on most edges the plain step
     overshoots (M does not dominate their Hessian) and is halved until the PD energy
-    does not rise.  Checked at the old weight cap, 1, where a fine card blew up."""
+    does not rise.  Checked at weight cap 1, where a fine card blew up before the
+    creases' Gram went into M."""
     from paperpbd.solvers import pd as pd_module
     from paperpbd.solvers.pd import ProjectiveDynamics
 
@@ -436,3 +437,32 @@ def test_a_fold_frame_is_a_new_frame():
     target = control.row_target["crease"].copy()
     control.row_target["crease"] = 0.5 * target
     assert not solver._still(state, control)
+
+
+def test_the_creases_gram_in_pds_matrix_lets_a_fold_converge(monkeypatch):
+    """With their Gram in M, creases weighted as stiff as stretch converge in a few PD
+    steps: the coarse pop-up card (557 vertices), three frames of 20 steps, measured
+    2026-12-17: strain 5.3e-4 and crease error 0.05 degrees, against 6.4e-2 and 11
+    degrees with M the stretch Laplacian alone."""
+    from paperpbd.metrics import assembly_summary
+    from paperpbd.solvers.pd import ProjectiveDynamics
+
+    results = []
+    for gram in (True, False):
+        sim = _creased_card()
+        pd = ProjectiveDynamics(sim.model)
+        if not gram:
+            monkeypatch.setattr(pd, "_refresh_gram", lambda x, control: False)
+        control = sim.control
+        pd.refresh(control)
+        x = sim.positions.copy()
+        for _ in range(3):
+            pd.begin_frame()
+            for _ in range(20):
+                pd.anderson_step(x, control)
+        results.append((max_strain(x, sim.sheet.edges, sim.sheet.edge_rest_length),
+                        assembly_summary(sim.model, control, x)["max_crease_error_deg"],
+                        pd.local.energy))
+    (strain, crease, energy), (_, _, energy_without) = results
+    assert strain < 2e-3 and crease < 0.5, results
+    assert energy < 1e-2 * energy_without, results

@@ -8,7 +8,10 @@ set and the row scales, so it is factored once per Control version (16 ms at 10k
 vertices in SuperLU) and a step costs about 2 ms at 10k.  Bend links and non-linear
 row kinds (creases) enter the right-hand side as gradient terms, so a step is
 x <- x - M^-1 grad E_PD, which lowers E_PD while M dominates their Hessian (bend
-weight 1e-3 << 1).  These steps move the whole sheet at once -- the global error
+weight 1e-3 << 1).  For the creases M gains their Gram (the trace of their Gauss-
+Newton blocks, and G x on the right: same fixed point), remade every GRAM_FRAMES
+frames, so that a fold can be weighted as stiff as stretch and still converge
+(GRADIENT_ROW_WEIGHT).  These steps move the whole sheet at once -- the global error
 local sweeps cannot remove -- and follow large rotations exactly, but converge only
 linearly; Anderson acceleration (Peng et al. 2018, "Anderson acceleration for geometry
 optimization and physics simulation") mixes the last ``anderson_depth`` steps and is
@@ -53,13 +56,26 @@ PD_BOUNDARY_WEIGHT = 3.0
 POINT_GRAB_WEIGHT = 10.0
 #: PD weight of the rows of a linear kind (glue) in the matrix: a stretch link's
 LINEAR_ROW_WEIGHT = 1.0
-#: PD weight cap of non-linear rows (creases), which enter as gradient terms.  PD's
-#: minimum trades them against stretch at this ratio, where the paper's energy holds
-#: stretch 1e4 times stiffer (newton.py): a 4.2k-vertex pop-up card with flat faces
-#: (gallery popup_card_fold.json at spacing 3.5), 30 PD steps a frame, at frame 40
-#: of its fold: weight 1 -> strain 3.6e-2, crease error 0.15 rad, 0.16 s a frame; 0.1
-#: -> 5.0e-3, 0.056 rad, 0.07 s; 0.01 -> 2.4e-3 but 0.18 rad (the fold lags)
-GRADIENT_ROW_WEIGHT = 0.1
+#: PD weight cap of non-linear rows (creases), which enter as gradient terms, with
+#: their Gram (below) in the matrix.  PD's minimum trades them against stretch at this
+#: ratio, where the paper's energy holds stretch 1e4 times stiffer (newton.py), so a
+#: fold whose targets cannot all be met (a rigid-origami vertex folded one crease group
+#: at a time) stretches the more, the higher it is.  The 40 fold frames of a 4.2k-
+#: vertex pop-up card (gallery popup_card_fold.json at spacing 3.5) and the 48 of a
+#: 2.0k-vertex waterbomb (waterbomb_fold.json at spacing 6; its rounds pass through
+#: such targets), 30 PD steps a frame, worst frame strain / crease error:
+#:
+#:   cap 0.1, no Gram     card 5.0e-3 / 4.1 deg    waterbomb 8.3e-3 / 10.2 deg
+#:   cap 1, Gram          card 2.2e-3 / 0.36 deg   waterbomb 1.6e-2 / 8.4 deg
+#:   cap 3, Gram          card 1.0e-3 / 0.05 deg   waterbomb 3.0e-2 / 6.8 deg
+#:   cap 10, Gram         card 8.6e-4 / 0.01 deg   waterbomb 5.0e-2 / 4.7 deg
+#:
+#: (without the Gram, cap 1 took the card to strain 3.6e-2, cap 0.01 lagged 0.18 rad)
+GRADIENT_ROW_WEIGHT = 1.0
+#: the gradient rows' Gram is remade every GRAM_FRAMES frames: it follows the fold
+#: angles, slowly (the card at cap 10: remade every frame 8.0e-4 and 0.23 s a frame,
+#: every 4th 8.6e-4 and 0.17 s, every 8th 1.3e-3; made once, flat, 6.0e-3)
+GRAM_FRAMES = 4
 #: halvings of a plain step that raised the PD energy before it is given up
 PLAIN_BACKTRACKS = 8
 #: past steps Anderson acceleration mixes (Peng et al. use 5)
@@ -104,6 +120,7 @@ class ProjectiveDynamics(Solver):
         self.link_weight = self._base_weight
         self._lu = None
         self.capped_rows = False
+        self._gradient_rows, self._row_gram, self._frames_since_gram = [], None, 0
         self._d_g = None
         self._prev_end = self._end = None
 
@@ -172,12 +189,52 @@ class ProjectiveDynamics(Solver):
             a = lap[free][:, free].tocsc()
             self._prox = PROXIMAL * float(a.diagonal().mean())
             a = (a + self._prox * sp.identity(a.shape[0], format="csc")).tocsc()
+            self._base_matrix = a
             self._lu = Factor(a)
+        self._row_gram = None
+        self._frames_since_gram = 0
+        self._gram_slots = [self._row_slots(kind) for kind, _ in self._gradient_rows]
         self.begin_frame()
+
+    def _row_slots(self, kind) -> np.ndarray:
+        """(K, A, A, 3, 3) slots of a kind's own Gauss-Newton blocks, one entry each;
+        -1 where a block touches a grabbed vertex."""
+        k, a = kind.verts.shape
+        slots = np.arange(k * a * a * 9, dtype=np.int64).reshape(k, a, a, 3, 3)
+        free = self.row[kind.verts] >= 0
+        slots[~(free[:, :, None] & free[:, None, :])] = -1
+        return slots
+
+    def _refresh_gram(self, x: np.ndarray, control: Control) -> bool:
+        """M + G at x, G the scalar Gram sum_rows w g_a . g_b of the gradient rows (the
+        trace of their Gauss-Newton blocks; rhs gains G x, so the step's fixed point is
+        the same): M then dominates their Hessian, and their weight need not be capped
+        low.  False when there are none."""
+        if not self._gradient_rows:
+            return False
+        nf = len(self.free_index)
+        dof = np.where(self.row >= 0, 3 * self.row, -1).astype(np.int64)
+        parts = []
+        for (kind, w), slots in zip(self._gradient_rows, self._gram_slots, strict=True):
+            k, a = kind.verts.shape
+            data = np.zeros(k * a * a * 9)
+            kind.assemble(x, w, dof, slots, data, np.zeros(3 * nf), row_target(kind, control))
+            blocks = data.reshape(k, a, a, 3, 3)
+            trace = blocks[..., 0, 0] + blocks[..., 1, 1] + blocks[..., 2, 2]
+            r = self.row[kind.verts]
+            ri = np.broadcast_to(r[:, :, None], trace.shape)
+            ci = np.broadcast_to(r[:, None, :], trace.shape)
+            ok = (ri >= 0) & (ci >= 0)
+            parts.append(sp.coo_matrix((trace[ok], (ri[ok], ci[ok])), shape=(nf, nf)))
+        self._row_gram = sum(parts[1:], parts[0]).tocsr()
+        self._lu = Factor((self._base_matrix + self._row_gram).tocsc())
+        self.reset_anderson()
+        return True
 
     def begin_frame(self) -> None:
         self.reset_anderson()
         self.local = None  # LocalStep of the current iterate, when known
+        self._frames_since_gram += 1
 
     def reset_anderson(self) -> None:
         """Empty history; the work arrays are (re)made when the depth or size changed."""
@@ -202,6 +259,8 @@ class ProjectiveDynamics(Solver):
         if self._fixed.size:
             rhs -= self._lap_fixed @ x[self._fixed]
         rhs += self._prox * x[self.free_index]
+        if self._row_gram is not None:
+            rhs += self._row_gram @ x[self.free_index]
         return LocalStep(float(energy), rhs, float(strain))
 
     def pd_step(self, x: np.ndarray, control: Control) -> None:
@@ -215,6 +274,11 @@ class ProjectiveDynamics(Solver):
         The mixing runs in numba on flattened (N, 3) arrays (grabbed rows are fixed
         points of G, so they mix to themselves); at 10k vertices numpy's temporaries
         cost as much as the back-substitution."""
+        if self._frames_since_gram >= GRAM_FRAMES or \
+                (self._row_gram is None and self._gradient_rows):
+            self._frames_since_gram = 0
+            if self._refresh_gram(x, control):
+                self.local = None
         if self.local is None:
             self.local = self.local_step(x, control)
         e_x = self.local.energy
@@ -337,6 +401,8 @@ class ProjectiveDynamics(Solver):
         if self._fixed.size:
             rhs -= self._lap_fixed @ y[self._fixed]
         rhs += self._prox * x[self.free_index]
+        if self._row_gram is not None:
+            rhs += self._row_gram @ x[self.free_index]
         y[self.free_index] = self._lu.solve(rhs)
         if not np.isfinite(y).all():
             return False
