@@ -118,3 +118,31 @@ def test_newton_step_is_superlus():
         got = gn._solve(h, b)[0]
         assert gn._cholesky is analysis  # made once per pattern
         assert np.abs(got - expected).max() <= 1e-8 * np.abs(expected).max()
+
+
+def test_the_node_graph_of_full_and_partial_block_patterns():
+    """A sorted pattern of full 3 x 3 blocks gives its node graph from the blocks'
+    corners (no sort: block_csr rebuilds the pattern to check it); a pattern with a
+    block missing entries, its corner among them, still counts that block."""
+    from paperpbd.solvers.cholesky import _node_pairs, block_csr
+
+    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 0.4, 8, 4, seed=3))
+    a = mesh_matrix(sheet, 3)
+    a.sort_indices()
+    n = sheet.n_vertices
+    rows = np.repeat(np.arange(a.shape[0]), np.diff(a.indptr))
+    want = np.unique(rows // 3 * n + a.indices // 3)
+    ptr = np.concatenate([[0], np.cumsum(np.bincount(want // n, minlength=n))])
+    full_ptr, full_idx = block_csr(ptr, want % n, 3)
+    assert np.array_equal(full_ptr, a.indptr) and np.array_equal(full_idx, a.indices)
+    got = _node_pairs(a.indptr.astype(np.int64), a.indices.astype(np.int64), rows, 3, n)
+    assert np.array_equal(got, want)
+    # drop the corner entry (3 I, 3 J) of one off-diagonal block: the block remains
+    i, j = sheet.edges[0]
+    keep = ~((rows == 3 * i) & (a.indices == 3 * j))
+    assert (~keep).sum() == 1
+    sub = csr_matrix((a.data[keep], (rows[keep], a.indices[keep])), shape=a.shape)
+    sub.sort_indices()
+    sub_rows = np.repeat(np.arange(a.shape[0]), np.diff(sub.indptr))
+    got = _node_pairs(sub.indptr.astype(np.int64), sub.indices.astype(np.int64), sub_rows, 3, n)
+    assert np.array_equal(got, want)

@@ -129,6 +129,11 @@ def test_narrow_sector_apex_falls_back_from_the_outer_arc():
     assert not apex_check(sheet, wrong, a, b)["valid"]
     apex, report = find_apex(sheet, a, b)
     assert apex == near(p, [0, 0]) and report["rule"] == "fallback"
+    # the search checks only vertices whose edges point at A and B: the same answer as
+    # the full check of every boundary vertex
+    loop = next(lp for lp in sheet.boundary_loops if a in lp)
+    valid = [c for c in (apex_check(sheet, int(v), a, b) for v in loop) if c["valid"]]
+    assert apex == min(valid, key=lambda c: c["path_a"] + c["path_b"])["apex"]
 
 
 def test_a_named_apex_is_used():
