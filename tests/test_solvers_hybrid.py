@@ -466,3 +466,26 @@ def test_the_creases_gram_in_pds_matrix_lets_a_fold_converge(monkeypatch):
     (strain, crease, energy), (_, _, energy_without) = results
     assert strain < 2e-3 and crease < 0.5, results
     assert energy < 1e-2 * energy_without, results
+
+
+def test_a_non_finite_iterate_does_not_poison_pds_matrix():
+    """The creases' Gram is made from the positions: made at an iterate with a NaN
+    crease, it leaves that crease out (its residual has no rows where a wing is not a
+    triangle), so the matrix stays finite and the next finite iterate steps as before."""
+    from paperpbd.solvers.pd import ProjectiveDynamics
+
+    sim = _creased_card()
+    pd = ProjectiveDynamics(sim.model)
+    control = sim.control
+    pd.refresh(control)
+    x = sim.positions.copy()
+    pd.anderson_step(x, control)
+    bad = x.copy()
+    bad[sim.model.row("crease").verts[0]] = np.nan  # a crease's four vertices
+    pd._frames_since_gram = 99  # due for a new Gram
+    pd.anderson_step(bad, control)
+    probe = pd._lu.solve(np.ones((len(pd.free_index), 3)))
+    assert np.isfinite(probe).all() and np.isfinite(pd._row_gram.data).all()
+    pd.local = None
+    pd.anderson_step(x, control)
+    assert np.isfinite(x).all()
