@@ -143,3 +143,11 @@ def test_random_drags_keep_the_invariants_in_pd_with_prediction(monkeypatch):
     loaded = np.array([_random_drag_run(seed, "hybrid", recovers_below=5e-2)
                        for seed in SEEDS])
     assert np.isfinite(loaded).all()
+
+
+@pytest.mark.parametrize("seed", [28, 30, 45])
+def test_released_random_sheets_relax(seed):
+    """Released after locking random drags, these sheets stayed stretched (6.6e-2 after
+    51 iterations for seed 30: the damping held Gauss-Newton's steps to nothing) until
+    newton added the stretched links' geometric stiffness at high damping."""
+    _random_drag_run(seed)  # asserts the release's solve gets under 1e-3

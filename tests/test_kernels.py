@@ -159,3 +159,41 @@ def test_links_second_order_is_the_length_change_beyond_the_linear(rng):
     link_kernels.links_second_order(y, s, pair, np.array([0.3]), np.array([False]),
                                     np.ones(1), np.array([0, 3], np.int64), out)
     assert abs(out[3] - 1e-6 / 0.6) < 1e-11  # at vertex 1: -r2 along (x_0 - x_1) / L
+
+
+def test_geometric_stiffness_is_the_hessians_missing_part_for_stretched_links(rng):
+    """add_geometric_stiffness adds, for a stretched stretch link, exactly what the
+    Hessian of 0.5 w C^2 has beyond Gauss-Newton's w J^T J (checked by differences of
+    the analytic gradient), and nothing for compressed or bend links."""
+    from paperpbd.constraints.links import add_geometric_stiffness
+
+    pair = np.array([[0, 1]], np.int64)
+    slots = np.arange(36, dtype=np.int64).reshape(1, 4, 3, 3)  # (ii, jj, ij, ji)
+    x = np.array([[0.0, 0.0, 0.0], [0.3, 0.1, -0.2]])
+    length = np.linalg.norm(x[0] - x[1])
+    w = 2.0
+
+    def grad(y, rest):
+        d = y[0] - y[1]
+        n = np.linalg.norm(d)
+        return w * (n - rest) * d / n  # d/dx_0 of 0.5 w C^2
+
+    for rest, is_bend, want_nonzero in ((0.9 * length, False, True),
+                                        (1.1 * length, False, False),
+                                        (0.9 * length, True, False)):
+        data = np.zeros(36)
+        add_geometric_stiffness(x, pair, np.array([rest]), np.array([is_bend]),
+                                np.array([w]), slots, data)
+        ii = data[:9].reshape(3, 3)
+        if not want_nonzero:
+            assert not data.any()
+            continue
+        h = 1e-6
+        full = np.zeros((3, 3))
+        for s in range(3):  # the (0, 0) block of the true Hessian, central differences
+            e = np.zeros((2, 3))
+            e[0, s] = h
+            full[:, s] = (grad(x + e, rest) - grad(x - e, rest)) / (2 * h)
+        u = (x[0] - x[1]) / length
+        assert np.abs(ii - (full - w * np.outer(u, u))).max() < 1e-6
+        assert np.allclose(data[9:18], data[:9]) and np.allclose(data[18:], -np.tile(data[:9], 2))

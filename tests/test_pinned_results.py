@@ -11,9 +11,10 @@ Newton steps, each frame solved to its tolerance, not to the bit). So the bound 
 1e-4 of the size: rounding and factorisation backends pass, a changed method does not
 (the point-grab weights moved these scenes by 4e-2). A change meant to move a result
 re-pins with ``python tests/test_pinned_results.py`` and says so in its commit (last:
-newton's geodesic correction of rejected steps, which moved three scenes to states of
-lower energy: fig11_compress 8.82e-3 -> 8.37e-3, the hybrid strip drag 1.33e-3 ->
-4.1e-4, the newton free drag's final strain 2.2e-2 -> 1.6e-3).
+newton's geometric stiffness at high damping, which moved fig11_compress to another
+buckle, worst frame 1.7e-2 -> 2.3e-3 and energy 8.4e-3 -> 9.6e-3, and the newton free
+drag's final strain 1.61e-3 -> 1.77e-3; before it the geodesic correction of rejected
+steps, which moved three scenes to states of lower energy).
 
 The newton strip drag is not pinned: its Levenberg-Marquardt accept/reject decisions
 flip on rounding, and two CPUs ended 1.6e-2 of the size apart with equally converged

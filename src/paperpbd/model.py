@@ -66,6 +66,12 @@ class Links:
         return link_kernels.assemble_links(x, self.verts, self.rest, self.is_bend, weight, dof,
                                            _link_slots(slots), data, grad)
 
+    def add_geometric_stiffness(self, x, weight, slots, data) -> None:
+        """data += the stretched stretch links' geometric stiffness (constraints/links.py
+        ``add_geometric_stiffness``)."""
+        link_kernels.add_geometric_stiffness(x, self.verts, self.rest, self.is_bend, weight,
+                                             _link_slots(slots), data)
+
     def second_order(self, x, step, weight, dof, out) -> None:
         """out += J(x)^T W r2, r2 the links' length change beyond the linear over
         ``step`` (constraints/links.py ``links_second_order``)."""

@@ -152,6 +152,42 @@ def links_second_order(x, step, links, rest, is_bend, weight, dof, out):
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
+def add_geometric_stiffness(x, links, rest, is_bend, weight, slots, data):
+    """data += the positive part of the links' geometric stiffness, w C / L (I - n n^T)
+    for every stretched stretch link (C > 0): the term of the true Hessian that
+    Gauss-Newton leaves out, kept where it is positive semi-definite.  A stretched
+    edge resists turning; without it a Gauss-Newton step turns it too far.
+
+    slots: (L, 4, 3, 3) as in ``assemble_links``."""
+    for k in range(links.shape[0]):
+        if is_bend[k]:
+            continue
+        i = links[k, 0]
+        j = links[k, 1]
+        d0, d1, d2, length = link_vector(x, i, j)
+        c = length - rest[k]
+        if not c > 0.0 or length <= 0.0:
+            continue
+        g = weight[k] * c / length
+        n = (d0 / length, d1 / length, d2 / length)
+        for r in range(3):
+            for s in range(3):
+                h = g * ((1.0 if r == s else 0.0) - n[r] * n[s])
+                a = slots[k, 0, r, s]
+                if a >= 0:
+                    data[a] += h
+                a = slots[k, 1, r, s]
+                if a >= 0:
+                    data[a] += h
+                a = slots[k, 2, r, s]
+                if a >= 0:
+                    data[a] -= h
+                a = slots[k, 3, r, s]
+                if a >= 0:
+                    data[a] -= h
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
 def assemble_links(x, links, rest, is_bend, weight, dof, slots, data, grad):
     """Gauss-Newton terms of E = sum 0.5 w_k C_k^2 over stretch and active bend links:
     grad += J^T W C, data += J^T W J (both accumulate; zero them first).

@@ -72,6 +72,17 @@ CORRECTION_MAX = 0.375
 #: that barely lowered the energy ended a fuzzed drag's solve flat at 1.5e-2
 #: (tests/test_fuzz.py seed 0; plain LM 3e-7, with the ratio 1e-6)
 ACCEPT_RATIO = 0.25
+#: above this damping the matrix gains the stretched links' geometric stiffness
+#: (constraints/links.py ``add_geometric_stiffness``): a damping 100 times its start
+#: says the Gauss-Newton model misses curvature, and a stretched edge's resistance to
+#: turning is the part it misses that is safe to add (positive semi-definite).  Random
+#: drags of small random sheets, then a release (tests/test_fuzz.py, seeds 0-47): 3 of
+#: 48 released sheets stayed stretched (6.6e-2 after 51 iterations, the damping held
+#: at 1e-2), none with it; the solves still grabbed that end above 1e-3 (random
+#: targets can lock a random triangulation): 5 of 45 before, 7 of 48 with it.  Always
+#: on: 4 of 48, but the shaped 1.3k cone took 28 steps instead of 10; from a damping
+#: of 1e-3: 8 of 48, and the bundled strip's free drag ended at 1.4e-2
+GEOMETRIC_DAMPING = 1e-4
 #: a call with a tolerance stops once FLAT_ITERATIONS iterations in a row took neither
 #: the residual nor the energy below PROGRESS of its best: the energy's minimum is not
 #: within the tolerance (an isometric bending weight against the stretch penalty left
@@ -227,6 +238,9 @@ class GaussNewtonSolver(Solver):
                         boost, flat = FLOOR_BOOST, 0  # the penalty's floor: stiffer
                         continue
                     break  # the energy's floor: more iterations will not reach it
+            if self.damping > GEOMETRIC_DAMPING:
+                self.model.links.add_geometric_stiffness(x, weights[0][0], self._slots[0],
+                                                         self._data)
             diag = self._data[self._diag_slot].copy()
             scale = float(diag.mean()) if diag.size else 1.0
             accepted = False
