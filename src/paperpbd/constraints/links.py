@@ -151,6 +151,24 @@ def links_second_order(x, step, links, rest, is_bend, weight, dof, out):
             out[dj + 2] -= f * n2
 
 
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def scatter_link_entry(slots, k, r, s, h, data):
+    """Entry (r, s) of link k's 3 x 3 block h into its four vertex blocks: + on (i, i)
+    and (j, j), - on (i, j) and (j, i); slots (L, 4, 3, 3), -1 where grabbed."""
+    a = slots[k, 0, r, s]
+    if a >= 0:
+        data[a] += h
+    a = slots[k, 1, r, s]
+    if a >= 0:
+        data[a] += h
+    a = slots[k, 2, r, s]
+    if a >= 0:
+        data[a] -= h
+    a = slots[k, 3, r, s]
+    if a >= 0:
+        data[a] -= h
+
+
 @nb.njit(cache=True, fastmath=FASTMATH)
 def add_geometric_stiffness(x, links, rest, is_bend, weight, slots, data):
     """data += the positive part of the links' geometric stiffness, w C / L (I - n n^T)
@@ -173,18 +191,7 @@ def add_geometric_stiffness(x, links, rest, is_bend, weight, slots, data):
         for r in range(3):
             for s in range(3):
                 h = g * ((1.0 if r == s else 0.0) - n[r] * n[s])
-                a = slots[k, 0, r, s]
-                if a >= 0:
-                    data[a] += h
-                a = slots[k, 1, r, s]
-                if a >= 0:
-                    data[a] += h
-                a = slots[k, 2, r, s]
-                if a >= 0:
-                    data[a] -= h
-                a = slots[k, 3, r, s]
-                if a >= 0:
-                    data[a] -= h
+                scatter_link_entry(slots, k, r, s, h, data)
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
@@ -229,18 +236,7 @@ def assemble_links(x, links, rest, is_bend, weight, dof, slots, data, grad):
         for r in range(3):
             for s in range(3):
                 h = w * n[r] * n[s]
-                a = slots[k, 0, r, s]
-                if a >= 0:
-                    data[a] += h
-                a = slots[k, 1, r, s]
-                if a >= 0:
-                    data[a] += h
-                a = slots[k, 2, r, s]
-                if a >= 0:
-                    data[a] -= h
-                a = slots[k, 3, r, s]
-                if a >= 0:
-                    data[a] -= h
+                scatter_link_entry(slots, k, r, s, h, data)
     return energy
 
 
