@@ -118,6 +118,19 @@ def max_strain(x, edges, rest):
     return worst
 
 
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def scatter_link_gradient(out, di, dj, f, n0, n1, n2):
+    """out[di:di+3] += f n and out[dj:dj+3] -= f n, for the ends that are free (>= 0)."""
+    if di >= 0:
+        out[di] += f * n0
+        out[di + 1] += f * n1
+        out[di + 2] += f * n2
+    if dj >= 0:
+        out[dj] -= f * n0
+        out[dj + 1] -= f * n1
+        out[dj + 2] -= f * n2
+
+
 @nb.njit(cache=True, fastmath=FASTMATH)
 def links_second_order(x, step, links, rest, is_bend, weight, dof, out):
     """out += J(x)^T W r2 over the links active at x, r2 = C(x + step) - C(x) - J(x) step:
@@ -138,17 +151,7 @@ def links_second_order(x, step, links, rest, is_bend, weight, dof, out):
         t0, t1, t2 = d0 + s0, d1 + s1, d2 + s2
         n0, n1, n2 = d0 / length, d1 / length, d2 / length
         r2 = np.sqrt(t0 * t0 + t1 * t1 + t2 * t2) - length - (n0 * s0 + n1 * s1 + n2 * s2)
-        f = weight[k] * r2
-        di = dof[i]
-        dj = dof[j]
-        if di >= 0:
-            out[di] += f * n0
-            out[di + 1] += f * n1
-            out[di + 2] += f * n2
-        if dj >= 0:
-            out[dj] -= f * n0
-            out[dj + 1] -= f * n1
-            out[dj + 2] -= f * n2
+        scatter_link_gradient(out, dof[i], dof[j], weight[k] * r2, n0, n1, n2)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -222,17 +225,7 @@ def assemble_links(x, links, rest, is_bend, weight, dof, slots, data, grad):
         n1 = d1 / length
         n2 = d2 / length
         n = (n0, n1, n2)
-        di = dof[i]
-        dj = dof[j]
-        wc = w * c
-        if di >= 0:
-            grad[di] += wc * n0
-            grad[di + 1] += wc * n1
-            grad[di + 2] += wc * n2
-        if dj >= 0:
-            grad[dj] -= wc * n0
-            grad[dj + 1] -= wc * n1
-            grad[dj + 2] -= wc * n2
+        scatter_link_gradient(grad, dof[i], dof[j], w * c, n0, n1, n2)
         for r in range(3):
             for s in range(3):
                 h = w * n[r] * n[s]
