@@ -452,7 +452,7 @@ def test_the_creases_gram_in_pds_matrix_lets_a_fold_converge(monkeypatch):
         sim = _creased_card()
         pd = ProjectiveDynamics(sim.model)
         if not gram:
-            monkeypatch.setattr(pd, "_refresh_gram", lambda x, control: False)
+            monkeypatch.setattr(pd, "_refresh_gram", lambda x, control: None)
         control = sim.control
         pd.refresh(control)
         x = sim.positions.copy()

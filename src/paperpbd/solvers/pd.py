@@ -205,13 +205,11 @@ class ProjectiveDynamics(Solver):
         slots[~(free[:, :, None] & free[:, None, :])] = -1
         return slots
 
-    def _refresh_gram(self, x: np.ndarray, control: Control) -> bool:
+    def _refresh_gram(self, x: np.ndarray, control: Control) -> None:
         """M + G at x, G the scalar Gram sum_rows w g_a . g_b of the gradient rows (the
         trace of their Gauss-Newton blocks; rhs gains G x, so the step's fixed point is
         the same): M then dominates their Hessian, and their weight need not be capped
-        low.  False when there are none."""
-        if not self._gradient_rows:
-            return False
+        low."""
         nf = len(self.free_index)
         dof = np.where(self.row >= 0, 3 * self.row, -1).astype(np.int64)
         parts = []
@@ -229,7 +227,6 @@ class ProjectiveDynamics(Solver):
         self._row_gram = sum(parts[1:], parts[0]).tocsr()
         self._lu = Factor((self._base_matrix + self._row_gram).tocsc())
         self.reset_anderson()
-        return True
 
     def begin_frame(self) -> None:
         self.reset_anderson()
@@ -274,11 +271,11 @@ class ProjectiveDynamics(Solver):
         The mixing runs in numba on flattened (N, 3) arrays (grabbed rows are fixed
         points of G, so they mix to themselves); at 10k vertices numpy's temporaries
         cost as much as the back-substitution."""
-        if self._frames_since_gram >= GRAM_FRAMES or \
-                (self._row_gram is None and self._gradient_rows):
+        if self._gradient_rows and (self._row_gram is None
+                                    or self._frames_since_gram >= GRAM_FRAMES):
             self._frames_since_gram = 0
-            if self._refresh_gram(x, control):
-                self.local = None
+            self._refresh_gram(x, control)
+            self.local = None
         if self.local is None:
             self.local = self.local_step(x, control)
         e_x = self.local.energy
