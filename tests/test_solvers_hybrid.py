@@ -378,6 +378,34 @@ def test_whole_sheet_gauss_newton_gives_the_frame_back_when_pd_was_faster(pd_rat
     assert np.isfinite(x).all()
 
 
+def test_pds_turn_after_a_hand_back_is_judged_by_its_own_progress():
+    """Gauss-Newton hands the frame back to PD when PD was faster; PD's rate is then
+    measured over its own turn, from where Gauss-Newton left the sheet.  (Judged by its
+    first window's rate for ever -- a turn that starts between two stall checks was
+    never measured -- PD kept a 10k relax for turns of up to 5120 steps that did not
+    lower the strain, and a solve to 1e-6 took 77 s instead of 20 s.)"""
+    from paperpbd.solvers.hybrid import FramePhase
+
+    sheet = SheetModel(rectangle(1.0, 1.0, 34, 34))  # 1225 vertices
+    solver = HybridSolver(Model(sheet))
+    r = sheet.rest
+    x = np.column_stack([0.8 * r[:, 0], r[:, 1], 0.05 * np.sin(np.pi * r[:, 0])])
+    edges = np.flatnonzero((r[:, 0] < 1e-9) | (r[:, 0] > 1 - 1e-9))
+    solver.test_control = Control(edges, x[edges].copy(), version=next(_versions))
+    solver.refresh(solver.test_control)
+    solver.pd.refresh(solver.test_control)
+    solver._long_call = True
+    solver.switch_strain = 1.0  # PD's turns end at their length, as below 1e-4 they do
+    # the first PD phase handed over 5 steps after a stall check, at an infinite rate:
+    # Gauss-Newton hands the frame back after its judged chunks
+    solver.frame = FramePhase(pd=False, started=True, pd_count=5, pd_rate=np.inf,
+                              window=(0.0, 1.0))
+    solver._gn_phase(State(x), solver.test_control, 300, 0.0)
+    assert solver.frame.handbacks >= 1
+    assert solver.frame.pd_count > 5 + 20  # PD had a turn longer than a window...
+    assert 0.0 <= solver.frame.pd_rate < np.inf  # ... and its rate is that turn's
+
+
 def _creased_card(spacing=10.0):
     """The gallery's pop-up card (flat faces: a crease on nearly every edge), its left
     edge held, every crease's target its full drawn angle: a simulator and control."""

@@ -106,6 +106,8 @@ class FramePhase:
     patch_failed: bool = False  # the error was not local enough for a patch
     pd_rate: float | None = None  # PD's progress, ln(error drop) per second, last window
     window: tuple[float, float] | None = None  # (time, best error) of that window's start
+    window_best: float = np.inf  # best error of the window's PD steps (or its start)
+    window_steps: int = 0  # PD steps in the window
     handbacks: int = 0  # times Gauss-Newton, slower than PD, handed the frame back
     retry_at: int = 0  # PD runs to this pd_count before it hands over again
 
@@ -330,6 +332,11 @@ class HybridSolver(Solver):
             f.handbacks += 1
             f.pd = True
             f.retry_at = f.pd_count + PD_CHECK * 2 ** f.handbacks
+            # PD's rate is measured afresh over this turn, from where Gauss-Newton left
+            # the sheet: judged by the rate of its first window, PD kept a 10k relax
+            # (bench, to 1e-6) for turns of up to 5120 steps that did not lower the
+            # strain at all (6.67e-6 -> 6.67e-6), and the solve took 77 s
+            self._open_window(f, after)
             more, _ = self._pd_phase(x, control, budget - done, tolerance, after)
             done += more
             if f.pd or more == 0:
@@ -341,12 +348,18 @@ class HybridSolver(Solver):
     @staticmethod
     def _measure_pd(f: FramePhase) -> None:
         """PD's progress since the window's start, ln(error drop) per second, and a new
-        window; a hand-over between checks keeps the last full window's rate."""
+        window; a window of fewer than PD_CHECK steps (a hand-over between checks)
+        keeps the last rate."""
         now, (t0, best0) = time.perf_counter(), f.window
-        if f.pd_rate is None or f.pd_count % PD_CHECK == 0:
-            f.pd_rate = float(np.log(best0 / f.pd_best) / (now - t0)) \
-                if f.pd_best < best0 and now > t0 else 0.0
-        f.window = (now, f.pd_best)
+        if f.pd_rate is None or f.window_steps >= PD_CHECK:
+            f.pd_rate = float(np.log(best0 / f.window_best) / (now - t0)) \
+                if f.window_best < best0 and now > t0 else 0.0
+        f.window, f.window_steps = (now, f.window_best), 0
+
+    @staticmethod
+    def _open_window(f: FramePhase, error: float) -> None:
+        """PD's next window starts now, at ``error``."""
+        f.window, f.window_best, f.window_steps = (time.perf_counter(), error), error, 0
 
     def _pd_phase(self, x: np.ndarray, control: Control, budget: int, tolerance: float,
                   strain: float) -> tuple[int, float]:
@@ -358,7 +371,7 @@ class HybridSolver(Solver):
             start, start_strain = x.copy(), strain
             pd.local = None  # x may have been moved since the last call (targets)
         if f.pd and f.window is None:
-            f.window = (time.perf_counter(), strain)
+            self._open_window(f, strain)
         while f.pd and done < budget:
             if tolerance > 0 and strain < tolerance:
                 break
@@ -372,6 +385,8 @@ class HybridSolver(Solver):
             f.pd_count += 1
             strain = self._error(x, control, pd.local.strain)  # the local step measured it
             f.pd_best = min(f.pd_best, strain)
+            f.window_best = min(f.window_best, strain)
+            f.window_steps += 1
             if not np.isfinite(strain):
                 f.pd = False
             elif f.pd_count < f.retry_at:
