@@ -150,3 +150,22 @@ def test_the_geodesic_correction_saves_factorisations(monkeypatch):
         sim.solve(1e-6, 200)
         assert sim.max_strain() < 1e-6
     assert counts[0] < counts[1], counts
+
+
+def test_a_solve_that_cannot_reach_its_tolerance_stops_soon():
+    """A jittered Delaunay square of 1089 vertices pushed together by 20% (bench's
+    relax-irregular case at 1k) has no isometric arch: its triangles have no straight
+    lines of edges to bend along, so the strain only crawls down (a fraction of a
+    percent per Gauss-Newton step).  The solve stops at that floor after a few hundred
+    iterations (measured: 482, 1.9 s, strain 2.3e-4), not at its cap (it ran 9600
+    Gauss-Newton steps, 95 s, while the hybrid solver's chunks of GN_CHUNK steps each
+    started the count of steps without progress afresh)."""
+    from bench import cases
+
+    p = cases.relax("1k", irregular=True)
+    sim = pp.Simulator(p.sheet, bend_stiffness=p.bend_stiffness, positions=p.start)
+    sim.grab(p.grabbed)
+    assert p.sheet.n_vertices > sim.solver.GN_MAX_VERTICES  # auto: hybrid, in chunks
+    done = sim.solve(1e-6, 5000)
+    assert done < 1500
+    assert 1e-6 < sim.max_strain() < 1e-3  # converged as far as it goes, not to 1e-6

@@ -185,6 +185,7 @@ class HybridSolver(Solver):
 
     def begin_frame(self) -> None:
         self.pd.begin_frame()
+        self.gn.begin_frame()
         self._ended, self.frame = self.frame, FramePhase()
 
     def predict(self, state: State, control: Control, held: np.ndarray) -> bool:

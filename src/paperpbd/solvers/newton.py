@@ -27,6 +27,8 @@ every step, not only rejected ones, halved a net's iterations but left the 1k dr
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.sparse import csc_matrix
 
@@ -114,6 +116,25 @@ FLOOR_BOOST = 10.0
 FLOOR_NEAR = 10.0
 
 
+@dataclass
+class Progress:
+    """How a call with a tolerance has progressed, kept for the next call of the same
+    frame: the hybrid solver runs Gauss-Newton GN_CHUNK steps a call, and a floor that
+    only FLAT_ITERATIONS steps in a row can show was never seen (a 1.1k-vertex jittered
+    square compressed by 20%, bench relax-irregular: 9600 steps, 95 s, each chunk lowering
+    the strain by a fraction of a percent, from 2.6e-4 to 6.7e-5)."""
+
+    version: int  # the Control's
+    penalty: float = 1.0  # the stretch penalty's scale in use
+    soft: bool = False  # still in the soft start (SOFT_PENALTY)
+    last_soft: float = np.inf  # the soft energy's best
+    soft_flat: int = 0  # soft iterations in a row without progress
+    boost: float = 1.0  # FLOOR_BOOST once the penalty's floor was seen
+    best: float = np.inf  # best residual
+    best_energy: float = np.inf  # best energy at this penalty
+    flat: int = 0  # iterations in a row without progress
+
+
 class GaussNewtonSolver(Solver):
     name = "newton"
 
@@ -130,6 +151,7 @@ class GaussNewtonSolver(Solver):
         self._folds = any(not kind.linear for kind in model.rows)  # creases: SOFT_PENALTY
         self._edge_lam = np.zeros(self.sheet.n_edges)
         self._slots = None
+        self._progress = None  # a call with a tolerance: its Progress, for the next call
 
     def rebuild(self, control: Control) -> None:
         free = self.inv_mass > 0
@@ -137,6 +159,9 @@ class GaussNewtonSolver(Solver):
         self.dof[free] = 3 * np.arange(int(free.sum()))
         self.n_dof = 3 * int(free.sum())
         self._slots = None  # the sparsity pattern, built at the first iteration that needs it
+
+    def begin_frame(self) -> None:
+        self._progress = None
 
     def _build_pattern(self) -> None:
         """CSR pattern of J^T J over every kind, and each kind's (K, A, A, 3, 3) slots.
@@ -206,36 +231,38 @@ class GaussNewtonSolver(Solver):
         done = 0
         if self._slots is None:
             self._build_pattern()
-        weights, penalty = self._weights(control), 1.0
-        soft, last_soft, soft_flat = tolerance > 0 and self._folds, np.inf, 0
-        boost, best, best_energy, flat = 1.0, np.inf, np.inf, 0
+        p = self._progress
+        if not (tolerance > 0 and p is not None and p.version == control.version):
+            p = Progress(control.version, soft=tolerance > 0 and self._folds)
+        self._progress = p if tolerance > 0 else None
+        weights = self._weights(control, p.penalty)
         for _ in range(int(iterations)):
             if tolerance > 0:
                 r = residual(self, x, control)
                 if r < tolerance:
                     break
-                if soft and not r > SOFT_ABOVE:
-                    soft = False
-                if (SOFT_PENALTY if soft else boost) != penalty:
-                    penalty = SOFT_PENALTY if soft else boost
-                    weights = self._weights(control, penalty)
-                    best_energy = np.inf  # another energy
+                if p.soft and not r > SOFT_ABOVE:
+                    p.soft = False
+                if (SOFT_PENALTY if p.soft else p.boost) != p.penalty:
+                    p.penalty = SOFT_PENALTY if p.soft else p.boost
+                    weights = self._weights(control, p.penalty)
+                    p.best_energy = np.inf  # another energy
             self._data[:] = 0.0
             self._grad[:] = 0.0
             e0 = 0.0
             for kind, slots, (w, t) in zip(self.model.kinds, self._slots, weights, strict=True):
                 e0 += kind.assemble(x, w, self.dof, slots, self._data, self._grad, t)
-            if soft:
+            if p.soft:
                 # the soft energy's floor: the stiff penalty from here on
-                soft_flat = 0 if e0 < PROGRESS * last_soft else soft_flat + 1
-                soft, last_soft = soft_flat < SOFT_FLAT, min(last_soft, e0)
+                p.soft_flat = 0 if e0 < PROGRESS * p.last_soft else p.soft_flat + 1
+                p.soft, p.last_soft = p.soft_flat < SOFT_FLAT, min(p.last_soft, e0)
             if tolerance > 0:
-                progress = r < PROGRESS * best or e0 < PROGRESS * best_energy
-                flat = 0 if progress else flat + 1
-                best, best_energy = min(best, r), min(best_energy, e0)
-                if flat >= FLAT_ITERATIONS:
-                    if boost == 1.0 and not soft and r < FLOOR_NEAR * tolerance:
-                        boost, flat = FLOOR_BOOST, 0  # the penalty's floor: stiffer
+                progress = r < PROGRESS * p.best or e0 < PROGRESS * p.best_energy
+                p.flat = 0 if progress else p.flat + 1
+                p.best, p.best_energy = min(p.best, r), min(p.best_energy, e0)
+                if p.flat >= FLAT_ITERATIONS:
+                    if p.boost == 1.0 and not p.soft and r < FLOOR_NEAR * tolerance:
+                        p.boost, p.flat = FLOOR_BOOST, 0  # the penalty's floor: stiffer
                         continue
                     break  # the energy's floor: more iterations will not reach it
             if self.damping > GEOMETRIC_DAMPING:
