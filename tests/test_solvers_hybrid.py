@@ -517,3 +517,24 @@ def test_a_non_finite_iterate_does_not_poison_pds_matrix():
     pd.local = None
     pd.anderson_step(x, control)
     assert np.isfinite(x).all()
+
+
+def test_pd_holds_short_edges_as_tightly_as_long_ones():
+    """PD weighs each edge by mean length / its rest length (springs of one material):
+    on a jittered Delaunay square pushed together by 20% (bench relax-irregular, 1089
+    vertices), 200 PD steps leave the max strain at 1.4e-3, against 3.6e-3 with one
+    weight for every edge (where the short edges keep the strain)."""
+    from bench import cases
+
+    strains = []
+    for uniform in (False, True):
+        p = cases.relax("1k", irregular=True)
+        sim = Simulator(p.sheet, method="pd", bend_stiffness=p.bend_stiffness,
+                        positions=p.start)
+        if uniform:
+            length = p.sheet.edge_rest_length
+            sim.solver._base_weight[: len(length)] /= length.mean() / length
+        sim.grab(p.grabbed)
+        sim.solve(tolerance=1e-9, max_iterations=200)
+        strains.append(sim.max_strain())
+    assert strains[0] < 0.6 * strains[1], strains

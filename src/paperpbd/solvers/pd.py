@@ -37,6 +37,19 @@ from paperpbd.state import Control, State
 #: weight of bend links relative to stretch links in the PD energy: small, so that the
 #: gradient step with the stretch-only matrix stays a descent step (M >= L / 2)
 PD_BEND_WEIGHT = 1e-3
+#: An edge's PD weight is the mean edge length over its own rest length: springs of one
+#: material (stiffness EA / L), so that a short edge, whose strain is its length error
+#: over a short length, is held as tightly as a long one.  With one weight for every
+#: edge PD left its max strain on the short edges of irregular meshes.  Measured on
+#: jittered Delaunay strips of 10k vertices (bench/cases.py, jitter seeds 1-3, auto, 40
+#: frames): point drag at 30 steps a frame, worst frame 4.0-5.4e-3 -> 2.2-2.3e-3 and
+#: frames above 1e-3 5-8 -> 2; to 1e-3 every frame, median frame 37-345 -> 18-268 ms;
+#: edge-held drag, worst 4.8-5.2e-3 -> 2.1-2.4e-3, median frame to 1e-3 219-389 ->
+#: 24-27 ms; the jittered square's relax to 1e-3 14.8 -> 2.9 s.  On the regular grid
+#: (its diagonals are the long edges) the edge drag's median frame to 1e-3 went from
+#: 7-9 to 10-13 ms.  Weights (mean / L)^0.5 and ^2 were between, max(1, median / L)
+#: (regular grids unchanged) kept half the gain on the relax and none on the drags
+#:
 #: PD weight of boundary edges against interior ones.  A boundary edge has one
 #: triangle to hold it, and the PD steps leave it the most stretched (the max
 #: strain sat on the strip's long edges); weight 3 evens that out (measured, 10k
@@ -116,6 +129,8 @@ class ProjectiveDynamics(Solver):
         links = model.links
         w = np.where(links.is_bend, PD_BEND_WEIGHT, 1.0)
         w[: links.n_edges][self._boundary_edge_mask()] = PD_BOUNDARY_WEIGHT
+        length = self.sheet.edge_rest_length
+        w[: links.n_edges] *= length.mean() / length
         self._base_weight = np.ascontiguousarray(w)
         self.link_weight = self._base_weight
         self._lu = None
