@@ -11,16 +11,17 @@ frame solved to its tolerance, not to the bit). So the bound is 1e-4 of the size
 rounding and factorisation backends pass, a changed method does not (the point-grab
 weights moved these scenes by 4e-2). A change meant to move a result re-pins with
 ``python tests/test_pinned_results.py`` and says so in its commit (last: PD's edge
-weights by rest length, which took the PD-phase scene hybrid_pd_1500 from strain 5.8e-3
-to 4.1e-3 and the hybrid strip drag to another converged buckle, energy 2.4e-4 ->
-4.0e-4; before it newton's geometric stiffness at high damping, which moved
-fig11_compress to another buckle, worst frame 1.7e-2 -> 2.3e-3 and energy 8.4e-3 ->
-9.6e-3, and the newton free drag's final strain 1.61e-3 -> 1.77e-3, and the hybrid strip
-drag to another minimum, energy 4.3e-4 -> 2.4e-4, with the scatter of the link kernels
-shared (its rounding); before it the geodesic correction of rejected steps, which moved
-three scenes to states of lower energy). The buckling scenes are chaotic: 1e-12 added to
-the start moves fig11_compress (as hybrid) by 0.33 and the hybrid strip drag by 3e-2 of
-the size, so these pins hold a result to the rounding of one machine and its libraries.
+weights by rest length, power 0.5, which took the PD-phase scene hybrid_pd_1500 from
+strain 5.8e-3 to 4.4e-3 and the hybrid strip drag to another converged buckle, energy
+2.4e-4 -> 4.6e-4 (at power 1: 4.1e-3 and 4.0e-4); before it newton's geometric stiffness
+at high damping, which moved fig11_compress to another buckle, worst frame 1.7e-2 ->
+2.3e-3 and energy 8.4e-3 -> 9.6e-3, and the newton free drag's final strain 1.61e-3 ->
+1.77e-3, and the hybrid strip drag to another minimum, energy 4.3e-4 -> 2.4e-4, with the
+scatter of the link kernels shared (its rounding); before it the geodesic correction of
+rejected steps, which moved three scenes to states of lower energy). The buckling scenes
+are chaotic: 1e-12 added to the start moves fig11_compress (as hybrid) by 0.33 and the
+hybrid strip drag by 3e-2 of the size, so these pins hold a result to the rounding of
+one machine and its libraries.
 
 The newton strip drag is not pinned: its Levenberg-Marquardt accept/reject decisions
 flip on rounding, and two CPUs ended 1.6e-2 of the size apart with equally converged

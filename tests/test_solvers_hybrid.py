@@ -519,12 +519,14 @@ def test_a_non_finite_iterate_does_not_poison_pds_matrix():
     assert np.isfinite(x).all()
 
 
-def test_pd_holds_short_edges_as_tightly_as_long_ones():
-    """PD weighs each edge by mean length / its rest length (springs of one material):
-    on a jittered Delaunay square pushed together by 20% (bench relax-irregular, 1089
-    vertices), 200 PD steps leave the max strain at 1.4e-3, against 3.6e-3 with one
+def test_pd_holds_short_edges_tighter():
+    """PD weighs each edge by (mean length / its rest length) ** PD_LENGTH_POWER: on a
+    jittered Delaunay square pushed together by 20% (bench relax-irregular, 1089
+    vertices), 200 PD steps leave the max strain at 2.0e-3, against 3.4e-3 with one
     weight for every edge (where the short edges keep the strain)."""
     from bench import cases
+
+    from paperpbd.solvers.pd import PD_LENGTH_POWER
 
     strains = []
     for uniform in (False, True):
@@ -533,7 +535,7 @@ def test_pd_holds_short_edges_as_tightly_as_long_ones():
                         positions=p.start)
         if uniform:
             length = p.sheet.edge_rest_length
-            sim.solver._base_weight[: len(length)] /= length.mean() / length
+            sim.solver._base_weight[: len(length)] /= (length.mean() / length) ** PD_LENGTH_POWER
         sim.grab(p.grabbed)
         sim.solve(tolerance=1e-9, max_iterations=200)
         strains.append(sim.max_strain())

@@ -37,19 +37,23 @@ from paperpbd.state import Control, State
 #: weight of bend links relative to stretch links in the PD energy: small, so that the
 #: gradient step with the stretch-only matrix stays a descent step (M >= L / 2)
 PD_BEND_WEIGHT = 1e-3
-#: An edge's PD weight is the mean edge length over its own rest length: springs of one
-#: material (stiffness EA / L), so that a short edge, whose strain is its length error
-#: over a short length, is held as tightly as a long one.  With one weight for every
-#: edge PD left its max strain on the short edges of irregular meshes.  Measured on
-#: jittered Delaunay strips of 10k vertices (bench/cases.py, jitter seeds 1-3, auto, 40
-#: frames): point drag at 30 steps a frame, worst frame 4.0-5.4e-3 -> 2.2-2.3e-3 and
-#: frames above 1e-3 5-8 -> 2; to 1e-3 every frame, median frame 37-345 -> 18-268 ms;
-#: edge-held drag, worst 4.8-5.2e-3 -> 2.1-2.4e-3, median frame to 1e-3 219-389 ->
-#: 24-27 ms; the jittered square's relax to 1e-3 14.8 -> 2.9 s.  On the regular grid
-#: (its diagonals are the long edges) the edge drag's median frame to 1e-3 went from
-#: 7-9 to 10-13 ms.  Weights (mean / L)^0.5 and ^2 were between, max(1, median / L)
-#: (regular grids unchanged) kept half the gain on the relax and none on the drags
+#: An edge's PD weight is (mean edge / its rest length) ** PD_LENGTH_POWER.  With one
+#: weight for every edge PD left its max strain on the short edges of irregular meshes
+#: (a strain is a length error over a short length); springs of one material (power 1,
+#: k = EA / L) hold them, but soften a regular grid's diagonals, which then gave way
+#: next to a point grab.  Measured (auto, 40 frames of bench/cases.py's drags at 30
+#: steps a frame: worst frame / frames above 1e-3; jittered strips of 10k vertices,
+#: jitter seeds 1-3; the regular 10k point drag at 100, 120 and 140 frames a half turn;
+#: assets/scenes/rect10k_drag.json at 16-24 frames: mean final strain; the jittered
+#: square's relax to 1e-3):
 #:
+#:   power  jittered point drag  jittered edge drag  regular point drag  rect10k  relax
+#:   0      4.0-5.4e-3 / 5-8     4.8-5.2e-3 / 5-7    1.9-2.5e-3 / 1-2    7.0e-3   14.8 s
+#:   0.5    2.3-3.1e-3 / 2-3     2.9-3.4e-3 / 3-4    1.8-2.1e-3 / 1-2    5.2e-3    5.5 s
+#:   1      2.2-2.3e-3 / 2       2.1-2.4e-3 / 2      1.4-2.0e-3 / 1-2    1.06e-2   2.9 s
+#:
+#: (the regular edge drag's median frame to 1e-3: 7-9 ms at 0 and 0.5, 10-13 ms at 1)
+PD_LENGTH_POWER = 0.5
 #: PD weight of boundary edges against interior ones.  A boundary edge has one
 #: triangle to hold it, and the PD steps leave it the most stretched (the max
 #: strain sat on the strip's long edges); weight 3 evens that out (measured, 10k
@@ -130,7 +134,7 @@ class ProjectiveDynamics(Solver):
         w = np.where(links.is_bend, PD_BEND_WEIGHT, 1.0)
         w[: links.n_edges][self._boundary_edge_mask()] = PD_BOUNDARY_WEIGHT
         length = self.sheet.edge_rest_length
-        w[: links.n_edges] *= length.mean() / length
+        w[: links.n_edges] *= (length.mean() / length) ** PD_LENGTH_POWER
         self._base_weight = np.ascontiguousarray(w)
         self.link_weight = self._base_weight
         self._lu = None
