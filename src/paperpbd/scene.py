@@ -258,7 +258,8 @@ def _run_solve(step: Solve, sim: Simulator, run: SceneRun) -> None:
             if done >= step.max_iterations else
             f"the solver stopped making progress after {done} iterations at residual "
             f"{residual:.1e}: the model's equilibrium is not within the tolerance here "
-            "(constraints that fight, or a bending weight against the stretch penalty)")
+            "(constraints that fight, a bending weight against the stretch penalty, or a "
+            "triangulation with no straight lines of edges to bend along)")
     run.solves.append(record)
     run.frame_done(sim)
 
