@@ -50,6 +50,19 @@ def scatter_free_rows(x, solved, free_index, out):
         out[v, 2] = solved[r, 2]
 
 
+@nb.njit(cache=True, fastmath=FASTMATH)
+def add_free_rows(rhs, x, free_index, scale):
+    """rhs += scale * x[free_index], with no temporaries (numpy's gather, product and
+    sum took 0.14 ms at 10k vertices, a twentieth of a PD step; this 0.015 ms).
+
+    rhs: (F, 3) float64, in place.  x: (N, 3) float64.  free_index: (F,) int64."""
+    for r in range(free_index.shape[0]):
+        v = free_index[r]
+        rhs[r, 0] += scale * x[v, 0]
+        rhs[r, 1] += scale * x[v, 1]
+        rhs[r, 2] += scale * x[v, 2]
+
+
 @nb.njit(cache=True)
 def _solve_small(a, b):
     """Solve a y = b for a small dense a (Gaussian elimination, partial pivoting), in

@@ -274,7 +274,7 @@ class ProjectiveDynamics(Solver):
             energy += kind.energy(x, w)
         if self._fixed.size:
             rhs -= self._lap_fixed @ x[self._fixed]
-        rhs += self._prox * x[self.free_index]
+        kernels.add_free_rows(rhs, x, self.free_index, self._prox)
         if self._row_gram is not None:
             rhs += self._row_gram @ x[self.free_index]
         return LocalStep(float(energy), rhs, float(strain))
@@ -416,7 +416,7 @@ class ProjectiveDynamics(Solver):
         y[self._grabbed] = held
         if self._fixed.size:
             rhs -= self._lap_fixed @ y[self._fixed]
-        rhs += self._prox * x[self.free_index]
+        kernels.add_free_rows(rhs, x, self.free_index, self._prox)
         if self._row_gram is not None:
             rhs += self._row_gram @ x[self.free_index]
         y[self.free_index] = self._lu.solve(rhs)
