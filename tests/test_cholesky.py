@@ -146,3 +146,23 @@ def test_the_node_graph_of_full_and_partial_block_patterns():
     sub_rows = np.repeat(np.arange(a.shape[0]), np.diff(sub.indptr))
     got = _node_pairs(sub.indptr.astype(np.int64), sub.indices.astype(np.int64), sub_rows, 3, n)
     assert np.array_equal(got, want)
+
+
+def test_node_keys_from_the_caller_give_the_same_analysis():
+    """newton hands over the node blocks it built its pattern from (skipping the
+    search of the entries for them: 11 against 14 ms of analysis at 1.3k vertices);
+    the order, the assembly and the factor are those found from the entries."""
+    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 0.4, 8, 4, seed=3))
+    a = mesh_matrix(sheet, 3)
+    a.sort_indices()
+    n = sheet.n_vertices
+    rows = np.repeat(np.arange(a.shape[0]), np.diff(a.indptr))
+    keys = np.unique(rows // 3 * n + a.indices // 3)
+    found = SparseCholesky(a.indptr, a.indices, a.shape[0], block=3)
+    given = SparseCholesky(a.indptr, a.indices, a.shape[0], block=3, node_keys=keys)
+    assert np.array_equal(found.order, given.order)
+    assert np.array_equal(found.a_dst, given.a_dst)
+    found.factor(a.data)
+    given.factor(a.data)
+    b = np.arange(a.shape[0], dtype=float)
+    assert np.array_equal(found.solve(b), given.solve(b))

@@ -67,7 +67,10 @@ class SparseCholesky:
     """L L^T = P A P^T for SPD matrices with the sparsity pattern (indptr, indices) of
     a full symmetric CSR (or CSC) matrix of size n = nodes x block."""
 
-    def __init__(self, indptr: np.ndarray, indices: np.ndarray, n: int, block: int = 1):
+    def __init__(self, indptr: np.ndarray, indices: np.ndarray, n: int, block: int = 1,
+                 node_keys: np.ndarray | None = None):
+        """``node_keys``: the sorted keys I * nodes + J of the node blocks, where the
+        caller has them (newton builds its pattern from them); else found here."""
         if n % block:
             raise ValueError(f"matrix size {n} is not a multiple of the block {block}")
         indptr = np.asarray(indptr, np.int64)
@@ -75,7 +78,8 @@ class SparseCholesky:
         self.n, self.block = int(n), int(block)
         nodes = n // block
         row_of = np.repeat(np.arange(n), np.diff(indptr))  # each entry's row
-        keys = _node_pairs(indptr, indices, row_of, block, nodes)
+        keys = _node_pairs(indptr, indices, row_of, block, nodes) if node_keys is None \
+            else np.asarray(node_keys, np.int64)
         graph_ptr, graph_idx = _csr(keys // nodes, keys % nodes, nodes)
         order = _min_degree_order(graph_ptr, graph_idx, nodes)
         # the order postordered by its elimination tree (same fill, panels contiguous)

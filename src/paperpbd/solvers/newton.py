@@ -200,6 +200,7 @@ class GaussNewtonSolver(Solver):
             [self._slots[0][:, 0, 0], self._slots[0][:, 1, 1], self._slots[0][:, 0, 1],
              self._slots[0][:, 1, 0]], axis=1))  # the link kernel's (ii, jj, ij, ji) layout
         self._diag_slot = block_slot[inv[at:]][:, r3, r3].ravel()
+        self._node_keys = uniq
         indptr, indices = block_csr(bptr, uniq % nv, 3)
         self._indptr, self._indices = indptr.astype(np.int32), indices.astype(np.int32)
         self._data = np.zeros(9 * len(uniq))
@@ -320,7 +321,8 @@ class GaussNewtonSolver(Solver):
     def _solve(self, h: csc_matrix, b: np.ndarray):
         """(h^-1 b, the solve of this factorisation for other right-hand sides)."""
         if self._cholesky is None:
-            self._cholesky = SparseCholesky(self._indptr, self._indices, self.n_dof, block=3)
+            self._cholesky = SparseCholesky(self._indptr, self._indices, self.n_dof, block=3,
+                                            node_keys=self._node_keys)
         try:
             self._cholesky.factor(self._data)
             solve = self._cholesky.solve
