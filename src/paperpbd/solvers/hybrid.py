@@ -278,7 +278,7 @@ class HybridSolver(Solver):
         tight = 0.0 < tolerance < self.switch_strain  # only Gauss-Newton gets there
         self._long_call = int(iterations) > PD_MAX or tight
         self.pd.refresh(control)
-        if pd._lu is None:  # nothing is free
+        if pd.nothing_free:
             return 0
         budget = int(iterations)
         strain = self._error_of(x, control)

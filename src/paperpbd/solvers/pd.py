@@ -137,7 +137,7 @@ class ProjectiveDynamics(Solver):
         w[: links.n_edges] *= (length.mean() / length) ** PD_LENGTH_POWER
         self._base_weight = np.ascontiguousarray(w)
         self.link_weight = self._base_weight
-        self._lu = None
+        self._matrix = self._factor = None
         self.capped_rows = False
         self._gradient_rows, self._row_gram, self._frames_since_gram = [], None, 0
         self._d_g = None
@@ -199,7 +199,7 @@ class ProjectiveDynamics(Solver):
         self._lap_fixed = lap[free][:, ~free].tocsr()
         self._fixed = np.flatnonzero(~free)
         self._rhs = np.zeros((int(free.sum()), 3))
-        self._lu = None
+        self._matrix = self._factor = None
         self._prox = 0.0
         if free.any():
             # a piece with no grabbed vertex leaves the Laplacian singular (it may
@@ -208,12 +208,25 @@ class ProjectiveDynamics(Solver):
             a = lap[free][:, free].tocsc()
             self._prox = PROXIMAL * float(a.diagonal().mean())
             a = (a + self._prox * sp.identity(a.shape[0], format="csc")).tocsc()
-            self._base_matrix = a
-            self._lu = Factor(a)
+            self._base_matrix = self._matrix = a
         self._row_gram = None
         self._frames_since_gram = 0
         self._gram_slots = [self._row_slots(kind) for kind, _ in self._gradient_rows]
         self.begin_frame()
+
+    @property
+    def nothing_free(self) -> bool:
+        """Every vertex is grabbed (or the grab set is not built yet): no PD step."""
+        return self._matrix is None
+
+    @property
+    def _lu(self) -> Factor:
+        """The factorisation of PD's matrix, made at its first use: a solve that goes
+        to Gauss-Newton first (a shaped sheet, to 1e-6) never needs it (3-5 ms at 1.3k
+        vertices, 16 ms at 10k)."""
+        if self._factor is None:
+            self._factor = Factor(self._matrix)
+        return self._factor
 
     def _row_slots(self, kind) -> np.ndarray:
         """(K, A, A, 3, 3) slots of a kind's own Gauss-Newton blocks, one entry each;
@@ -244,7 +257,7 @@ class ProjectiveDynamics(Solver):
             ok = (ri >= 0) & (ci >= 0)
             parts.append(sp.coo_matrix((trace[ok], (ri[ok], ci[ok])), shape=(nf, nf)))
         self._row_gram = sum(parts[1:], parts[0]).tocsr()
-        self._lu = Factor((self._base_matrix + self._row_gram).tocsc())
+        self._matrix, self._factor = (self._base_matrix + self._row_gram).tocsc(), None
         self.reset_anderson()
 
     def begin_frame(self) -> None:
@@ -339,7 +352,7 @@ class ProjectiveDynamics(Solver):
         """Up to ``iterations`` Anderson PD steps (PD alone, for tests and the bench)."""
         self.refresh(control)
         x = state.positions
-        if self._lu is None:
+        if self.nothing_free:
             return 0
         done = 0
         self.local = None
@@ -388,7 +401,7 @@ class ProjectiveDynamics(Solver):
         self.refresh(control)
         x = state.positions
         prev, self._prev_end = self._prev_end, x.copy()
-        if (prev is None or self._end is None or self._lu is None
+        if (prev is None or self._end is None or self.nothing_free
                 or not np.array_equal(x, self._end)):
             return None
         return prev
