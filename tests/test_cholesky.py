@@ -120,18 +120,25 @@ def test_newton_step_is_superlus():
         assert np.abs(got - expected).max() <= 1e-8 * np.abs(expected).max()
 
 
+def _jittered_block_matrix():
+    """A small jittered sheet's 3 x 3-block matrix (sorted CSR): (sheet, matrix, each
+    entry's row, the sorted node-block keys I * nodes + J)."""
+    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 0.4, 8, 4, seed=3))
+    a = mesh_matrix(sheet, 3)
+    a.sort_indices()
+    rows = np.repeat(np.arange(a.shape[0]), np.diff(a.indptr))
+    keys = np.unique(rows // 3 * sheet.n_vertices + a.indices // 3)
+    return sheet, a, rows, keys
+
+
 def test_the_node_graph_of_full_and_partial_block_patterns():
     """A sorted pattern of full 3 x 3 blocks gives its node graph from the blocks'
     corners (no sort: block_csr rebuilds the pattern to check it); a pattern with a
     block missing entries, its corner among them, still counts that block."""
     from paperpbd.solvers.cholesky import _node_pairs, block_csr
 
-    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 0.4, 8, 4, seed=3))
-    a = mesh_matrix(sheet, 3)
-    a.sort_indices()
+    sheet, a, rows, want = _jittered_block_matrix()
     n = sheet.n_vertices
-    rows = np.repeat(np.arange(a.shape[0]), np.diff(a.indptr))
-    want = np.unique(rows // 3 * n + a.indices // 3)
     ptr = np.concatenate([[0], np.cumsum(np.bincount(want // n, minlength=n))])
     full_ptr, full_idx = block_csr(ptr, want % n, 3)
     assert np.array_equal(full_ptr, a.indptr) and np.array_equal(full_idx, a.indices)
@@ -152,12 +159,7 @@ def test_node_keys_from_the_caller_give_the_same_analysis():
     """newton hands over the node blocks it built its pattern from (skipping the
     search of the entries for them: 11 against 14 ms of analysis at 1.3k vertices);
     the order, the assembly and the factor are those found from the entries."""
-    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 0.4, 8, 4, seed=3))
-    a = mesh_matrix(sheet, 3)
-    a.sort_indices()
-    n = sheet.n_vertices
-    rows = np.repeat(np.arange(a.shape[0]), np.diff(a.indptr))
-    keys = np.unique(rows // 3 * n + a.indices // 3)
+    _, a, _, keys = _jittered_block_matrix()
     found = SparseCholesky(a.indptr, a.indices, a.shape[0], block=3)
     given = SparseCholesky(a.indptr, a.indices, a.shape[0], block=3, node_keys=keys)
     assert np.array_equal(found.order, given.order)

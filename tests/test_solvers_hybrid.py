@@ -353,14 +353,10 @@ def test_pd_on_a_sheet_with_no_grab_stays_put_and_relaxes(monkeypatch):
     assert np.abs(x.mean(0) - centre).max() < 1e-3
 
 
-@pytest.mark.parametrize("pd_rate, hands_back", [(np.inf, True), (0.0, False)])
-def test_whole_sheet_gauss_newton_gives_the_frame_back_when_pd_was_faster(pd_rate, hands_back):
-    """Above GN_MAX_VERTICES, whole-sheet Gauss-Newton after a PD phase runs GN_CHUNK
-    steps at a time and hands the frame back to PD once its progress per second is
-    below PD's (pd_rate): never faster than an infinite rate, always than 0."""
-    from paperpbd.solvers.hybrid import GN_CHUNK, GN_CHUNKS_JUDGED, FramePhase
-
-    sheet = SheetModel(rectangle(1.0, 1.0, 34, 34))  # 1225 vertices
+def _compressed_square_in_a_solve():
+    """A 1225-vertex square (above GN_MAX_VERTICES) pushed together by 20%, its x-edges
+    held, in a solve (Gauss-Newton allowed on the whole sheet): (solver, positions)."""
+    sheet = SheetModel(rectangle(1.0, 1.0, 34, 34))
     solver = HybridSolver(Model(sheet))
     assert sheet.n_vertices > solver.GN_MAX_VERTICES
     r = sheet.rest
@@ -369,7 +365,18 @@ def test_whole_sheet_gauss_newton_gives_the_frame_back_when_pd_was_faster(pd_rat
     solver.test_control = Control(edges, x[edges].copy(), version=next(_versions))
     solver.refresh(solver.test_control)
     solver.pd.refresh(solver.test_control)
-    solver._long_call = True  # a solve: Gauss-Newton allowed on the whole sheet
+    solver._long_call = True
+    return solver, x
+
+
+@pytest.mark.parametrize("pd_rate, hands_back", [(np.inf, True), (0.0, False)])
+def test_whole_sheet_gauss_newton_gives_the_frame_back_when_pd_was_faster(pd_rate, hands_back):
+    """Above GN_MAX_VERTICES, whole-sheet Gauss-Newton after a PD phase runs GN_CHUNK
+    steps at a time and hands the frame back to PD once its progress per second is
+    below PD's (pd_rate): never faster than an infinite rate, always than 0."""
+    from paperpbd.solvers.hybrid import GN_CHUNK, GN_CHUNKS_JUDGED, FramePhase
+
+    solver, x = _compressed_square_in_a_solve()
     solver.frame = FramePhase(pd=False, started=True, pd_rate=pd_rate, window=(0.0, 1.0))
     done = solver._gn_phase(State(x), solver.test_control, 12, 0.0)
     assert done == 12  # the whole budget, spent by one method or the other
@@ -386,15 +393,7 @@ def test_pds_turn_after_a_hand_back_is_judged_by_its_own_progress():
     lower the strain, and a solve to 1e-6 took 77 s instead of 20 s.)"""
     from paperpbd.solvers.hybrid import FramePhase
 
-    sheet = SheetModel(rectangle(1.0, 1.0, 34, 34))  # 1225 vertices
-    solver = HybridSolver(Model(sheet))
-    r = sheet.rest
-    x = np.column_stack([0.8 * r[:, 0], r[:, 1], 0.05 * np.sin(np.pi * r[:, 0])])
-    edges = np.flatnonzero((r[:, 0] < 1e-9) | (r[:, 0] > 1 - 1e-9))
-    solver.test_control = Control(edges, x[edges].copy(), version=next(_versions))
-    solver.refresh(solver.test_control)
-    solver.pd.refresh(solver.test_control)
-    solver._long_call = True
+    solver, x = _compressed_square_in_a_solve()
     solver.switch_strain = 1.0  # PD's turns end at their length, as below 1e-4 they do
     # the first PD phase handed over 5 steps after a stall check, at an infinite rate:
     # Gauss-Newton hands the frame back after its judged chunks
