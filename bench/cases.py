@@ -6,7 +6,9 @@ same arrays; nothing here depends on a solver.
 Cases: ``drag`` (a regular strip carried by its whole end edges), ``drag-irregular``
 (the same on a jittered Delaunay strip), ``point-drag`` (the Delaunay strip held by
 one vertex at each short end, one of them carried: the paper's constraint points),
-``relax`` and ``relax-irregular`` (a square compressed by 20%, regular and Delaunay).
+``point-drag-isometric`` (the same point drag of a sheet of 80 g/m2 paper 10 cm long,
+bent by the isometric energy instead of the paper's bend links), ``relax`` and
+``relax-irregular`` (a square compressed by 20%, regular and Delaunay).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from paperpbd.material import PRESETS
 from paperpbd.pattern.generate import rectangle
 from paperpbd.pattern.pattern import Pattern
 from paperpbd.sheet import SheetModel
@@ -37,6 +40,9 @@ BEND_STIFFNESS = 0.05
 #: no two points closer than 0.3 of a spacing, so no degenerate triangles)
 JITTER_SEED = 20261215
 JITTER = 0.35
+#: point-drag-isometric: the paper preset and the strip's length in metres (1 unit)
+ISOMETRIC_PAPER = "paper-80"
+ISOMETRIC_STRIP_METRES = 0.1
 
 
 @dataclass
@@ -57,6 +63,9 @@ class Problem:
     targets: Callable[[int], np.ndarray]
     frames: int
     bend_stiffness: float = BEND_STIFFNESS
+    #: weight of the isometric bending energy (constraints/isometric.py) that bends the
+    #: sheet instead of the bend links (then bend_stiffness is 0); None: the bend links
+    isometric: float | None = None
     #: (M,) int64 positions in ``grabbed`` of the vertices whose targets move (None: all)
     moving: np.ndarray | None = None
 
@@ -105,13 +114,15 @@ def _strip(size: str, irregular: bool) -> SheetModel:
 
 
 def drag(size: str, frames: int = DRAG_FRAMES, run_frames: int | None = None,
-         irregular: bool = False, points: bool = False) -> Problem:
+         irregular: bool = False, points: bool = False, isometric: bool = False) -> Problem:
     """A 1 x 0.25 strip held at its x = 0 end; the x = 1 end (all its vertices, kept
     parallel to y) is carried over a half circle in the xz plane, from (1, 0) over
     (0.6, 0.4) to (0.2, 0), in ``frames`` frames, each warm-started from the last;
     ``run_frames`` runs only the first that many (same motion per frame).
     ``irregular``: the jittered Delaunay strip.  ``points``: only the vertex nearest
-    the middle of each short end is grabbed (the one at x = 1 carried)."""
+    the middle of each short end is grabbed (the one at x = 1 carried).  ``isometric``:
+    the sheet is ISOMETRIC_PAPER, ISOMETRIC_STRIP_METRES long, bent by the isometric
+    energy (its material weight) in place of the bend links."""
     sheet = _strip(size, irregular)
     r = sheet.rest
     if points:
@@ -135,9 +146,14 @@ def drag(size: str, frames: int = DRAG_FRAMES, run_frames: int | None = None,
         return t
 
     name = "point-drag" if points else ("drag-irregular" if irregular else "drag")
+    bend = {}
+    if isometric:
+        name += "-isometric"
+        weight = PRESETS[ISOMETRIC_PAPER].isometric_stiffness(ISOMETRIC_STRIP_METRES, sheet)
+        bend = {"bend_stiffness": 0.0, "isometric": weight}
     return Problem(name, size, sheet, start, grabbed, targets,
                    frames if run_frames is None else min(run_frames, frames),
-                   moving=np.flatnonzero(is_end))
+                   moving=np.flatnonzero(is_end), **bend)
 
 
 def relax(size: str, irregular: bool = False) -> Problem:
@@ -161,6 +177,8 @@ DRAG_CASES: dict[str, Callable[..., Problem]] = {
     "drag": drag,
     "drag-irregular": lambda size, *a: drag(size, *a, irregular=True),
     "point-drag": lambda size, *a: drag(size, *a, irregular=True, points=True),
+    "point-drag-isometric": lambda size, *a: drag(size, *a, irregular=True, points=True,
+                                                  isometric=True),
 }
 RELAX_CASES: dict[str, Callable[[str], Problem]] = {
     "relax": relax,

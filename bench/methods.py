@@ -79,7 +79,8 @@ def simulator_defaults() -> tuple[int, float]:
 class PaperpbdMethod(Method):
     """A paperpbd method through its public ``Simulator``: prepared as
     ``Simulator(sheet, method=..., bend_stiffness=k, iterations=budget,
-    tolerance=tolerance, positions=start)`` with the problem's vertices grabbed;
+    tolerance=tolerance, positions=start)`` with the problem's vertices grabbed (and
+    its isometric bending kind as ``constraints``, where it has one);
     ``set_targets`` calls ``set_target`` for the vertices that move; a frame is one
     ``sim.step()`` -- the Simulator's warm start, held targets, solver iterations,
     all of it timed; relax is ``sim.solve(tolerance, max_iterations=budget)``.
@@ -99,12 +100,16 @@ class PaperpbdMethod(Method):
             self.tolerance_runs = (simulator_defaults(), *self.tolerance_runs)
 
     def prepare(self, problem: Problem, budget: int = 1, tolerance: float = 0.0) -> None:
+        from paperpbd.constraints.isometric import isometric_bending
         from paperpbd.simulator import Simulator
 
         self.p = problem
+        bending = () if problem.isometric is None else \
+            (isometric_bending(problem.sheet, problem.isometric),)
         self.sim = Simulator(problem.sheet, method=self.name,
                              bend_stiffness=problem.bend_stiffness, iterations=int(budget),
-                             tolerance=float(tolerance), positions=problem.start)
+                             tolerance=float(tolerance), positions=problem.start,
+                             constraints=bending)
         self.sim.grab(problem.grabbed)
         moving = (np.arange(len(problem.grabbed)) if problem.moving is None
                   else problem.moving)

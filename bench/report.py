@@ -34,8 +34,8 @@ def drag_table(results: dict, case: str = "drag") -> str:
     if not rows:
         return "(not run)"
     head = "| method | iterations / frame | " + " | ".join(
-        f"{s}: frame p50 / p90 / max; worst max strain, frames over 1e-3 (frames run)"
-        for s in sizes) + " |"
+        f"{s}: frame p50 / p90 / max; worst max strain, frames over 1e-3 (frames run); "
+        "final max dihedral" for s in sizes) + " |"
     lines = [head, "|" + "---|" * (2 + len(sizes))]
     for (m, b), by in rows.items():
         cells = []
@@ -46,8 +46,10 @@ def drag_table(results: dict, case: str = "drag") -> str:
                 continue
             times = (f"{_ms(r['median_frame_s'])} / {_ms(r.get('p90_frame_s'))} / "
                      f"{_ms(r.get('max_frame_s'))}")
+            fold = r.get("final_max_dihedral_deg")
             cells.append(f"{times}; {_e(r['max_strain'])}, {r.get('frames_over', '?')} "
-                         f"({r['frames_run']}/{r['frames']})")
+                         f"({r['frames_run']}/{r['frames']})"
+                         + ("" if fold is None else f"; {fold:.0f} deg"))
         lines.append(f"| {m} | {b} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -223,12 +225,14 @@ def plot(results: dict, out: Path) -> list[Path]:
     return paths
 
 
-DRAG_CASE_NAMES = ("drag", "drag-irregular", "point-drag")
+DRAG_CASE_NAMES = ("drag", "drag-irregular", "point-drag", "point-drag-isometric")
 #: case -> what it is, the section titles of the report
 CASE_TITLES = {
     "drag": "regular strip, whole end edges held and carried",
     "drag-irregular": "jittered Delaunay strip, whole end edges held and carried",
     "point-drag": "jittered Delaunay strip, one vertex held at each short end, one carried",
+    "point-drag-isometric": "the point drag of a 10 cm strip of 80 g/m2 paper bent by the "
+                            "isometric energy instead of the bend links",
     "relax": "regular square compressed by 20%, pinned edges",
     "relax-irregular": "jittered Delaunay square compressed by 20%, pinned edges",
 }
@@ -270,7 +274,8 @@ def _drag_target(results: dict, ours: str, case: str, size: str, limit: float) -
 def targets(results: dict, ours: str = "auto") -> list[str]:
     """The issue's targets, each met or missed with the measured figure (markdown rows)."""
     rows = ["| target | measured | |", "|---|---|---|"]
-    for case, table in (("drag", DRAG_TARGET_S), ("point-drag", POINT_DRAG_TARGET_S)):
+    for case, table in (("drag", DRAG_TARGET_S), ("point-drag", POINT_DRAG_TARGET_S),
+                        ("point-drag-isometric", POINT_DRAG_TARGET_S)):
         for size, limit in table.items():
             row = _drag_target(results, ours, case, size, limit)
             if row:

@@ -39,7 +39,8 @@ SETTINGS = {
     # tolerance_methods: the methods whose tolerance runs are run (None: all)
     "quick": {"sizes": ["1k", "10k"], "n_budgets": 2, "drag_cap": 0.75, "relax_cap": 0.75,
               "tolerance_cap": 4.0, "tolerance_methods": ["auto"],
-              "drag_cases": ["drag", "point-drag"], "relax_cases": ["relax", "relax-irregular"],
+              "drag_cases": ["drag", "point-drag", "point-drag-isometric"],
+              "relax_cases": ["relax", "relax-irregular"],
               "peer_cases": ["drag", "relax"],
               "drag_frames": cases.DRAG_FRAMES, "quick_frames": 40, "shape_sizes": ["1k"],
               "shape_meshes": ["delaunay"], "shape_unshaped": False, "shape_cap": 0.75},
@@ -93,7 +94,17 @@ def run_drag(method: Method, problem: cases.Problem, budget: int, cap: float,
     label = f"{budget} @ {tolerance:g}" if tolerance > 0 else budget
     return {"case": problem.case, "method": method.name, "budget": label,
             "frames_run": len(times), "frames": problem.frames, **frame_stats(times, strains),
+            "final_max_dihedral_deg": max_dihedral_deg(problem, method.positions()),
             "frame_s": times, "frame_strain": strains}
+
+
+def max_dihedral_deg(problem: cases.Problem, x: np.ndarray) -> float:
+    """The largest angle between neighbouring faces (degrees): a fold or crumple where a
+    sheet should bend smoothly (nan where x is not finite)."""
+    x = np.asarray(x, dtype=np.float64)
+    if not np.isfinite(x).all():
+        return float("nan")
+    return float(np.degrees(np.nanmax(metrics.dihedral_angles(problem.sheet, x))))
 
 
 def _next_level(strain: float) -> float:
@@ -152,7 +163,8 @@ def warm_up(methods: list[Method]) -> None:
     for m in methods:
         for build in cases.DRAG_CASES.values():
             p = build("warmup", cases.DRAG_FRAMES, 3)
-            run_drag(m, p, m.budgets[0], cap=1.0)
+            if p.isometric is None or isinstance(m, PaperpbdMethod):
+                run_drag(m, p, m.budgets[0], cap=1.0)
         for build in cases.RELAX_CASES.values():
             run_relax(m, build("warmup"), cap=0.3)
     if any(isinstance(m, PaperpbdMethod) for m in methods):

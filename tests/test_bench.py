@@ -113,3 +113,25 @@ def test_a_target_whose_runs_all_hit_the_cap_is_missed_not_dropped():
     rows = report.targets({"drag": [capped], "relax": []}, "hybrid")
     row = next(r for r in rows if r.startswith("| point-drag 10k"))
     assert "no run finished its frames" in row and "38/120" in row and row.endswith("missed |")
+
+
+def test_the_isometric_point_drag_is_the_point_drag_of_a_paper_preset():
+    from paperpbd.material import PRESETS
+
+    p = cases.DRAG_CASES["point-drag-isometric"]("1k", cases.DRAG_FRAMES, 3)
+    q = cases.DRAG_CASES["point-drag"]("1k", cases.DRAG_FRAMES, 3)
+    np.testing.assert_array_equal(p.grabbed, q.grabbed)
+    np.testing.assert_array_equal(p.targets(3), q.targets(3))
+    assert p.case == "point-drag-isometric" and q.isometric is None
+    weight = PRESETS[cases.ISOMETRIC_PAPER].isometric_stiffness(cases.ISOMETRIC_STRIP_METRES,
+                                                                 p.sheet)
+    assert p.isometric == weight and p.bend_stiffness == 0.0
+    r = runner.run_drag(PaperpbdMethod("auto"), p, 30, cap=1e9)
+    # a few frames of a small drag: the sheet bends, nothing folds
+    assert 0.0 < r["final_max_dihedral_deg"] < 10.0
+
+
+def test_the_drag_table_gives_each_runs_final_max_dihedral():
+    results = {"settings": {"sizes": ["10k"]},
+               "drag": [dict(_drag("10k", 3, 0.02, 5e-4), final_max_dihedral_deg=86.4)]}
+    assert "; 86 deg |" in report.drag_table(results)

@@ -4,6 +4,7 @@ the grabbed vertex, and PD's numba back-substitution solves what SuperLU solves.
 import numpy as np
 import scipy.sparse as sp
 from bench import cases
+from bench.methods import PaperpbdMethod
 from scipy.sparse.linalg import spsolve
 
 from paperpbd.constraints.links import max_strain
@@ -54,3 +55,29 @@ def test_point_drag_frames_stay_near_paper():
     assert worst < 6e-3
     # the worst edge of most frames is not one of the grabbed vertices' own
     assert np.median(near) > 1.5 * h
+
+
+def test_a_point_drag_of_paper_with_isometric_bending_bends_smoothly():
+    """The benchmark's point-drag-isometric case at 1k (the point drag above, the sheet
+    80 g/m2 paper 10 cm long bent by the isometric energy, no bend links), `auto` to
+    1e-3 every frame: the paper's bend links resist a fold only at fourth order in its
+    angle, and on this locked Delaunay mesh the same drag crumples (worst angle between
+    neighbouring faces 64 degrees over these 40 frames, measured); the isometric energy
+    keeps every frame smooth (8.9 degrees), and paper (every frame under 1e-3)."""
+    from paperpbd import metrics
+
+    p = cases.DRAG_CASES["point-drag-isometric"]("1k", cases.DRAG_FRAMES, 40)
+    assert p.bend_stiffness == 0.0 and p.isometric > 0.0
+    m = PaperpbdMethod("auto")
+    m.prepare(p, 1000, 1e-3)
+    assert [k.name for k in m.sim.model.rows] == ["isometric"]
+    worst_angle = worst_strain = 0.0
+    for f in range(1, p.frames + 1):
+        m.set_targets(p.targets(f))
+        m.frame()
+        x = m.positions()
+        worst_strain = max(worst_strain, max_strain(x, p.sheet.edges, p.sheet.edge_rest_length))
+        worst_angle = max(worst_angle,
+                          np.degrees(np.nanmax(metrics.dihedral_angles(p.sheet, x))))
+    assert worst_strain <= 1e-3
+    assert worst_angle < 15.0

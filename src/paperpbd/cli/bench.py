@@ -24,8 +24,8 @@ def add_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sizes", nargs="+", choices=["1k", "10k", "100k"],
                         help="sheet sizes (default: quick 1k 10k, full 1k 10k 100k)")
     parser.add_argument("--cases", nargs="+",
-                        choices=["drag", "drag-irregular", "point-drag", "relax",
-                                 "relax-irregular", "shape"],
+                        choices=["drag", "drag-irregular", "point-drag",
+                                 "point-drag-isometric", "relax", "relax-irregular", "shape"],
                         help="cases to run (default: all of the run's; 'drag' and 'relax' "
                         "also name every drag / relax case of the run)")
     parser.add_argument("--relax-cap", type=float, metavar="S",
