@@ -81,3 +81,25 @@ def test_a_point_drag_of_paper_with_isometric_bending_bends_smoothly():
                           np.degrees(np.nanmax(metrics.dihedral_angles(p.sheet, x))))
     assert worst_strain <= 1e-3
     assert worst_angle < 15.0
+
+
+def test_pd_caps_a_stiff_isometric_weight_so_point_drag_frames_do_not_stall():
+    """The same 1k drag with a stiff isometric weight (w = 3e-2 h^2: card on a fine
+    mesh).  PD weighs bending against its unit stretch, so next to a point grab its
+    minimum was stretched and the 40 frames took 943 PD steps and 33 Gauss-Newton
+    steps; with the weight capped in PD (ENERGY_ROW_WEIGHT) 133 PD steps.  Counts, not
+    times: the machines are shared."""
+    p = cases.DRAG_CASES["point-drag-isometric"]("1k", cases.DRAG_FRAMES, 40)
+    p.isometric = 3e-2 * float(np.mean(p.sheet.edge_rest_length ** 2))
+    m = PaperpbdMethod("auto")
+    m.prepare(p, 1000, 1e-3)
+    worst = 0.0
+    for f in range(1, p.frames + 1):
+        m.set_targets(p.targets(f))
+        m.frame()
+        x = m.positions()
+        worst = max(worst, max_strain(x, p.sheet.edges, p.sheet.edge_rest_length))
+    solver = m.sim.solver
+    assert solver.pd.capped_rows
+    assert worst <= 1e-3
+    assert solver.pd_steps + solver.gn_steps + solver.patch_steps < 300

@@ -73,6 +73,18 @@ PD_BOUNDARY_WEIGHT = 3.0
 POINT_GRAB_WEIGHT = 10.0
 #: PD weight of the rows of a linear kind (glue) in the matrix: a stretch link's
 LINEAR_ROW_WEIGHT = 1.0
+#: PD weight cap of a linear energy kind (isometric bending, whose rows are no
+#: constraint), relative to the mean squared rest edge h^2.  PD weighs bending against
+#: its unit stretch, the paper's energy against a stretch 1e7 stiffer; next to a point
+#: grab the sheet bends over a few edges, where PD's minimum trades strain ~ w / h^2
+#: for the bending, and PD stalled above 1e-3.  The 10k point drag (bench
+#: point-drag-isometric's sheet, all 120 frames to 1e-3, auto; PD steps in all, time
+#: in all, final max dihedral): weight 1.24e-7 (80 g/m2, w / h^2 = 3.9e-3, under the
+#: cap) 1072 steps, 11.7 s, 8 degrees; weight 1e-6 (w / h^2 = 3.2e-2) uncapped 14492
+#: steps, 202 s (median frame 461 ms), 10 degrees, capped (1.58e-7) 1476 steps, 15.5 s,
+#: 11 degrees.  PD then bends such a sheet more easily than the paper's energy does;
+#: Gauss-Newton (a solve, small sheets) has the real weight
+ENERGY_ROW_WEIGHT = 5e-3
 #: PD weight cap of non-linear rows (creases), which enter as gradient terms, with
 #: their Gram (below) in the matrix.  PD's minimum trades them against stretch at this
 #: ratio, where the paper's energy holds stretch 1e4 times stiffer (newton.py), so a
@@ -186,10 +198,15 @@ class ProjectiveDynamics(Solver):
         self._gradient_rows, self._linear_rows = [], []
         # rows weighted less here than in the paper's energy: PD's minimum is not its
         self.capped_rows = False
+        h2 = float(np.mean(self.sheet.edge_rest_length ** 2)) if len(e) else 1.0
         for kind in self.model.rows:
             w = row_weights(kind, control, LINEAR_ROW_WEIGHT)
             if kind.linear:
                 w = np.minimum(w, LINEAR_ROW_WEIGHT)
+                if np.isinf(kind.scale).all():  # an energy, not a constraint
+                    cap = ENERGY_ROW_WEIGHT * h2
+                    self.capped_rows = self.capped_rows or bool((w > cap).any())
+                    w = np.minimum(w, cap)
                 parts.append(_linear_rows_matrix(kind, w, n))
                 self._linear_rows.append((kind, w))
             else:
