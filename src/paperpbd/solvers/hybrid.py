@@ -88,7 +88,8 @@ GN_CHUNK = 3
 #: ... and is judged first after this many chunks, on its rate since it began.  Not
 #: with creases: PD caps their weight (GRADIENT_ROW_WEIGHT), so its minimum is not
 #: the paper's and it cannot finish the frame (a 4.2k-vertex pop-up card's solve,
-#: handed back, ended at strain 2.1e-2; Gauss-Newton converged in 340 steps)
+#: handed back, ended at strain 2.1e-2; Gauss-Newton converged in 340 steps), nor
+#: with a stiff isometric energy, whose weight PD caps likewise (ENERGY_ROW_WEIGHT)
 GN_CHUNKS_JUDGED = 2
 
 
