@@ -7,6 +7,8 @@ import pytest
 from scipy.spatial import Delaunay
 
 import paperpbd as pp
+from paperpbd.constraints.isometric import isometric_bending
+from paperpbd.material import PRESETS
 from paperpbd.pattern.generate import slit_rectangle
 from paperpbd.pattern.pattern import Pattern
 from paperpbd.shaping import shape_simulator
@@ -99,15 +101,23 @@ def fuzzed_cut_sheet(seed):
     return Pattern.from_arrays(rest, p.triangles), rng
 
 
-@pytest.mark.parametrize("seed", [s if s < 6 else pytest.param(s, marks=pytest.mark.slow)
-                                  for s in range(20)])
+@pytest.mark.parametrize("seed", range(20))
 def test_point_grab_drags_on_fuzzed_cut_sheets_converge(seed):
     """Two random vertices grabbed, one carried 10 frames towards the other (10-50%
     closer) and lifted, Simulator defaults; then `auto`'s solve reaches 1e-6.  Measured
-    2026-12-17: all 20 converge (150-1485 vertices, 3 of them through hybrid); seed 16
-    (950 vertices, two boundary points pushed together: the sheet buckles) takes 212
-    Gauss-Newton iterations in its solve and 15-18 s in all, the others at most 292
-    hybrid steps and 3.4 s.  Seeds 6-19 are marked slow."""
+    2026-12-18: all 20 converge (150-1485 vertices, 3 of them through hybrid), 6.9 s for
+    the 20, at most 1.8 s (seed 16, 950 vertices, two boundary points pushed together:
+    the sheet buckles; on 2026-12-17 it took 212 Gauss-Newton iterations and 15-18 s,
+    when seeds 6-19 were marked slow)."""
+    sim = fuzzed_drag_and_solve(seed, lambda sheet: {})  # method auto, the bend links
+    assert sim.infeasible_grabs().size == 0
+    assert sim.max_strain() < 1e-6
+
+
+def fuzzed_drag_and_solve(seed, material):
+    """The drag of ``test_point_grab_drags_on_fuzzed_cut_sheets_converge`` on the seed's
+    sheet, then ``solve(1e-6, 5000)``; ``material(sheet)`` gives the Simulator's material
+    arguments.  Returns the Simulator."""
     p, rng = fuzzed_cut_sheet(seed)
     sheet = pp.SheetModel(p)
     piece = np.flatnonzero(sheet.piece == np.argmax(np.bincount(sheet.piece)))
@@ -115,12 +125,11 @@ def test_point_grab_drags_on_fuzzed_cut_sheets_converge(seed):
     ra, rb = p.rest[a], p.rest[b]
     closer = rng.uniform(0.5, 0.9)
     to = np.r_[ra + closer * (rb - ra), rng.uniform(0.1, 0.4) * np.linalg.norm(rb - ra)]
-    sim = pp.Simulator(sheet)  # method auto
+    sim = pp.Simulator(sheet, **material(sheet))
     sim.grab([a, b])
     sim.drag(b, to, frames=10)
     sim.solve(1e-6, 5000)
-    assert sim.infeasible_grabs().size == 0
-    assert sim.max_strain() < 1e-6
+    return sim
 
 
 def test_the_geodesic_correction_saves_factorisations(monkeypatch):
@@ -169,3 +178,18 @@ def test_a_solve_that_cannot_reach_its_tolerance_stops_soon():
     done = sim.solve(1e-6, 5000)
     assert done < 1500
     assert 1e-6 < sim.max_strain() < 1e-3  # converged as far as it goes, not to 1e-6
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_point_grab_drags_of_paper_with_isometric_bending_converge(seed):
+    """The same 20 fuzzed drags of the sheet bent by 80 g/m2 paper's isometric energy
+    (the sheet 20 cm across) instead of the bend links, then `auto`'s solve to 1e-6.
+    Measured 2026-12-18: all 20 converge, at most 103 solve iterations, 8.9 s for the
+    20 (at most 2.2 s, seed 16)."""
+    def paper(sheet):
+        weight = PRESETS["paper-80"].isometric_stiffness(0.2, sheet)
+        return {"bend_stiffness": 0.0, "constraints": (isometric_bending(sheet, weight),)}
+
+    sim = fuzzed_drag_and_solve(seed, paper)
+    assert sim.infeasible_grabs().size == 0
+    assert sim.max_strain() < 1e-6
