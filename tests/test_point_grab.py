@@ -3,7 +3,7 @@ the grabbed vertex, and PD's numba back-substitution solves what SuperLU solves.
 
 import numpy as np
 import scipy.sparse as sp
-from bench import cases
+from bench import cases, runner
 from bench.methods import PaperpbdMethod
 from scipy.sparse.linalg import spsolve
 
@@ -64,8 +64,6 @@ def test_a_point_drag_of_paper_with_isometric_bending_bends_smoothly():
     angle, and on this locked Delaunay mesh the same drag crumples (worst angle between
     neighbouring faces 64 degrees over these 40 frames, measured); the isometric energy
     keeps every frame smooth (8.9 degrees), and paper (every frame under 1e-3)."""
-    from paperpbd import metrics
-
     p = cases.DRAG_CASES["point-drag-isometric"]("1k", cases.DRAG_FRAMES, 40)
     assert p.bend_stiffness == 0.0 and p.isometric > 0.0
     m = PaperpbdMethod("auto")
@@ -75,10 +73,8 @@ def test_a_point_drag_of_paper_with_isometric_bending_bends_smoothly():
     for f in range(1, p.frames + 1):
         m.set_targets(p.targets(f))
         m.frame()
-        x = m.positions()
-        worst_strain = max(worst_strain, max_strain(x, p.sheet.edges, p.sheet.edge_rest_length))
-        worst_angle = max(worst_angle,
-                          np.degrees(np.nanmax(metrics.dihedral_angles(p.sheet, x))))
+        worst_strain = max(worst_strain, runner.strain_of(p, m.positions()))
+        worst_angle = max(worst_angle, runner.max_dihedral_deg(p, m.positions()))
     assert worst_strain <= 1e-3
     assert worst_angle < 15.0
 
@@ -92,14 +88,8 @@ def test_pd_caps_a_stiff_isometric_weight_so_point_drag_frames_do_not_stall():
     p = cases.DRAG_CASES["point-drag-isometric"]("1k", cases.DRAG_FRAMES, 40)
     p.isometric = 3e-2 * float(np.mean(p.sheet.edge_rest_length ** 2))
     m = PaperpbdMethod("auto")
-    m.prepare(p, 1000, 1e-3)
-    worst = 0.0
-    for f in range(1, p.frames + 1):
-        m.set_targets(p.targets(f))
-        m.frame()
-        x = m.positions()
-        worst = max(worst, max_strain(x, p.sheet.edges, p.sheet.edge_rest_length))
+    r = runner.run_drag(m, p, 1000, cap=1e9, tolerance=1e-3)
     solver = m.sim.solver
     assert solver.pd.capped_rows
-    assert worst <= 1e-3
+    assert r["frames_run"] == 40 and r["max_strain"] <= 1e-3
     assert solver.pd_steps + solver.gn_steps + solver.patch_steps < 300
