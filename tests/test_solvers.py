@@ -94,3 +94,32 @@ def test_auto_picks_newton_on_small_sheets_and_hybrid_on_large_ones():
     assert resolve_method("gs", large) == "gs"
     assert make_solver("auto", Model(large)).name == "hybrid"
     assert pp.Simulator(small).method == "newton"  # the Python default is auto too
+
+
+
+def test_a_material_with_bending_off_has_no_bend_links():
+    """bend_stiffness 0 (a sheet bent by the isometric energy instead): a sheet folded
+    90 degrees along a grid line keeps every edge's length, so its energy is zero (to
+    rounding) in PD and in Gauss-Newton; the bend links across the fold are shorter than at rest,
+    and with k > 0 they count.  (PD weighed bend links at its own PD_BEND_WEIGHT
+    whatever k was, so with k = 0 it bent a sheet the material does not bend.)"""
+    from paperpbd.solvers.newton import GaussNewtonSolver
+    from paperpbd.solvers.pd import ProjectiveDynamics
+    from paperpbd.state import Control
+
+    sheet = pp.SheetModel(pp.patterns.rectangle(1.0, 1.0, 6, 6))
+    r = sheet.rest
+    folded = np.column_stack([np.minimum(r[:, 0], 0.5), r[:, 1],
+                              np.maximum(r[:, 0] - 0.5, 0.0)])
+    pinned = np.flatnonzero(r[:, 0] < 1e-9)
+    control = Control(pinned, folded[pinned].copy(), version=1)
+    off, on = Model(sheet, 0.0), Model(sheet, 0.05)
+    assert len(off.links) == sheet.n_edges and not off.links.is_bend.any()
+    assert on.links.is_bend.sum() > 0
+    energies = []
+    for model in (off, on):
+        pd = ProjectiveDynamics(model)
+        pd.refresh(control)
+        energies.append((pd.local_step(folded, control).energy,
+                         GaussNewtonSolver(model).energy(folded, control)))
+    assert max(energies[0]) < 1e-20 and min(energies[1]) > 1e-6, energies

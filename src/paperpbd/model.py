@@ -109,7 +109,12 @@ class Model:
                  rows: tuple[RowConstraints, ...] = ()):
         self.sheet = sheet
         self.bend_stiffness = float(bend_stiffness)
-        self.links = Links(sheet)
+        # bending off (a material bent by a row kind, e.g. the isometric energy): no
+        # bend links at all, rather than links every solver loops over at weight 0
+        # (PD weighed them at its own PD_BEND_WEIGHT whatever k, a bending the
+        # material does not have)
+        links = Links(sheet)
+        self.links = links if self.bend_stiffness > 0 else links.stretch_only()
         mean_edge = float(np.mean(sheet.edge_rest_length)) if sheet.n_edges else 1.0
         self.rows = tuple(r if r.scale is not None else
                           dataclasses.replace(r, scale=np.full(len(r), mean_edge))

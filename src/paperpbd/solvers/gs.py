@@ -23,10 +23,8 @@ class GaussSeidelSolver(Solver):
 
     def __init__(self, model: Model):
         super().__init__(model)
-        k = self.bend_stiffness
-        # bend off: sweep the stretch links alone rather than bend links with alpha = inf
-        self.links = model.links if k > 0 else model.links.stretch_only()
-        self.link_weight = np.where(self.links.is_bend, k, np.inf)
+        self.links = model.links  # stretch links alone when bending is off
+        self.link_weight = np.where(self.links.is_bend, self.bend_stiffness, np.inf)
         self.lam = np.zeros(len(self.links))
         self.row_lam = [np.zeros((len(r), r.n_rows)) for r in model.rows]
 
