@@ -95,6 +95,10 @@ def test_energy_matches_the_numpy_reference(jittered):
     kind = isometric_bending(jittered, 0.7)
     x = jittered.flat_positions() + rng.normal(scale=0.05, size=(jittered.n_vertices, 3))
     np.testing.assert_allclose(energy(kind, x), reference_energy(jittered, x, 0.7), rtol=1e-10)
+    # and the kind's own measure kernel (what the solvers call; no gradient rows)
+    own_energy, own_error = kind.measure(x, kind.weight)
+    np.testing.assert_allclose(own_energy, reference_energy(jittered, x, 0.7), rtol=1e-10)
+    assert own_error == 0.0  # an energy: no error a solve drives to zero
 
 
 def test_residual_gradient_matches_finite_differences(jittered):

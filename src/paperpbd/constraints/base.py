@@ -116,5 +116,11 @@ class RowConstraints:
         return energy
 
     @property
+    def energy_only(self) -> bool:
+        """An energy, not a constraint (the isometric bending): every row's scale is
+        infinite, so its residual is never an error a solve drives to zero."""
+        return self.scale is not None and bool(np.isinf(self.scale).all())
+
+    @property
     def linear(self) -> bool:
         return self.coef is not None

@@ -83,8 +83,25 @@ def _isometric_assemble(x, verts, params, target, weight, mode, n_rows, dof, slo
 
 @nb.njit(cache=True, fastmath=FASTMATH)
 def _isometric_measure(x, verts, params, target, weight, mode, n_rows, scale):
-    return rows.measure_rows(x, isometric_residual, verts, params, target, weight, mode,
-                             n_rows, scale)
+    """rows.measure_rows for this kind, without its gradient: PD's local step measures
+    the energy at every step (the generic kernel, which writes each row's gradient
+    too, took 0.46 ms over the 30k hinges of a 10k sheet, 20% of a PD step; this
+    0.15 ms).  The error is max |c| / scale, as there: 0 for the infinite scale."""
+    energy = 0.0
+    worst = 0.0
+    for k in range(verts.shape[0]):
+        w = weight[k]
+        if w == 0.0:
+            continue
+        for s in range(3):
+            c = 0.0
+            for a in range(4):
+                c += params[k, a] * x[verts[k, a], s]
+            energy += 0.5 * w * c * c
+            e = abs(c) / scale[k]
+            if not e <= worst:
+                worst = e
+    return energy, worst
 
 
 ISOMETRIC_KERNELS = rows.RowKernels(_isometric_project, _isometric_assemble, _isometric_measure)

@@ -61,12 +61,18 @@ class Solver:
         raise NotImplementedError
 
 
-def residual(solver: Solver, x: np.ndarray, control: Control) -> float:
+def residual(solver: Solver, x: np.ndarray, control: Control,
+             strain: float | None = None) -> float:
     """How far ``x`` is from satisfying the model, in units of edge strain: the larger of
-    the max edge strain and every row kind's max relative error (crease angle error in
-    radians, seam gap over the mean edge).  A solve's tolerance applies to this."""
-    s = max_strain(x, solver.sheet.edges, solver.sheet.edge_rest_length)
+    the max edge strain (``strain``, where the caller has measured it) and every row
+    kind's max relative error (crease angle error in radians, seam gap over the mean
+    edge); energies (the isometric bending) have none.  A solve's tolerance applies to
+    this."""
+    s = max_strain(x, solver.sheet.edges, solver.sheet.edge_rest_length) \
+        if strain is None else strain
     for kind in solver.model.rows:
+        if kind.energy_only:
+            continue
         e = kind.error(x, row_weights(kind, control, 1.0), row_target(kind, control))
         s = e if not e <= s else s  # NaN wins
     return float(s)

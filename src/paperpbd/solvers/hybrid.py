@@ -21,7 +21,6 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse import csr_matrix
 
-from paperpbd.constraints.links import max_strain
 from paperpbd.core.geometry import edge_strain
 from paperpbd.model import Model
 from paperpbd.solvers.base import Solver, residual
@@ -164,11 +163,6 @@ class HybridSolver(Solver):
         n = self.model.n_vertices
         return n <= self.GN_MAX_VERTICES or (self._long_call and n <= GN_SOLVE_MAX_VERTICES)
 
-    def _error_of(self, x: np.ndarray, control: Control) -> float:
-        """``_error`` with the max strain measured here."""
-        return self._error(x, control, max_strain(x, self.sheet.edges,
-                                                  self.sheet.edge_rest_length))
-
     def _run_gn(self, state: State, control: Control, iterations: int,
                 tolerance: float) -> int:
         """Whole-sheet Gauss-Newton steps, counted."""
@@ -176,13 +170,6 @@ class HybridSolver(Solver):
         self.gn_steps += n
         self.frame.used_gn = self.frame.used_gn or n > 0
         return n
-
-    def _error(self, x: np.ndarray, control: Control, strain: float) -> float:
-        """The frame's convergence measure: max strain, or the rows' error where larger."""
-        if not self.model.rows:
-            return strain
-        r = residual(self, x, control)
-        return r if not r <= strain else strain
 
     def begin_frame(self) -> None:
         self.pd.begin_frame()
@@ -236,7 +223,7 @@ class HybridSolver(Solver):
         held = np.zeros(self.model.n_vertices, bool)
         held[control.grabbed] = True
         done = 0
-        error = self._error_of(x, control)  # a round must lower this, rows and all
+        error = residual(self, x, control)  # a round must lower this, rows and all
         while done < budget:
             strain = edge_strain(x, e, sheet.edge_rest_length)
             worst = float(strain.max())
@@ -267,7 +254,7 @@ class HybridSolver(Solver):
                 n = self.patch_gn.step(state, sub, rounds, tolerance)
             self.patch_steps += n
             done += max(n, 1)
-            after = self._error_of(x, control)
+            after = residual(self, x, control)
             if not after < error:
                 x[:] = before  # the round did not help: PD's result stands
                 break
@@ -282,7 +269,7 @@ class HybridSolver(Solver):
         if pd.nothing_free:
             return 0
         budget = int(iterations)
-        strain = self._error_of(x, control)
+        strain = residual(self, x, control)
         if not f.started:
             f.started = True
             if self._gn_allowed() and (tight or self.model.n_vertices <= self.GN_MAX_VERTICES) \
@@ -313,7 +300,7 @@ class HybridSolver(Solver):
         done = 0
         while done < budget:
             chunks = 0
-            t0, error = time.perf_counter(), self._error_of(x, control)
+            t0, error = time.perf_counter(), residual(self, x, control)
             while done < budget:
                 chunk = min(GN_CHUNK, budget - done)
                 n = self._run_gn(state, control, chunk, tolerance)
@@ -324,7 +311,7 @@ class HybridSolver(Solver):
                 # the rate since the phase began, judged from the second chunk: from a
                 # stretched start Gauss-Newton's first steps lower the energy, not yet
                 # the max strain
-                after = self._error_of(x, control)
+                after = residual(self, x, control)
                 rate = np.log(error / after) / (time.perf_counter() - t0) \
                     if after < error else 0.0
                 if chunks >= GN_CHUNKS_JUDGED and not rate >= f.pd_rate:
@@ -385,7 +372,7 @@ class HybridSolver(Solver):
             pd.anderson_step(x, control)
             done += 1
             f.pd_count += 1
-            strain = self._error(x, control, pd.local.strain)  # the local step measured it
+            strain = residual(self, x, control, pd.local.strain)  # the local step measured it
             f.pd_best = min(f.pd_best, strain)
             f.window_best = min(f.window_best, strain)
             f.window_steps += 1

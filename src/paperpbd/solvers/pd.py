@@ -203,7 +203,7 @@ class ProjectiveDynamics(Solver):
             w = row_weights(kind, control, LINEAR_ROW_WEIGHT)
             if kind.linear:
                 w = np.minimum(w, LINEAR_ROW_WEIGHT)
-                if np.isinf(kind.scale).all():  # an energy, not a constraint
+                if kind.energy_only:
                     cap = ENERGY_ROW_WEIGHT * h2
                     self.capped_rows = self.capped_rows or bool((w > cap).any())
                     w = np.minimum(w, cap)
