@@ -164,7 +164,8 @@ class GaussNewtonSolver(Solver):
         self._progress = None
 
     def _build_pattern(self) -> None:
-        """CSR pattern of J^T J over every kind, and each kind's (K, A, A, 3, 3) slots.
+        """CSR pattern of J^T J over every kind, and each kind's (K, A, A, 3, 3) slots (the
+        links' in their kernel's (L, 4, 3, 3) layout, ii, jj, ij, ji).
 
         Made on vertex pairs (the 3 x 3 blocks) and expanded: nine times fewer keys to
         sort than the unknowns' pairs (a 1.3k-vertex cone: 6 ms against 20 ms).  Block
@@ -173,9 +174,12 @@ class GaussNewtonSolver(Solver):
         nv = max(self.n_dof // 3, 1)
         node = np.where(self.dof >= 0, self.dof // 3, -1)
         pairs, valid_of = [], []
-        for kind in self.model.kinds:
+        for n_kind, kind in enumerate(self.model.kinds):
             d = node[kind.verts]  # (K, A)
-            bi, bj = np.broadcast_arrays(d[:, :, None], d[:, None, :])  # (K, A, A)
+            if n_kind == 0:  # the links: their kernel's (ii, jj, ij, ji) blocks, (L, 4)
+                bi, bj = d[:, [0, 1, 0, 1]], d[:, [0, 1, 1, 0]]
+            else:  # (K, A, A)
+                bi, bj = np.broadcast_arrays(d[:, :, None], d[:, None, :])
             valid = (bi >= 0) & (bj >= 0)
             pairs.append((bi * nv + bj)[valid])
             valid_of.append(valid)
@@ -195,10 +199,7 @@ class GaussNewtonSolver(Solver):
             n = int(valid.sum())
             s[valid] = block_slot[inv[at: at + n]]
             at += n
-            self._slots.append(np.ascontiguousarray(s))
-        self._slots[0] = np.ascontiguousarray(np.stack(
-            [self._slots[0][:, 0, 0], self._slots[0][:, 1, 1], self._slots[0][:, 0, 1],
-             self._slots[0][:, 1, 0]], axis=1))  # the link kernel's (ii, jj, ij, ji) layout
+            self._slots.append(s)
         self._diag_slot = block_slot[inv[at:]][:, r3, r3].ravel()
         self._node_keys = uniq
         indptr, indices = block_csr(bptr, uniq % nv, 3)
