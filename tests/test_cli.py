@@ -49,6 +49,32 @@ def test_run_writes_mesh_and_metrics_and_round_trips(scene_dir, capsys):
     assert "max strain" in capsys.readouterr().out
 
 
+def test_run_says_which_grabs_the_paper_holds_short_of_their_targets(scene_dir, capsys):
+    """A drag past what the paper allows (the strip is 1 long, its ends asked 1.2
+    apart) leaves a grab residual; run names the grabbed vertices held short, once (a
+    solve that could not converge for it already says so)."""
+    taut = {**SCENE, "steps": [SCENE["steps"][0],
+                               {"drag": {"vertex": {"near": [1, 0.125]},
+                                         "to": [1.2, 0.125, 0.0], "frames": 5}}]}
+    (scene_dir / "taut.json").write_text(json.dumps(taut))
+    met = scene_dir / "m.json"
+    assert main(["run", str(scene_dir / "taut.json"), "--metrics", str(met)]) == 0
+    out = capsys.readouterr().out
+    metrics = json.loads(met.read_text())
+    assert metrics["max_residual"] > 0.05 and len(metrics["taut_grabs"]) == 2
+    assert out.count("farther apart than the paper between them allows") == 1
+    assert f"the grabbed vertices {metrics['taut_grabs']} are held short" in out
+    (scene_dir / "taut.json").write_text(json.dumps({**taut, "steps": [
+        *taut["steps"], {"solve": {"tolerance": 1e-12, "max_iterations": 5}}]}))
+    assert main(["run", str(scene_dir / "taut.json")]) == 0
+    out = capsys.readouterr().out
+    assert out.count("farther apart than the paper between them allows") == 1
+    assert "warning: a solve stopped" in out and "held short" not in out
+    # within reach: no note
+    assert main(["run", str(scene_dir / "scene.json")]) == 0
+    assert "held short" not in capsys.readouterr().out
+
+
 def test_obj_output_keeps_uv(scene_dir):
     out = scene_dir / "final.obj"
     assert main(["run", str(scene_dir / "scene.json"), "-o", str(out), "-q"]) == 0

@@ -251,6 +251,7 @@ def _run_solve(step: Solve, sim: Simulator, run: SceneRun) -> None:
               "residual": residual, "converged": bool(residual < step.tolerance)}
     if not record["converged"]:
         infeasible = sim.infeasible_grabs()
+        record["taut_grabs"] = infeasible.tolist()
         record["reason"] = (
             f"the grabbed vertices {infeasible[:5].tolist()} are asked to be farther apart "
             "than the paper between them allows" if infeasible.size else
@@ -484,6 +485,9 @@ class SceneRun:
                **metrics.strain_summary(sheet, sim.positions),
                "max_residual": metrics.grab_residual(sim.positions, sim.control.grabbed,
                                                      sim.control.targets),
+               # grabbed vertices held short of their targets: the paper between them
+               # is taut (what the residual above is, when it is not the solver's)
+               "taut_grabs": sim.infeasible_grabs().tolist(),
                "iterations": sim.total_iterations, "frames": sim.frames,
                "max_frame_strain": max(self.frame_max_strain, default=0.0),
                "wall_time": self.wall_time, "solves": self.solves,

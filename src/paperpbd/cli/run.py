@@ -82,6 +82,11 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {metrics['pieces']} piece(s), {metrics['creases']} crease edges "
                   f"(largest angle error {metrics['max_crease_error_deg']:.3g} deg), "
                   f"{metrics['seams']} seam(s) (largest gap {metrics['max_seam_gap']:.3g})")
+        taut = metrics["taut_grabs"]
+        if taut and not any(s.get("taut_grabs") for s in metrics["solves"]):  # said there
+            print(f"  note: the grabbed vertices {taut[:5]}{' ...' if len(taut) > 5 else ''} "
+                  "are held short of their targets (the residual above): they are asked "
+                  "to be farther apart than the paper between them allows")
         for s in metrics["solves"]:
             if not s["converged"]:
                 print(f"  warning: a solve stopped after {s['iterations']} iterations at "
