@@ -146,6 +146,24 @@ def test_an_unconverged_solve_says_why(tmp_path):
     assert s["reason"].startswith("the solver stopped making progress after")
 
 
+def test_a_solve_that_raises_its_penalty_still_has_its_whole_budget(tmp_path):
+    """Newton stiffens its stretch penalty once when it goes flat near the tolerance;
+    that pass took one of the solve's iterations and ran no step, so the bundled
+    strip_edge_move.json's solve (then capped at 200) ran 199 steps and was reported
+    as one that stopped making progress instead of one that reached its cap."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "assets" / "scenes" / "strip_edge_move.json"
+    raw = json.loads(path.read_text())
+    raw["steps"][-1]["solve"]["max_iterations"] = 200
+    run = pp.run_scene(parse_scene(raw, "s.json", path.parent))
+    s = run.solves[0]
+    assert s["converged"] or (s["iterations"] == 200
+                              and s["reason"] == "the iteration cap (200) was reached"), s
+    # with its own cap it converges
+    assert pp.run_scene(pp.load_scene(path)).solves[0]["converged"]
+
+
 def test_material_presets_and_the_isometric_bending_option(tmp_path):
     """"paper" sets the stiffness from the preset's thickness and modulus (thicker card
     bends stiffer); "bending": "isometric" replaces the bend links by the quadratic

@@ -238,7 +238,7 @@ class GaussNewtonSolver(Solver):
             p = Progress(control.version, soft=tolerance > 0 and self._folds)
         self._progress = p if tolerance > 0 else None
         weights = self._weights(control, p.penalty)
-        for _ in range(int(iterations)):
+        while done < int(iterations):  # the boost below takes no iteration of the budget
             if tolerance > 0:
                 r = residual(self, x, control)
                 if r < tolerance:
