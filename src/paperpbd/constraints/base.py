@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -115,7 +116,7 @@ class RowConstraints:
         rhs -= grad.reshape(rhs.shape)
         return energy
 
-    @property
+    @cached_property  # asked at every PD step (13 us over a 10k sheet's 30k hinges)
     def energy_only(self) -> bool:
         """An energy, not a constraint (the isometric bending): every row's scale is
         infinite, so its residual is never an error a solve drives to zero."""
