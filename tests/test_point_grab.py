@@ -63,7 +63,8 @@ def test_a_point_drag_of_paper_with_isometric_bending_bends_smoothly():
     1e-3 every frame: the paper's bend links resist a fold only at fourth order in its
     angle, and on this locked Delaunay mesh the same drag crumples (worst angle between
     neighbouring faces 64 degrees over these 40 frames, measured); the isometric energy
-    keeps every frame smooth (8.9 degrees), and paper (every frame under 1e-3)."""
+    keeps every frame smooth (8.9 degrees at c16de7e; 8.7 since the sheet with bending off
+    has no bend links, b59b352), and paper (every frame under 1e-3)."""
     p = cases.DRAG_CASES["point-drag-isometric"]("1k", cases.DRAG_FRAMES, 40)
     assert p.bend_stiffness == 0.0 and p.isometric > 0.0
     m = PaperpbdMethod("auto")

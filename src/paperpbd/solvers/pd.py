@@ -77,7 +77,7 @@ LINEAR_ROW_WEIGHT = 1.0
 #: constraint), relative to the mean squared rest edge h^2.  PD weighs bending against
 #: its unit stretch, the paper's energy against a stretch 1e7 stiffer; next to a point
 #: grab the sheet bends over a few edges, where PD's minimum trades strain ~ w / h^2
-#: for the bending, and PD stalled above 1e-3.  The 10k point drag (bench
+#: for the bending, and PD stalled above 1e-3.  The 10k point drag at fe3fe50 (bench
 #: point-drag-isometric's sheet, all 120 frames to 1e-3, auto; PD steps in all, time
 #: in all, final max dihedral): weight 1.24e-7 (80 g/m2, w / h^2 = 3.9e-3, under the
 #: cap) 1072 steps, 11.7 s, 8 degrees; weight 1e-6 (w / h^2 = 3.2e-2) uncapped 14492
