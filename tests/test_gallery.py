@@ -107,10 +107,15 @@ def check_cone(x, rest, tris):
 
 
 def check_lampshade(x, rest, tris):
-    # frustum r 30 / 50, height 40: its apex 111.8 mm from the outer arc, off the sheet
+    # frustum r 30 / 50, height 40: its apex 111.8 mm from the outer arc, off the sheet.
+    # Within the mesh's own sagitta at the top rim, spacing^2 / (8 r) = 0.15 mm (1.3e-3
+    # of the slant): the paper's bend links are lowest on a frustum a little out of
+    # round on this mesh (Gauss-Newton with a Laplacian damping goes on from the exact
+    # cone step to an energy 17% lower, 0.12 mm RMS off the cone, the top rim's radius
+    # 29.6-30.2; with the identity damping it had stopped near the cone step, 0.03 mm)
     slant = 50 * math.hypot(20, 40) / 20
     apex = (10 + slant, 120.73 - (10 + slant))  # page height 120.73 mm, y flipped
-    assert cone_error(x, rest, apex, slant, 50.0) < 1e-3 * slant
+    assert cone_error(x, rest, apex, slant, 50.0) < 1.5e-3 * slant
 
 
 def waterbomb_angles(big_deg):

@@ -1,5 +1,6 @@
-"""Point grabs (the paper's constraint points) under PD: the sheet stays paper next to
-the grabbed vertex, and PD's numba back-substitution solves what SuperLU solves."""
+"""Point grabs (the paper's constraint points) under PD and Gauss-Newton: the sheet stays
+paper next to the grabbed vertex and bends instead of folding there, and PD's numba
+back-substitution solves what SuperLU solves."""
 
 import numpy as np
 import scipy.sparse as sp
@@ -57,6 +58,32 @@ def test_point_drag_frames_stay_near_paper():
     assert np.median(near) > 1.5 * h
 
 
+def _worst_frames(m: PaperpbdMethod, p: cases.Problem) -> tuple[float, float]:
+    """Run the problem's frames; (worst max strain, worst max dihedral in degrees)."""
+    worst_angle = worst_strain = 0.0
+    for f in range(1, p.frames + 1):
+        m.set_targets(p.targets(f))
+        m.frame()
+        worst_strain = max(worst_strain, runner.strain_of(p, m.positions()))
+        worst_angle = max(worst_angle, runner.max_dihedral_deg(p, m.positions()))
+    return worst_strain, worst_angle
+
+
+def test_a_gauss_newton_point_drag_bends_instead_of_folding_next_to_its_grabs():
+    """The 1k point drag's first 60 frames with newton (what ``auto`` runs on sheets of up
+    to 1000 vertices) at the Simulator's frame budget, the paper's bend links: with an
+    identity damping every frame moved each vertex as little as the grabs allowed, the
+    sheet next to each held point stayed put while the rest turned, and the hinge
+    between them folded (worst angle between neighbouring faces 179.9 degrees, measured
+    before the Laplacian damping metric, newton.DAMPING_METRIC; 16.6 with it)."""
+    p = cases.drag("1k", irregular=True, points=True, run_frames=60)
+    m = PaperpbdMethod("newton")
+    m.prepare(p, 30, 1e-4)
+    worst_strain, worst_angle = _worst_frames(m, p)
+    assert worst_strain <= 1e-4
+    assert worst_angle < 30.0
+
+
 def test_a_point_drag_of_paper_with_isometric_bending_bends_smoothly():
     """The benchmark's point-drag-isometric case at 1k (the point drag above, the sheet
     80 g/m2 paper 10 cm long bent by the isometric energy, no bend links), `auto` to
@@ -70,12 +97,7 @@ def test_a_point_drag_of_paper_with_isometric_bending_bends_smoothly():
     m = PaperpbdMethod("auto")
     m.prepare(p, 1000, 1e-3)
     assert [k.name for k in m.sim.model.rows] == ["isometric"]
-    worst_angle = worst_strain = 0.0
-    for f in range(1, p.frames + 1):
-        m.set_targets(p.targets(f))
-        m.frame()
-        worst_strain = max(worst_strain, runner.strain_of(p, m.positions()))
-        worst_angle = max(worst_angle, runner.max_dihedral_deg(p, m.positions()))
+    worst_strain, worst_angle = _worst_frames(m, p)
     assert worst_strain <= 1e-3
     assert worst_angle < 15.0
 

@@ -142,8 +142,12 @@ def test_relax_reaches_a_newton_fixed_point():
 
 
 @pytest.mark.slow
-def test_relax_beats_newton_alone():
-    """newton's LM stalls on the buckling case; hybrid ends at lower energy."""
+def test_newton_relaxes_the_buckling_case_and_hybrid_ends_as_low():
+    """The compressed square buckles.  With an identity damping newton's LM stalled on it
+    (strain 1.6e-4 after 20 iterations, 6e-6 and energy 3.7e-4 after 400, where hybrid
+    reached 9.7e-6); with the Laplacian metric (newton.DAMPING_METRIC) 20 iterations
+    reach 1.1e-7.  After 400 iterations hybrid's energy is within 1.5 times newton's
+    (measured 9.6e-6 and 8.4e-6)."""
     sheet, x0, pinned = relax_problem()
     x = x0.copy()
     hybrid = HybridSolver(Model(sheet))
@@ -153,17 +157,22 @@ def test_relax_beats_newton_alone():
     alone = x0.copy()
     newton = GaussNewtonSolver(Model(sheet))
     grab(newton, pinned)
-    iterate(newton, alone, 400)
-    assert hybrid.energy(x) <= newton.energy(alone)
+    iterate(newton, alone, 20)
+    assert edge_strain(sheet, alone).max() < 1e-6
+    iterate(newton, alone, 380)
+    assert hybrid.energy(x) <= 1.5 * newton.energy(alone)
 
 
 def test_drag_matches_newton():
-    """Same drag, both to strain 1e-4 every frame.  Frames stop at the tolerance, not
-    at the energy minimum, so the two land on different isometric shapes (the bend
-    energy is 5e-9 of the stretch weight, and the energy at this tolerance is mostly
-    the stretch residual); what must agree is the residual: hybrid's energy is
-    within a factor 3 of newton's.  Two corners are held at each end so that the
-    strip cannot turn about the line between them."""
+    """Same drag, both to strain 1e-4 every frame, then both solved to 1e-6.  Frames stop
+    at the tolerance, not at the energy minimum, and the energy at a frame's end is
+    mostly its stretch residual (newton's 8.8e-5 at strain 3.4e-5, hybrid's 1.9e-3 at
+    9.7e-5), so the solved states are compared: the strip buckles, and the two settle
+    into different buckles, hybrid's energy within a factor 10 of newton's (measured
+    1.3e-4 and 2.0e-5; before newton's Laplacian damping its frames stopped stretched,
+    130 iterations at the last, and its solve at 3.2e-6 and 1.4e-3, 17 times
+    hybrid's).  Two corners are held at each end so that the strip cannot turn about
+    the line between them."""
     sheet = SheetModel(rectangle(1.0, 0.25, 12, 3))
     near = sheet.pattern.nearest_vertex
     held = [near([0, 0])[0], near([0, 0.25])[0]]
@@ -179,8 +188,9 @@ def test_drag_matches_newton():
             sim.step()
         assert sim.max_strain() < 1e-4, method
         assert grab_residual(sim.positions, sim.control.grabbed, sim.control.targets) == 0.0
+        assert sim.solve(1e-6, 2000) < 2000 and sim.max_strain() < 1e-6, method
         out[method] = sim.solver.energy(sim.positions)
-    assert out["hybrid"] <= 3.0 * out["newton"]
+    assert out["hybrid"] <= 10.0 * out["newton"]
 
 
 def test_tolerance_stops_early():

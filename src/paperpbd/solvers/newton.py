@@ -23,6 +23,17 @@ the distance links, whose second-order stretch under large turns is what rejects
 steps, while the rows (creases, glue) enter linearly.  (Applying the correction to
 every step, not only rejected ones, halved a net's iterations but left the 1k drags'
 3-iteration frames more stretched: 5.9e-3 -> 1.8e-2.)
+
+The Levenberg-Marquardt damping is not the identity but mostly the graph Laplacian of
+the stretch edges (DAMPING_METRIC): it resists a step's relative motion of neighbours,
+not its motion.  The damping is what a frame's few iterations minimise besides the
+stretch, since paper bends with a weight 1e-7 to 1e-14 of the stretch penalty, far
+below any damping: with the identity the frames moved each vertex as little as the
+grabs allowed, so the sheet next to a held point stayed where it was while the rest
+turned, and the hinge between them folded a little more every frame (an 855-vertex
+jittered strip held at one vertex of each short end, one carried over a quarter turn
+in 60 frames of 30 iterations to 1e-4: 155 degrees between neighbouring faces, 174
+with the isometric energy; with the Laplacian 15 and 18, every frame under 1e-4).
 """
 
 from __future__ import annotations
@@ -57,6 +68,18 @@ POLISH_GIVE_BACK = 0.9
 #: rejected one (Nielsen's classic 1/3 and 10)
 DAMPING_START, DAMPING_MIN, DAMPING_MAX = 1e-6, 1e-12, 1e6
 DAMPING_DOWN, DAMPING_UP = 3.0, 10.0
+#: the damping's metric: the graph Laplacian of the stretch edges (uniform weights, as
+#: the stretch's own on absolute length errors), scaled to a mean diagonal of 1, plus
+#: DAMPING_METRIC times the identity, which keeps it positive definite on pieces with
+#: no grab and damps what the Laplacian barely sees (a piece's translations, its
+#: smoothest modes).  Measured on the point-grab strip of the module docstring (final
+#: max dihedral in degrees, bend links / isometric energy): the identity alone 155 / 174;
+#: DAMPING_METRIC 1: 126 / 170; 0.1: 51 / 52; 1e-2: 15 / 18; 1e-3 and 1e-4: 12 / 13,
+#: every frame under 1e-4 in each.  Random sheets dragged to random targets, solved,
+#: then released and solved (tests/test_fuzz.py, seeds 0-47): the loaded solves ended
+#: over 1e-3 in 3 runs (7 with the identity), every released one under 2e-5 (with the
+#: identity two stayed at 1.1e-4 and 1.2e-4), in 25% fewer iterations (seeds 12-47)
+DAMPING_METRIC = 1e-2
 #: factorisations tried per iteration before it gives up lowering the energy
 MAX_FACTORISATIONS = 8
 #: a step the energy rejects gets its geodesic correction (Transtrum & Sethna 2012,
@@ -206,7 +229,24 @@ class GaussNewtonSolver(Solver):
         self._indptr, self._indices = indptr.astype(np.int32), indices.astype(np.int32)
         self._data = np.zeros(9 * len(uniq))
         self._grad = np.zeros(self.n_dof)
+        self._metric_slot, self._metric, self._metric_matrix = self._damping_metric()
         self._cholesky = None  # its analysis, made at the first factorisation
+
+    def _damping_metric(self) -> tuple[np.ndarray, np.ndarray, csc_matrix]:
+        """(slots, values, matrix): the nonzero entries of the damping's metric
+        (DAMPING_METRIC) in the matrix's data, and the metric as a matrix."""
+        slots = self._slots[0][~self.model.links.is_bend]  # (E, 4, 3, 3): ii, jj, ij, ji
+        r3 = np.arange(3)
+        at = slots[:, :, r3, r3]  # the blocks' diagonals, (E, 4, 3)
+        sign = np.broadcast_to(np.array([1.0, 1.0, -1.0, -1.0])[None, :, None], at.shape)
+        valid = at >= 0
+        metric = np.zeros(len(self._data))
+        np.add.at(metric, at[valid], sign[valid])
+        metric /= float(metric[self._diag_slot].mean())  # every free vertex has an edge
+        metric[self._diag_slot] += DAMPING_METRIC
+        slot = np.flatnonzero(metric)
+        matrix = csc_matrix((metric, self._indices, self._indptr), shape=(self.n_dof, self.n_dof))
+        return slot, metric[slot], matrix
 
     def _weights(self, control: Control, scale: float = 1.0) -> list:
         """Every kind's weights, the stretch penalty (and hard rows) times ``scale``."""
@@ -270,12 +310,13 @@ class GaussNewtonSolver(Solver):
             if self.damping > GEOMETRIC_DAMPING:
                 self.model.links.add_geometric_stiffness(x, weights[0][0], self._slots[0],
                                                          self._data)
-            diag = self._data[self._diag_slot].copy()
+            diag = self._data[self._diag_slot]
             scale = float(diag.mean()) if diag.size else 1.0
+            undamped = self._data[self._metric_slot]
             accepted = False
             for _attempt in range(MAX_FACTORISATIONS):
                 damping = self.damping
-                self._data[self._diag_slot] = diag + damping * scale
+                self._data[self._metric_slot] = undamped + damping * scale * self._metric
                 h = csc_matrix((self._data, self._indices, self._indptr),
                                shape=(self.n_dof, self.n_dof))
                 step, solve = self._solve(h, -self._grad)
@@ -295,9 +336,9 @@ class GaussNewtonSolver(Solver):
                     continue
                 trial[free] -= correction.reshape(-1, 3)
                 e1 = self.energy(trial, control, weights)
-                # the model's predicted gain of the step, 0.5 (-g.s + damping |s|^2)
-                predicted = 0.5 * (float(-self._grad @ step)
-                                   + damping * scale * float(step @ step))
+                # the model's predicted gain of the step, 0.5 (-g.s + damping s.D.s)
+                predicted = 0.5 * (float(-self._grad @ step) + damping * scale
+                                   * float(step @ (self._metric_matrix @ step)))
                 if e0 - e1 >= ACCEPT_RATIO * predicted:
                     x[:] = trial
                     accepted = True
