@@ -240,8 +240,7 @@ class GaussNewtonSolver(Solver):
         at = slots[:, :, r3, r3]  # the blocks' diagonals, (E, 4, 3)
         sign = np.broadcast_to(np.array([1.0, 1.0, -1.0, -1.0])[None, :, None], at.shape)
         valid = at >= 0
-        metric = np.zeros(len(self._data))
-        np.add.at(metric, at[valid], sign[valid])
+        metric = np.bincount(at[valid], sign[valid], minlength=len(self._data))
         metric /= float(metric[self._diag_slot].mean())  # every free vertex has an edge
         metric[self._diag_slot] += DAMPING_METRIC
         slot = np.flatnonzero(metric)
