@@ -134,8 +134,9 @@ def strain() -> None:
 
 `python -m paperpbd render assets/scenes/strip_free_drag.json -o docs/images/strain_map.png`.
 This is the same drag as `strip_roll.json`, but without cylinder shaping and with
-{scene.iterations} Gauss-Newton iterations per frame: the crumpling that paper Fig. 11
-shows. The largest edge strain is {strain.max():.1e}, {where} (pattern x = {x:.2f});
+{scene.iterations} Gauss-Newton iterations per frame, too few to keep up with the drag:
+the sheet is left stretched (paper Fig. 11: local constraints alone, without shaping).
+The largest edge strain is {strain.max():.1e}, {where} (pattern x = {x:.2f});
 {100 * share:.0f} % of the edges are stretched by more than 1e-3.
 
 {provenance()}""")
