@@ -235,9 +235,9 @@ class GaussNewtonSolver(Solver):
     def _damping_metric(self) -> tuple[np.ndarray, np.ndarray, csc_matrix]:
         """(slots, values, matrix): the nonzero entries of the damping's metric
         (DAMPING_METRIC) in the matrix's data, and the metric as a matrix."""
-        slots = self._slots[0][~self.model.links.is_bend]  # (E, 4, 3, 3): ii, jj, ij, ji
         r3 = np.arange(3)
-        at = slots[:, :, r3, r3]  # the blocks' diagonals, (E, 4, 3)
+        # the stretch links' blocks' diagonals, (E, 4, 3): ii, jj, ij, ji
+        at = self._slots[0][:, :, r3, r3][~self.model.links.is_bend]
         sign = np.broadcast_to(np.array([1.0, 1.0, -1.0, -1.0])[None, :, None], at.shape)
         valid = at >= 0
         metric = np.bincount(at[valid], sign[valid], minlength=len(self._data))
