@@ -109,23 +109,27 @@ def main() -> None:
 
 
 def pd_back_substitution(median) -> None:
-    """PD's global step: SuperLU's solve against solvers/factor.py on the same factors."""
+    """PD's global step: SuperLU's solve against solvers/factor.py on the same factors,
+    on the strips of the benchmark's drags (bench/cases.py) after their first frame."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from bench import cases
-    from paperpbd.simulator import Simulator
+    from bench.methods import PaperpbdMethod
 
-    for size in ("1k", "10k", "100k"):
-        p = cases.drag(size)
-        sim = Simulator(p.sheet, method="pd", bend_stiffness=p.bend_stiffness,
-                        iterations=1, tolerance=0.0, positions=p.start)
-        sim.grab(p.grabbed)
-        sim.step()
-        pd = sim.solver
+    runs = [("drag", size) for size in ("1k", "10k", "100k")] + \
+        [("point-drag", "10k"), ("point-drag-isometric", "10k")]
+    for case, size in runs:
+        p = cases.DRAG_CASES[case](size)
+        method = PaperpbdMethod("pd")
+        method.prepare(p, 1)
+        method.set_targets(p.targets(1))
+        method.frame()
+        pd = method.sim.solver
         lu = pd._lu.superlu
-        rhs = pd.local_step(sim.state.positions, sim.control).rhs
+        rhs = pd.local_step(method.sim.state.positions, method.sim.control).rhs
         t_lu, t_nb = median(lambda: lu.solve(rhs)), median(lambda: pd._lu.solve(rhs))  # noqa: B023
-        print(f"PD back-substitution, {size} ({p.sheet.n_vertices} vertices): SuperLU "
-              f"{1e3 * t_lu:.2f} ms, numba {1e3 * t_nb:.2f} ms ({t_lu / t_nb:.2f}x)")
+        print(f"PD back-substitution, {case} {size} ({p.sheet.n_vertices} vertices, L "
+              f"{pd._lu.nnz} nonzeros): SuperLU {1e3 * t_lu:.2f} ms, numba "
+              f"{1e3 * t_nb:.2f} ms ({t_lu / t_nb:.2f}x)")
 
 
 if __name__ == "__main__":

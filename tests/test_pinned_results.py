@@ -10,11 +10,14 @@ hybrid strip drag by 5e-5 (a different rounding of the same Gauss-Newton steps, 
 frame solved to its tolerance, not to the bit). So the bound is 1e-4 of the size:
 rounding and factorisation backends pass, a changed method does not (the point-grab
 weights moved these scenes by 4e-2). A change meant to move a result re-pins with
-``python tests/test_pinned_results.py`` and says so in its commit (last: newton's
-Laplacian damping metric, which took fig11_compress's worst frame 2.3e-3 -> 1.3e-3 and
-energy 9.6e-3 -> 3.5e-3, the hybrid strip drag's energy 4.6e-4 -> 1.6e-6 (max
-dihedral 157 -> 38 degrees), and the newton free drag, two iterations a frame, from
-a fold of 173 degrees to 32 with its final strain 1.8e-3 -> 1.9e-2; before it PD's edge
+``python tests/test_pinned_results.py`` and says so in its commit (last: PD's back-
+substitution on L and D alone, U = D L^T, the same solve to 2e-15: its rounding moved
+the chaotic hybrid strip drag by 1.3e-2 of the size, to a state as converged, energy
+1.58e-6 -> 1.86e-6, strain 8.1e-7 -> 4.8e-7, max dihedral 38 -> 37 degrees; before it
+newton's Laplacian damping metric, which took fig11_compress's worst frame 2.3e-3 ->
+1.3e-3 and energy 9.6e-3 -> 3.5e-3, the hybrid strip drag's energy 4.6e-4 -> 1.6e-6 (max
+dihedral 157 -> 38 degrees), and the newton free drag, two iterations a frame, from a
+fold of 173 degrees to 32 with its final strain 1.8e-3 -> 1.9e-2; before it PD's edge
 weights by rest length, power 0.5, which took the PD-phase scene hybrid_pd_1500 from
 strain 5.8e-3 to 4.4e-3 and the hybrid strip drag to another converged buckle, energy
 2.4e-4 -> 4.6e-4 (at power 1: 4.1e-3 and 4.0e-4); before it newton's geometric stiffness
