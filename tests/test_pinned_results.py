@@ -10,7 +10,12 @@ hybrid strip drag by 5e-5 (a different rounding of the same Gauss-Newton steps, 
 frame solved to its tolerance, not to the bit). So the bound is 1e-4 of the size:
 rounding and factorisation backends pass, a changed method does not (the point-grab
 weights moved these scenes by 4e-2). A change meant to move a result re-pins with
-``python tests/test_pinned_results.py`` and says so in its commit (last: PD's back-
+``python tests/test_pinned_results.py`` and says so in its commit (last: the Euler arch a
+flat sheet starts from when its grabs are pulled together (Simulator ``buckle``; the
+fig11 scenes keep the bump, the paper's baseline), which took the hybrid strip drag's
+energy 1.86e-6 -> 4.1e-8 (max dihedral 37 -> 8 degrees), the newton free drag's 11.0 ->
+0.11 (final strain 1.9e-2 -> 2.3e-3, worst frame 7.0e-2 -> 4.1e-2) and hybrid_pd_1500's
+4.36 -> 3.11 (strain 4.4e-3 -> 2.4e-3, worst frame 0.18 -> 6.8e-3); before it PD's back-
 substitution on L and D alone, U = D L^T, the same solve to 2e-15: its rounding moved
 the chaotic hybrid strip drag by 1.3e-2 of the size, to a state as converged, energy
 1.58e-6 -> 1.86e-6, strain 8.1e-7 -> 4.8e-7, max dihedral 38 -> 37 degrees; before it

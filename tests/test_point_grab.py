@@ -116,3 +116,41 @@ def test_pd_caps_a_stiff_isometric_weight_so_point_drag_frames_do_not_stall():
     assert solver.pd.capped_rows
     assert r["frames_run"] == 40 and r["max_strain"] <= 1e-3
     assert solver.pd_steps + solver.gn_steps + solver.patch_steps < 300
+
+
+def test_a_flat_strip_pushed_together_at_point_grabs_arches_into_the_elastica():
+    """A flat 1 x 0.25 strip (40 x 10 cells, isometric bending) held at the middle of
+    each short end, one end pushed 20% closer over 20 frames at the Simulator's
+    defaults (newton), then solved: the sheet starts the first frame from the Euler
+    arch of that frame's shortening (Simulator ``buckle`` "arch") and follows the
+    pinned elastica (tests/elastica.py) smoothly.  Measured: worst angle between
+    neighbouring faces over the frames 4 degrees, centreline 3.4e-4 of the length from
+    the elastica; from the tiny bump alone (``buckle`` "bump", Gauss-Newton's
+    linearised stretch has no out-of-plane stiffness at a flat sheet) 126 degrees next
+    to the grab and 0.27."""
+    from paperpbd.constraints.isometric import isometric_bending
+    from paperpbd.metrics import dihedral_angles
+    from paperpbd.pattern.generate import rectangle
+    from paperpbd.sheet import SheetModel
+    from tests.elastica import pinned_elastica
+
+    sheet = SheetModel(rectangle(1.0, 0.25, 40, 10))
+    r = sheet.rest
+    sim = Simulator(sheet, method="newton", bend_stiffness=0.0,
+                    constraints=(isometric_bending(sheet, 1e-3),))
+    a, b = (sheet.pattern.nearest_vertex([x, 0.125])[0] for x in (0.0, 1.0))
+    sim.grab([a, b])
+    worst = 0.0
+    for f in range(1, 21):
+        sim.set_target(b, [1.0 - 0.2 * f / 20, 0.125, 0.0])
+        sim.step()
+        assert sim.max_strain() < 1e-3
+        worst = max(worst, float(np.degrees(np.nanmax(dihedral_angles(sheet, sim.positions)))))
+    assert worst < 10.0
+    sim.solve(1e-6, 300)
+    assert sim.max_strain() < 1e-6
+    mid = np.flatnonzero(np.isclose(r[:, 1], 0.125))
+    mid = mid[np.argsort(r[mid, 0])]
+    centre = sim.positions[mid][:, [0, 2]]
+    assert np.all(centre[1:-1, 1] > 0.0)  # up, towards +z
+    assert np.linalg.norm(centre - pinned_elastica(1.0, 0.2, s=r[mid, 0]), axis=1).max() < 1e-2

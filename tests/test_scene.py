@@ -54,6 +54,8 @@ def _err(raw, match):
     ({"steps": []}, r"s.json: missing key 'pattern'"),
     ({"pattern": GEN, "steps": [], "solver": {"method": "magic"}},
      r"solver.method: 'magic' is not one of auto, gs, "),
+    ({"pattern": GEN, "steps": [], "solver": {"buckle": "crumple"}},
+     r"solver.buckle: 'crumple' is not one of arch, bump"),
     ({"pattern": GEN, "steps": [], "solver": {"iterations": "30"}},
      r"solver.iterations: expected an integer >= 1, got \"30\""),
     ({"pattern": GEN, "steps": [], "material": {"bend_stiffness": -1}},

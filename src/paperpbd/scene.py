@@ -44,7 +44,7 @@ from paperpbd.scene_shaping import (
 )
 from paperpbd.scene_view import parse_view
 from paperpbd.sheet import SheetModel
-from paperpbd.simulator import Simulator
+from paperpbd.simulator import BUCKLE_STARTS, Simulator
 from paperpbd.solvers import METHOD_NAMES
 
 #: a `near` point farther than this fraction of the sheet size from every vertex is an error
@@ -304,11 +304,13 @@ class Scene:
     extras: dict = field(default_factory=dict)  # validated optional sections (e.g. "view")
     constraints: tuple = ()  # row kinds: the pattern's creases, the glue of every seam
     positions: np.ndarray | None = None  # (N, 3) start ("pieces" placed); None: flat
+    buckle: str = "arch"  # Simulator(buckle=...)
 
     def simulator(self) -> Simulator:
         sim = Simulator(self.sheet, method=self.method, bend_stiffness=self.bend_stiffness,
                         iterations=self.iterations, tolerance=self.tolerance,
-                        constraints=self.constraints, positions=self.positions)
+                        constraints=self.constraints, positions=self.positions,
+                        buckle=self.buckle)
         # a piece the "pieces" section placed is the flat pattern moved rigidly: nothing
         # acts on it yet, so it stays there bit for bit until a step does
         sim.touched[:] = False
@@ -351,10 +353,12 @@ def parse_scene(raw: Any, source: str = "<scene>", scene_dir: Path | str = ".") 
                            "isometric_stiffness"))
     bend = c.number(mat.get("bend_stiffness", 0.05), "material.bend_stiffness", 0)
     bending = c.string(mat.get("bending", "links"), "material.bending", BENDING_MODELS)
-    sol = c.keys(raw.get("solver", {}), "solver", optional=("method", "iterations", "tolerance"))
+    sol = c.keys(raw.get("solver", {}), "solver",
+                 optional=("method", "iterations", "tolerance", "buckle"))
     method = c.string(sol.get("method", "auto"), "solver.method", list(METHOD_NAMES))
     iterations = c.integer(sol.get("iterations", 30), "solver.iterations", 1)
     tolerance = c.number(sol.get("tolerance", 1e-4), "solver.tolerance", 0)
+    buckle = c.string(sol.get("buckle", "arch"), "solver.buckle", list(BUCKLE_STARTS))
     if "description" in raw:
         c.string(raw["description"], "description")
 
@@ -381,7 +385,7 @@ def parse_scene(raw: Any, source: str = "<scene>", scene_dir: Path | str = ".") 
     bend, extra = _material(mat, bend, bending, c, pattern, sheet)
     constraints = constraints + extra
     return Scene(Path(source), pattern, sheet, method, iterations, tolerance, bend, steps, raw,
-                 extras, constraints, positions)
+                 extras, constraints, positions, buckle)
 
 
 #: the bending energies a scene may choose: the paper's compression-only bend links

@@ -20,6 +20,11 @@ from paperpbd.state import Control, State
 #: relative height of the bump a perfectly flat sheet gets before its first solve, so
 #: that compression buckles it; the bump is towards +z, the printed side
 FLAT_BUCKLE_BUMP = 1e-4
+#: Simulator(buckle=...): how a flat sheet starts to buckle
+BUCKLE_STARTS = ("arch", "bump")
+#: the Euler arch a flat sheet gets for a shortening (``Simulator._euler_arch``) is that of
+#: at most this shortening: beyond, a sine is no elastica (its height would exceed the chord)
+ARCH_MAX_SHORTENING = 0.5
 
 #: a grabbed point that jumps farther than this fraction of the sheet size in one frame
 #: carries its piece rigidly first (the solver then only has to bend it, not drag it)
@@ -41,11 +46,18 @@ class Simulator:
         bend_stiffness: weight k of the bend links (energy 0.5 k C^2; stretch is hard).
         iterations: per-frame iteration budget of ``step``.
         tolerance: a frame stops early once max edge strain is below this (0: never).
+        buckle: how a sheet exactly flat at a frame's start buckles when its grabs are
+            pulled together: ``arch`` gives it the Euler arch of the shortening
+            (``_euler_arch``), ``bump`` only the tiny bump every flat sheet gets (local
+            constraints alone: the paper's Fig. 11).
     """
 
     def __init__(self, sheet: SheetModel, method: str = "auto", bend_stiffness: float = 0.05,
                  iterations: int = 30, tolerance: float = 1e-4, positions=None,
-                 constraints: tuple[RowConstraints, ...] = ()):
+                 constraints: tuple[RowConstraints, ...] = (), buckle: str = "arch"):
+        if buckle not in BUCKLE_STARTS:
+            raise ValueError(f"buckle must be one of {', '.join(BUCKLE_STARTS)}, got {buckle!r}")
+        self.buckle = buckle
         self.sheet = sheet
         self.model = Model(sheet, bend_stiffness, constraints)
         self.solver = make_solver(method, self.model)
@@ -192,8 +204,9 @@ class Simulator:
         x = self.state.positions
         before = x.copy()
         held = self.held_targets()
+        self._arch_if_flat(x, held)
         start_frame(self.sheet, self.solver, self.state, self.control, held)
-        self._buckle_if_flat(x)
+        self._bump_if_flat(x)
         self.solver.begin_frame()
         done = self.solver.step(self.state, self.control, budget, tolerance)
         idle = ~self.touched[self.sheet.piece]
@@ -208,17 +221,69 @@ class Simulator:
         self.solve_time += time.perf_counter() - t0
         return done
 
-    def _buckle_if_flat(self, x: np.ndarray) -> None:
-        z = x[:, 2]
+    def _is_flat(self, x: np.ndarray) -> np.ndarray | None:
+        """The free vertices of the pieces something acted on, where the whole sheet is
+        exactly flat (None where it is not, or nothing is free)."""
         free = self.touched[self.sheet.piece].copy()
         free[self.control.grabbed] = False
-        if not free.any() or np.ptp(z) > 1e-12 * self.sheet.size:
+        if not free.any() or np.ptp(x[:, 2]) > 1e-12 * self.sheet.size:
+            return None
+        return free
+
+    def _arch_if_flat(self, x: np.ndarray, held: np.ndarray) -> None:
+        """With ``buckle`` "arch", each piece of an exactly flat sheet whose grabs this
+        frame pulls closer than their rest distance gets the Euler arch of that
+        shortening -- before the warm start, which moves a flat sheet."""
+        free = self._is_flat(x) if self.buckle == "arch" else None
+        if free is None:
+            return
+        for pc in np.unique(self.sheet.piece[free]):
+            self._euler_arch(x, held, free & (self.sheet.piece == pc))
+
+    def _bump_if_flat(self, x: np.ndarray) -> None:
+        """A sheet still exactly flat gets a bump FLAT_BUCKLE_BUMP high, so that
+        compression buckles it."""
+        free = self._is_flat(x)
+        if free is None:
             return
         r = self.sheet.rest
         lo, span = r.min(0), np.maximum(np.ptp(r, axis=0), 1e-300)
         u = (r - lo) / span
         bump = np.sin(np.pi * u[:, 0]) * np.sin(np.pi * u[:, 1])
         x[free, 2] += FLAT_BUCKLE_BUMP * self.sheet.size * bump[free]
+
+    def _euler_arch(self, x: np.ndarray, held: np.ndarray, verts: np.ndarray) -> None:
+        """z += A sin(pi u) on ``verts`` (one flat piece), u the rest position along its most
+        shortened pair of grabs (rest distance D, held d = (1 - c) D), A = (2 d / pi)
+        sqrt(c / (1 - c)): the arch of that chord whose length is D.
+
+        A flat sheet's linearised stretch has no out-of-plane stiffness, so from flat (or
+        the tiny bump) Gauss-Newton's steps for a shortening kink the sheet next to the
+        grab, where the bump's slope gives them leverage, and PD grows a buckle only over
+        many steps: bundled paper_loop.json (2991 vertices, its end carried 2 mm in and up
+        in its first frame) had frames at strain 5.3e-2, folded 107-175 degrees at 1000
+        iterations to 1e-3, and ended in an S of two lobes, energy 6.1e-2.  From the arch
+        its frames stay at 1.1e-3 and it ends in the one-lobe pinned elastica, energy
+        2.5e-2 (both converged to 1e-6).  Up, towards +z, as the bump.  ``verts``: the
+        free vertices of one piece."""
+        piece = self.sheet.piece[verts][0]
+        g = np.flatnonzero(self.sheet.piece[self.control.grabbed] == piece)
+        if len(g) < 2:
+            return
+        rest = self.sheet.rest[self.control.grabbed[g]]
+        rest_d = np.linalg.norm(rest[:, None] - rest[None], axis=2)
+        held_d = np.linalg.norm(held[g][:, None] - held[g][None], axis=2)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            c = np.where(rest_d > 0, 1.0 - held_d / rest_d, 0.0)
+        a, b = np.unravel_index(int(np.argmax(c)), c.shape)
+        c = float(c[a, b])
+        if not c > 0.0:
+            return
+        c = min(c, ARCH_MAX_SHORTENING)
+        axis = (rest[b] - rest[a]) / rest_d[a, b]
+        u = np.clip((self.sheet.rest[verts] - rest[a]) @ axis / rest_d[a, b], 0.0, 1.0)
+        d = (1.0 - c) * rest_d[a, b]
+        x[verts, 2] += (2.0 * d / np.pi) * np.sqrt(c / (1.0 - c)) * np.sin(np.pi * u)
 
     def save(self, path) -> None:
         """Save the state (positions, grabs, targets) to an .npz file, atomically."""
