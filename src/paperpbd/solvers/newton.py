@@ -137,6 +137,21 @@ SOFT_FLAT = 5
 #: elastica (tests/test_isometric_elastica.py) at 2.1e-3
 FLOOR_BOOST = 10.0
 FLOOR_NEAR = 10.0
+#: a call with a tolerance, once an accepted step leaves the residual within FINISH_NEAR
+#: times it, tries up to FINISH_SWEEPS hard stretch sweeps (FINISH_CHUNK at a time,
+#: while each chunk lowers the residual) and keeps them if they reach it: what the
+#: last Gauss-Newton steps of a solve remove is mostly a few edges' strain, which the
+#: local sweeps remove for a fraction of a factorisation.  Shaped Delaunay cones to
+#: 1e-6 (bench/shape.py): 9884 vertices 16 -> 10 Gauss-Newton steps (2.9 -> 1.8 s),
+#: 1271 vertices 9 -> 7, the same shape error (1.28e-4 and 8.4e-4 of the slant), energy
+#: 0.2% higher.  Only
+#: in solves, to tolerances below FINISH_BELOW: frames to 1e-4 (the 855-vertex point drag
+#: of bench/small_point_drag.py) ran no faster, and ended less far below their tolerance
+#: (two_pieces_placed.json's last frame 7.1e-5 against 1.8e-5)
+FINISH_BELOW = 1e-4
+FINISH_NEAR = 30.0
+FINISH_SWEEPS = 100
+FINISH_CHUNK = 10
 
 
 @dataclass
@@ -350,7 +365,26 @@ class GaussNewtonSolver(Solver):
                     > e1 + POLISH_GIVE_BACK * (e0 - e1):
                 x[:] = trial
             done += 1
+            if 0 < tolerance < FINISH_BELOW and accepted:
+                self._finish(x, control, tolerance)
         return done
+
+    def _finish(self, x: np.ndarray, control: Control, tolerance: float) -> None:
+        """Within FINISH_NEAR of the tolerance, up to FINISH_SWEEPS hard stretch sweeps,
+        kept only if they reach it (the residual measured every FINISH_CHUNK sweeps)."""
+        r = residual(self, x, control)
+        if not tolerance <= r < FINISH_NEAR * tolerance:
+            return
+        start = x.copy()
+        for _ in range(FINISH_SWEEPS // FINISH_CHUNK):
+            self._polish(x, FINISH_CHUNK)
+            after = residual(self, x, control)
+            if after < tolerance:
+                return
+            if not after < r:
+                break
+            r = after
+        x[:] = start
 
     def _second_order(self, x: np.ndarray, trial: np.ndarray, weights: list) -> np.ndarray:
         """J^T W r2 of the links at x, r2 what the step to ``trial`` changes in their
