@@ -133,9 +133,10 @@ def strain() -> None:
 ![Strain map of a drag without shaping](images/strain_map.png)
 
 `python -m paperpbd render assets/scenes/strip_free_drag.json -o docs/images/strain_map.png`.
-This is the same drag as `strip_roll.json`, but without cylinder shaping and with
+This is the same drag as `strip_roll.json`, but without cylinder shaping (the flat
+strip starts only from the Euler arch of its first frame's push) and with
 {scene.iterations} Gauss-Newton iterations per frame, too few to keep up with the drag:
-the sheet is left stretched (paper Fig. 11: local constraints alone, without shaping).
+the sheet is left stretched.
 The largest edge strain is {strain.max():.1e}, {where} (pattern x = {x:.2f});
 {100 * share:.0f} % of the edges are stretched by more than 1e-3.
 
