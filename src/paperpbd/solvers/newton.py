@@ -142,7 +142,7 @@ FLOOR_NEAR = 10.0
 #: while each chunk lowers the residual) and keeps them if they reach it: what the
 #: last Gauss-Newton steps of a solve remove is mostly a few edges' strain, which the
 #: local sweeps remove for a fraction of a factorisation.  Shaped Delaunay cones to
-#: 1e-6 (bench/shape.py): 9884 vertices 16 -> 10 Gauss-Newton steps (2.9 -> 1.8 s),
+#: 1e-6 (bench/shape.py): 9884 vertices 16 -> 10 Gauss-Newton steps (2.6-2.9 -> 2.1-2.3 s),
 #: 1271 vertices 9 -> 7, the same shape error (1.28e-4 and 8.4e-4 of the slant), energy
 #: 0.2% higher.  Only
 #: in solves, to tolerances below FINISH_BELOW: frames to 1e-4 (the 855-vertex point drag
