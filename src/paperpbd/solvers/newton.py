@@ -144,7 +144,10 @@ FLOOR_NEAR = 10.0
 #: local sweeps remove for a fraction of a factorisation.  Shaped Delaunay cones to
 #: 1e-6 (bench/shape.py): 9884 vertices 16 -> 10 Gauss-Newton steps (2.6-2.9 -> 2.1-2.3 s),
 #: 1271 vertices 9 -> 7, the same shape error (1.28e-4 and 8.4e-4 of the slant), energy
-#: 0.2% higher.  Only
+#: 0.2% higher.  A solve's tolerance is on strain alone, so one that ends this way may
+#: leave its bending less settled than Gauss-Newton's next steps would (fig12a_twist.json:
+#: energy 8.2e-7 -> 1.5e-6, its shape error against the exact roll 3.22e-3 -> 3.17e-3;
+#: strip_edge_move.json and house_curve.json the same to 4 digits).  Only
 #: in solves, to tolerances below FINISH_BELOW: frames to 1e-4 (the 855-vertex point drag
 #: of bench/small_point_drag.py) ran no faster, and ended less far below their tolerance
 #: (two_pieces_placed.json's last frame 7.1e-5 against 1.8e-5)
