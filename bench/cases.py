@@ -134,7 +134,9 @@ def drag(size: str, frames: int = DRAG_FRAMES, run_frames: int | None = None,
     grabbed = np.sort(np.r_[held, end]).astype(np.int64)
     is_end = np.isin(grabbed, end)
     start = sheet.flat_positions()
-    # the same tiny +z bump the Simulator gives a flat sheet, so compression buckles it
+    # a tiny +z bump, so that compression buckles it, the same start for every method
+    # and peer (a Simulator given a flat sheet would start from the Euler arch of the
+    # first frame's push instead: docs/benchmarks.md has the drags measured that way)
     start[:, 2] = 1e-4 * np.sin(np.pi * r[:, 0])
     base = start[grabbed].copy()
 
