@@ -280,10 +280,12 @@ class Simulator:
         if not c > 0.0:
             return
         c = min(c, ARCH_MAX_SHORTENING)
+        height = (2.0 * (1.0 - c) * rest_d[a, b] / np.pi) * np.sqrt(c / (1.0 - c))
+        if not height > FLAT_BUCKLE_BUMP * self.sheet.size:
+            return  # a push of the rounding's size (pieces placed, grabs not moved): the bump
         axis = (rest[b] - rest[a]) / rest_d[a, b]
         u = np.clip((self.sheet.rest[verts] - rest[a]) @ axis / rest_d[a, b], 0.0, 1.0)
-        d = (1.0 - c) * rest_d[a, b]
-        x[verts, 2] += (2.0 * d / np.pi) * np.sqrt(c / (1.0 - c)) * np.sin(np.pi * u)
+        x[verts, 2] += height * np.sin(np.pi * u)
 
     def save(self, path) -> None:
         """Save the state (positions, grabs, targets) to an .npz file, atomically."""
