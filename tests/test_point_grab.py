@@ -154,3 +154,25 @@ def test_a_flat_strip_pushed_together_at_point_grabs_arches_into_the_elastica():
     centre = sim.positions[mid][:, [0, 2]]
     assert np.all(centre[1:-1, 1] > 0.0)  # up, towards +z
     assert np.linalg.norm(centre - pinned_elastica(1.0, 0.2, s=r[mid, 0]), axis=1).max() < 1e-2
+
+
+def test_a_flat_sheet_arches_only_when_its_grabs_are_pushed_together():
+    """The Euler arch replaces the flat sheet's bump only for a push: grabs held where
+    they are leave the bump (1e-4 of the size), a 1% push gives the arch of that
+    shortening, (2 d / pi) sqrt(c / (1 - c)) high (0.063 of the grabs' distance), which
+    the frame's solve keeps within a factor of two."""
+    from paperpbd.pattern.generate import rectangle
+    from paperpbd.sheet import SheetModel
+
+    sheet = SheetModel(rectangle(1.0, 0.25, 20, 5))
+    a, b = (sheet.pattern.nearest_vertex([x, 0.125])[0] for x in (0.0, 1.0))
+    held = Simulator(sheet, method="newton")
+    held.grab([a, b])
+    held.step()
+    assert 0.0 < np.abs(held.positions[:, 2]).max() <= 2e-4 * sheet.size
+    pushed = Simulator(sheet, method="newton")
+    pushed.grab([a, b])
+    pushed.set_target(b, [0.99, 0.125, 0.0])
+    pushed.step()
+    arch = 2 * 0.99 / np.pi * np.sqrt(0.01 / 0.99)
+    assert 0.5 * arch < pushed.positions[:, 2].max() < 2.0 * arch
