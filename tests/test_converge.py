@@ -108,10 +108,16 @@ def test_point_grab_drags_on_fuzzed_cut_sheets_converge(seed):
     2026-12-18: all 20 converge (150-1485 vertices, 3 of them through hybrid), 6.9 s for
     the 20, at most 1.8 s (seed 16, 950 vertices, two boundary points pushed together:
     the sheet buckles; on 2026-12-17 it took 212 Gauss-Newton iterations and 15-18 s,
-    when seeds 6-19 were marked slow)."""
+    when seeds 6-19 were marked slow).  And no sheet folds: starting the first frame
+    from the Euler arch of the push (Simulator ``buckle``), every sheet ends with its
+    largest angle between neighbouring faces at 10-56 degrees (measured 2026-12-22;
+    from the tiny bump alone 19-85, four seeds over 80)."""
+    from paperpbd.metrics import dihedral_angles
+
     sim = fuzzed_drag_and_solve(seed, lambda sheet: {})  # method auto, the bend links
     assert sim.infeasible_grabs().size == 0
     assert sim.max_strain() < 1e-6
+    assert np.degrees(np.nanmax(dihedral_angles(sim.sheet, sim.positions))) < 80.0
 
 
 def fuzzed_drag_and_solve(seed, material):
