@@ -9,6 +9,7 @@ from scipy.spatial import Delaunay
 import paperpbd as pp
 from paperpbd.constraints.isometric import isometric_bending
 from paperpbd.material import PRESETS
+from paperpbd.metrics import dihedral_angles
 from paperpbd.pattern.generate import slit_rectangle
 from paperpbd.pattern.pattern import Pattern
 from paperpbd.shaping import shape_simulator
@@ -112,8 +113,6 @@ def test_point_grab_drags_on_fuzzed_cut_sheets_converge(seed):
     from the Euler arch of the push (Simulator ``buckle``), every sheet ends with its
     largest angle between neighbouring faces at 10-56 degrees (measured 2026-12-22;
     from the tiny bump alone 19-85, four seeds over 80)."""
-    from paperpbd.metrics import dihedral_angles
-
     sim = fuzzed_drag_and_solve(seed, lambda sheet: {})  # method auto, the bend links
     assert sim.infeasible_grabs().size == 0
     assert sim.max_strain() < 1e-6

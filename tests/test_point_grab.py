@@ -8,9 +8,15 @@ from bench import cases, runner
 from bench.methods import PaperpbdMethod
 from scipy.sparse.linalg import spsolve
 
+from paperpbd.constraints.isometric import isometric_bending
 from paperpbd.constraints.links import max_strain
+from paperpbd.metrics import dihedral_angles
+from paperpbd.pattern.generate import rectangle
+from paperpbd.sheet import SheetModel
 from paperpbd.simulator import Simulator
 from paperpbd.solvers.factor import Factor
+from tests.conftest import ends
+from tests.elastica import pinned_elastica
 
 
 def test_factor_solves_the_system():
@@ -128,17 +134,11 @@ def test_a_flat_strip_pushed_together_at_point_grabs_arches_into_the_elastica():
     the elastica; from the tiny bump alone (``buckle`` "bump", Gauss-Newton's
     linearised stretch has no out-of-plane stiffness at a flat sheet) 126 degrees next
     to the grab and 0.27."""
-    from paperpbd.constraints.isometric import isometric_bending
-    from paperpbd.metrics import dihedral_angles
-    from paperpbd.pattern.generate import rectangle
-    from paperpbd.sheet import SheetModel
-    from tests.elastica import pinned_elastica
-
     sheet = SheetModel(rectangle(1.0, 0.25, 40, 10))
     r = sheet.rest
     sim = Simulator(sheet, method="newton", bend_stiffness=0.0,
                     constraints=(isometric_bending(sheet, 1e-3),))
-    a, b = (sheet.pattern.nearest_vertex([x, 0.125])[0] for x in (0.0, 1.0))
+    a, b = ends(sheet.pattern)
     sim.grab([a, b])
     worst = 0.0
     for f in range(1, 21):
@@ -161,11 +161,8 @@ def test_a_flat_sheet_arches_only_when_its_grabs_are_pushed_together():
     they are leave the bump (1e-4 of the size), a 1% push gives the arch of that
     shortening, (2 d / pi) sqrt(c / (1 - c)) high (0.063 of the grabs' distance), which
     the frame's solve keeps within a factor of two."""
-    from paperpbd.pattern.generate import rectangle
-    from paperpbd.sheet import SheetModel
-
     sheet = SheetModel(rectangle(1.0, 0.25, 20, 5))
-    a, b = (sheet.pattern.nearest_vertex([x, 0.125])[0] for x in (0.0, 1.0))
+    a, b = ends(sheet.pattern)
     held = Simulator(sheet, method="newton")
     held.grab([a, b])
     held.step()
