@@ -65,9 +65,13 @@ def test_the_soft_start_folds_a_net_in_fewer_iterations(tmp_path, monkeypatch):
     (SOFT_PENALTY): the flaps turn in longer steps.  The cube net's scene (fold, glue,
     solve) measured 2026-12-17: 120 iterations, against 187 with the stiff penalty
     throughout (457 before newton's geodesic correction of rejected steps; the bumpy
-    sphere's net: 224 against 1806); both end within the solve's tolerance."""
+    sphere's net: 224 against 1806); both end within the solve's tolerance.  Measured
+    without the fold's rigid motion (shaping/rigid_fold.py), which folds a net exactly and
+    leaves its solver nothing to do (the next test)."""
+    from paperpbd.shaping import rigid_fold
     from paperpbd.solvers import newton
 
+    monkeypatch.setattr(rigid_fold, "plan", lambda *args: None)
     points, faces = cube()[:2]
     runs, default = {}, newton.SOFT_PENALTY
     for soft in (default, 1.0):
@@ -78,3 +82,16 @@ def test_the_soft_start_folds_a_net_in_fewer_iterations(tmp_path, monkeypatch):
         assert r["position_error"] < 1e-5 and r["strain"] < 1e-6
         runs[soft] = run.metrics()["iterations"]
     assert runs[default] < 0.75 * runs[1.0], runs
+
+
+def test_a_net_folds_by_its_rigid_motion(tmp_path):
+    """A net's creases cut it into a tree of faces: each fold frame starts from every
+    face turned about its crease to the frame's angle, so the fold, the glue and the
+    solve after them run no solver iteration (the cube: 120 without the motion, the
+    test above) and the model closes exactly."""
+    points, faces = cube()[:2]
+    run, r = assemble(tmp_path, points, faces)
+    m = run.metrics()
+    assert all(s["converged"] for s in m["solves"])
+    assert m["iterations"] == 0, m["iterations"]
+    assert r["position_error"] < 1e-12 and r["seam_gap"] < 1e-12 and r["strain"] < 1e-12, r

@@ -38,6 +38,7 @@ from paperpbd.constraints.glue import (
 from paperpbd.core.geometry import rigid_align
 from paperpbd.errors import PaperpbdError, SceneError
 from paperpbd.pattern.marks import Seam
+from paperpbd.shaping import rigid_fold
 
 
 @dataclass
@@ -229,10 +230,16 @@ def run_fold(step: Fold, sim, run) -> None:
     else:
         end = step.fraction * full
     frames = max(step.frames, 1)  # 0 frames: a jump, one frame at the end angle
+    glued = "glue" in sim.control.row_scale and (sim.control.row_scale["glue"] > 0).any()
+    turns = step.rows[end != start[step.rows]]
+    motion = None if glued else rigid_fold.plan(sim.sheet, kind, turns, sim.control.grabbed)
     for f in range(1, frames + 1):
         t = start.copy()
         t[step.rows] = start[step.rows] + (end - start[step.rows]) * (f / frames)
         sim.set_row_target("crease", t)
+        turned = None if motion is None else motion.apply(sim.positions, t)
+        if turned is not None:  # the frame starts from the fold's rigid motion
+            sim.set_positions(turned)
         sim.step(step.iterations)
         run.frame_done(sim)
 

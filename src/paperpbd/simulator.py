@@ -223,10 +223,17 @@ class Simulator:
 
     def _is_flat(self, x: np.ndarray) -> np.ndarray | None:
         """The free vertices of the pieces something acted on, where the whole sheet is
-        exactly flat (None where it is not, or nothing is free)."""
+        exactly flat and not folded (None where it is not, or nothing is free)."""
         free = self.touched[self.sheet.piece].copy()
         free[self.control.grabbed] = False
         if not free.any() or np.ptp(x[:, 2]) > 1e-12 * self.sheet.size:
+            return None
+        # folded flat (a crease at 180 degrees): its layers face both ways, and a bump or
+        # an arch made from the rest layout would push them through each other
+        t = self.sheet.triangles
+        a, b, c = x[t[:, 0], :2], x[t[:, 1], :2], x[t[:, 2], :2]
+        area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+        if (area > 0).any() and (area < 0).any():
             return None
         return free
 

@@ -1,0 +1,202 @@
+"""The rigid motion of a fold, where the creases it turns cut the sheet into a tree of
+regions: each region turns about its straight crease line, carrying the regions beyond
+it, so that the line reaches its new angle.  A fold step's frames start from it.
+
+Gauss-Newton alone does not find that motion.  A flat flap turned about its hinge
+moves every vertex of the flap; the Levenberg-Marquardt damping (the graph Laplacian
+of the edges) and the linearised rotation's second-order stretch both cost less where
+only the row of triangles along the crease turns, and paper's bending is far too soft
+to tell the two apart.  So a fold frame bent the faces next to its creases, and the
+solve after it took them out a fraction of a percent a step: one straight line folded
+to 90 degrees on a 153-vertex square, faces bent 22 degrees after its 10 frames, 1442
+Gauss-Newton steps to converge to 1e-6 (``tests/test_rigid_fold.py``).
+
+Only where that motion exists and is unique: every crease line the step turns is
+straight and separates two regions (the sheet cut along the turning creases), those
+regions form a tree in each piece, the grabbed vertices lie in one region of each
+tree (or on its hinges), and no seam is glued (glue closes loops).  A net folding
+along its tree of creases, a flap lifted about one line, a crease pattern folded one
+line at a time.  Anything else -- a crease pattern folding at its interior vertices,
+whose regions form loops -- gets no prediction (``plan`` returns None).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+from paperpbd.core.geometry import fold_angle
+
+#: hinge vertices farther than this (relative to the sheet size) from their line's
+#: best straight line make it a curved crease: no rigid motion turns it
+STRAIGHT = 1e-6
+#: the small turn (radians) that tells which way each crease row's angle goes
+PROBE = 1e-4
+
+
+@dataclass(frozen=True)
+class _Hinge:
+    rows: np.ndarray  # crease rows on this line
+    ends: np.ndarray  # the line's hinge vertices
+    moved: np.ndarray  # vertices that turn with the child region (its whole subtree)
+
+
+@dataclass(frozen=True)
+class RigidFold:
+    """The hinges of one fold step, parents before children."""
+
+    hinges: tuple[_Hinge, ...]
+    verts: np.ndarray  # (K, 4) crease rows' vertices
+    unsigned: np.ndarray  # (K,) bool: rows whose target is on |angle|
+    size: float  # the sheet's
+
+    def apply(self, x: np.ndarray, target: np.ndarray) -> np.ndarray | None:
+        """Positions with every hinge turned to its rows' mean ``target`` (K,) radians,
+        from ``x`` (N, 3) (a new array); None where a hinge's vertices are not on one
+        straight line in space (a curved crease, or faces bent across it)."""
+        x = np.array(x, dtype=np.float64)
+        for h in self.hinges:
+            axis = _axis(x, h.ends, self.size)
+            if axis is None:
+                return None
+            verts = self.verts[h.rows]
+            theta = fold_angle(x, verts)
+            want = target[h.rows]
+            flip = self.unsigned[h.rows]
+            want = np.where(flip, np.where(theta < 0, -1.0, 1.0) * np.abs(want), want)
+            if not h.moved.size:
+                continue
+            # how each row's angle follows a turn of the hinge: +1 or -1 (a row folded
+            # over onto the other side of its line sees the same turn reversed)
+            probe = fold_angle(_turned(x, h.moved, axis, PROBE), verts)
+            sign = np.where(_wrap(probe - theta) >= 0, 1.0, -1.0)
+            turn = float(np.mean(sign * _wrap(want - theta)))
+            if turn != 0.0:
+                x = _turned(x, h.moved, axis, turn)
+        return x
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return np.angle(np.exp(1j * a))
+
+
+def _turned(x: np.ndarray, moved: np.ndarray, axis: tuple[int, int],
+            angle: float) -> np.ndarray:
+    """x with ``moved`` rotated by ``angle`` about the line through its axis vertices."""
+    a, b = x[axis[0]], x[axis[1]]
+    u = (b - a) / np.linalg.norm(b - a)
+    p = x[moved] - a
+    c, s = np.cos(angle), np.sin(angle)
+    rotated = p * c + np.cross(u, p) * s + np.outer(p @ u, u) * (1.0 - c)
+    out = x.copy()
+    out[moved] = a + rotated
+    return out
+
+
+def plan(sheet, crease, rows: np.ndarray, grabbed: np.ndarray) -> RigidFold | None:
+    """The rigid motion of a fold step turning crease ``rows`` (of the crease kind
+    ``crease``) on ``sheet`` with ``grabbed`` vertices held; None where there is none
+    (see the module docstring)."""
+    rows = np.unique(np.asarray(rows, np.int64))
+    if not rows.size:
+        return None
+    n_tri = sheet.triangles.shape[0]
+    keys = sheet.edges[:, 0] * sheet.n_vertices + sheet.edges[:, 1]
+    by_key = np.argsort(keys)
+    hinge = np.sort(crease.verts[rows, :2], axis=1)
+    at = by_key[np.searchsorted(keys[by_key], hinge[:, 0] * sheet.n_vertices + hinge[:, 1])]
+    turning = np.zeros(sheet.n_edges, bool)
+    turning[at] = True
+    # regions: triangles joined across every interior edge that does not turn
+    tri = sheet.edge_triangles
+    join = (tri >= 0).all(axis=1) & ~turning
+    graph = coo_matrix((np.ones(int(join.sum())), (tri[join, 0], tri[join, 1])),
+                       shape=(n_tri, n_tri))
+    n_regions, region = connected_components(graph, directed=False)
+    side_a, side_b = region[tri[at, 0]], region[tri[at, 1]]
+    if (side_a == side_b).any():
+        return None  # a turning crease that does not cut its piece
+    lo, hi = np.minimum(side_a, side_b), np.maximum(side_a, side_b)
+    pairs, line_of = np.unique(lo * n_regions + hi, return_inverse=True)
+    p_lo, p_hi = pairs // n_regions, pairs % n_regions
+    tree = coo_matrix((np.ones(len(pairs)), (p_lo, p_hi)), shape=(n_regions, n_regions))
+    n_trees, tree_of = connected_components(tree, directed=False)
+    if len(pairs) != n_regions - n_trees:
+        return None  # regions in a loop: the creases' angles are not free
+    root = _roots(sheet, region, tree_of, n_trees, grabbed)
+    if root is None:
+        return None
+    # vertex -> the regions of its triangles, as the smallest and largest region id
+    tri_region = np.repeat(region, 3)
+    corner = sheet.triangles.ravel()
+    hinges = []
+    sym = tree + tree.T
+    for r in root:
+        order, parent = breadth_first_order(sym, r, directed=False)
+        below = {int(c): _subtree(order, parent, int(c)) for c in order[1:]}
+        for child in order[1:]:
+            child = int(child)
+            pair = np.flatnonzero(((p_lo == child) & (p_hi == parent[child]))
+                                  | ((p_hi == child) & (p_lo == parent[child])))
+            line = rows[line_of == pair[0]]
+            ends = np.unique(crease.verts[line, :2])
+            inside = np.isin(tri_region, below[child])
+            outside = np.zeros(sheet.n_vertices, bool)
+            outside[corner[~inside]] = True
+            moved = np.setdiff1d(np.unique(corner[inside]), np.flatnonzero(outside))
+            hinges.append(_Hinge(line, ends, moved))
+    unsigned = crease.params[:, 1] > 0
+    return RigidFold(tuple(hinges), crease.verts, unsigned, float(sheet.size))
+
+
+def _subtree(order: np.ndarray, parent: np.ndarray, top: int) -> np.ndarray:
+    """The regions at and below ``top`` in a breadth-first tree."""
+    keep = {top}
+    for v in order:
+        if int(parent[v]) in keep:
+            keep.add(int(v))
+    return np.fromiter(keep, np.int64)
+
+
+def _roots(sheet, region, tree_of, n_trees, grabbed) -> list[int] | None:
+    """The region that stays put in each tree: the one the grabbed vertices lie in (a
+    grab on a hinge lies in both), else the largest; None where grabs lie in two."""
+    tris = sheet.triangles
+    counts = np.bincount(region, minlength=len(tree_of))
+    allowed: dict[int, set] = {}
+    grabbed = np.asarray(grabbed, np.int64)
+    if grabbed.size:
+        mask = np.isin(tris, grabbed)
+        t_idx, c_idx = np.nonzero(mask)
+        for v in np.unique(tris[t_idx, c_idx]):
+            regs = set(region[t_idx[tris[t_idx, c_idx] == v]].tolist())
+            t = int(tree_of[next(iter(regs))])
+            allowed[t] = allowed.get(t, regs) & regs
+            if not allowed[t]:
+                return None
+    roots = []
+    for t in range(n_trees):
+        regs = allowed.get(t)
+        if regs is None:
+            regs = set(np.flatnonzero(tree_of == t).tolist())
+        roots.append(max(regs, key=lambda r: counts[r]))
+    return roots
+
+
+def _axis(x: np.ndarray, ends: np.ndarray, size: float) -> tuple[int, int] | None:
+    """The two vertices of ``ends`` farthest apart in ``x``, if every one lies on their
+    line (to STRAIGHT of the sheet size)."""
+    p = x[ends]
+    a = int(np.argmax(np.linalg.norm(p - p[0], axis=1)))
+    b = int(np.argmax(np.linalg.norm(p - p[a], axis=1)))
+    d = p[b] - p[a]
+    length = float(np.linalg.norm(d))
+    if not length > STRAIGHT * size:
+        return None
+    off = np.linalg.norm(np.cross(p - p[a], d / length), axis=1)
+    if off.max() > STRAIGHT * size:
+        return None
+    return int(ends[a]), int(ends[b])
