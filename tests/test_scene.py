@@ -1,4 +1,5 @@
 import json
+import re
 
 import numpy as np
 import pytest
@@ -146,6 +147,34 @@ def test_an_unconverged_solve_says_why(tmp_path):
     s = floor.solves[0]
     assert not s["converged"] and s["iterations"] < 1000
     assert s["reason"].startswith("the solver stopped making progress after")
+    assert s["reason"].endswith("no straight lines of edges to bend along)")
+
+
+def test_a_solve_whose_creases_fight_names_the_crease(tmp_path):
+    from tests.test_rigid_fold import MAP_FOLD_SVG
+
+    (tmp_path / "map.svg").write_text(MAP_FOLD_SVG)
+    base = {"pattern": {"file": "map.svg", "spacing": 12.0}}
+    grab = {"grab": [{"near": [25, 25]}]}
+    solve = {"solve": {"tolerance": 1e-6, "max_iterations": 300}}
+    fought = pp.run_scene(pp.scene.parse_scene({**base, "steps": [
+        grab, {"fold": {"creases": "all", "fraction": 0.5, "frames": 10}}, solve]},
+        "s.json", tmp_path))
+    s = fought.solves[0]
+    assert not s["converged"] and s["iterations"] < 300, s
+    m = re.search(r'the crease at \{"near": \[([-\d.e]+), ([-\d.e]+)\]\} is at ([-\d.e]+) '
+                  r'degrees, its target (-?90)\b', s["reason"])
+    assert s["reason"].startswith("the solver stopped making progress") and m, s["reason"]
+    x, y, angle = (float(v) for v in m.groups()[:3])
+    assert min(abs(x - 50), abs(y - 50)) < 1e-9  # a point on a crease line
+    assert abs(angle - float(m.group(4))) > 10  # and far from its target
+    # the same lines folded in turn reach their angles: the full line flat, then the
+    # other (its two halves together, through the two layers)
+    turned = pp.run_scene(pp.scene.parse_scene({**base, "steps": [
+        grab, {"fold": {"creases": {"near": [50, 75]}, "angle": 180, "frames": 10}},
+        {"fold": {"creases": "all", "angle": 180, "frames": 10}}, solve]},
+        "s.json", tmp_path))
+    assert turned.solves[0]["converged"], turned.solves[0]
 
 
 def test_a_solve_that_raises_its_penalty_still_has_its_whole_budget(tmp_path):

@@ -47,24 +47,48 @@ def assembly_summary(model, control, positions: np.ndarray) -> dict:
     (largest distance between glued points of the seams glued so far), and
     ``max_crease_error_deg`` (largest difference between a crease's fold angle and its
     target this frame)."""
-    from paperpbd.constraints.crease import fold_angle
-    from paperpbd.constraints.glue import GLUE_SEAM, glue_gaps
+    from paperpbd.constraints.glue import GLUE_SEAM
 
     out = {"pieces": int(model.sheet.n_pieces), "creases": 0, "seams": 0,
            "max_seam_gap": 0.0, "max_crease_error_deg": 0.0}
     crease = model.row("crease")
     if crease is not None:
         out["creases"] = len(crease)
-        target = control.row_target.get("crease", crease.target)
-        theta = fold_angle(positions, crease.verts)
-        err = np.abs(np.angle(np.exp(1j * (theta - target))))
-        unsigned = crease.params[:, 1] > 0
-        err[unsigned] = np.abs(np.abs(theta[unsigned]) - np.abs(target[unsigned]))
+        _, _, err = crease_errors(model, control, positions)
         out["max_crease_error_deg"] = float(np.degrees(err.max())) if len(err) else 0.0
     glue = model.row("glue")
     if glue is not None:
         out["seams"] = int(len(np.unique(glue.params[:, GLUE_SEAM])))
-        on = control.row_scale.get("glue", np.ones(len(glue))) > 0
-        gaps = glue_gaps(positions, glue)[on]
-        out["max_seam_gap"] = float(gaps.max()) if gaps.size else 0.0
+        gaps = seam_gaps(model, control, positions)
+        out["max_seam_gap"] = float(np.nanmax(gaps)) if np.isfinite(gaps).any() else 0.0
     return out
+
+
+def crease_errors(model, control, positions: np.ndarray) \
+        -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(K,) fold angle, its target this frame and their difference (radians, >= 0) of
+    each crease constraint (empty without creases); an unsigned crease's difference
+    is that of the magnitudes."""
+    from paperpbd.constraints.crease import fold_angle
+
+    crease = model.row("crease")
+    if crease is None:
+        return np.empty(0), np.empty(0), np.empty(0)
+    target = np.asarray(control.row_target.get("crease", crease.target), np.float64)
+    theta = fold_angle(positions, crease.verts)
+    err = np.abs(np.angle(np.exp(1j * (theta - target))))
+    unsigned = crease.params[:, 1] > 0
+    err[unsigned] = np.abs(np.abs(theta[unsigned]) - np.abs(target[unsigned]))
+    return theta, target, err
+
+
+def seam_gaps(model, control, positions: np.ndarray) -> np.ndarray:
+    """(K,) distance of each glue constraint's vertex from its partner point, NaN where
+    the constraint is not glued yet (empty without glue)."""
+    from paperpbd.constraints.glue import glue_gaps
+
+    glue = model.row("glue")
+    if glue is None:
+        return np.empty(0)
+    on = control.row_scale.get("glue", np.ones(len(glue))) > 0
+    return np.where(on, glue_gaps(positions, glue), np.nan)

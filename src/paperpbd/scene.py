@@ -258,11 +258,39 @@ def _run_solve(step: Solve, sim: Simulator, run: SceneRun) -> None:
             f"the iteration cap ({step.max_iterations}) was reached"
             if done >= step.max_iterations else
             f"the solver stopped making progress after {done} iterations at residual "
-            f"{residual:.1e}: the model's equilibrium is not within the tolerance here "
-            "(constraints that fight, a bending weight against the stretch penalty, or a "
-            "triangulation with no straight lines of edges to bend along)")
+            f"{residual:.1e}: " + _stall_cause(sim, strain))
     run.solves.append(record)
     run.frame_done(sim)
+
+
+def _stall_cause(sim: Simulator, strain: float) -> str:
+    """Why a solve that stalled is not within its tolerance, from the largest part of
+    its residual: a crease held off its angle, a seam held open, or the stretch."""
+    from paperpbd import metrics
+
+    x, rest = sim.positions, sim.sheet.rest
+    theta, target, err = metrics.crease_errors(sim.model, sim.control, x)
+    gaps = metrics.seam_gaps(sim.model, sim.control, x) / np.mean(sim.sheet.edge_rest_length)
+    worst_gap = float(np.nanmax(gaps)) if np.isfinite(gaps).any() else 0.0
+    if err.size and err.max() > max(strain, worst_gap):
+        k = int(np.argmax(err))
+        i, j = sim.model.row("crease").verts[k, :2]
+        at = ", ".join(f"{v:.6g}" for v in (rest[i] + rest[j]) / 2)
+        return (f"the creases did not all reach their fold angles: the crease at "
+                f"{{\"near\": [{at}]}} is at {np.degrees(theta[k]):.3g} degrees, its target "
+                f"{np.degrees(target[k]):.3g} (where no folded state has every crease at "
+                "its angle at once, the faces bend instead: fold the lines in turn, or "
+                "give each the angle a folded state takes)")
+    if worst_gap > strain:
+        k = int(np.nanargmax(gaps))
+        v = sim.model.row("glue").verts[k, 0]
+        at = ", ".join(f"{c:.6g}" for c in rest[v])
+        return (f"the seams cannot all close: the glued point at {{\"near\": [{at}]}} "
+                f"stays {worst_gap:.3g} mean edges from its partner (seams that fight "
+                "each other, or the folds, or the grabs)")
+    return ("the model's equilibrium is not within the tolerance here (constraints "
+            "that fight, a bending weight against the stretch penalty, or a "
+            "triangulation with no straight lines of edges to bend along)")
 
 
 @dataclass
