@@ -14,7 +14,9 @@ from paperpbd.cli.main import main
 from paperpbd.errors import SceneError
 from paperpbd.render.offscreen import (
     BACKGROUND,
+    FEATURE_ANGLE,
     PAPER_COLOUR,
+    CornerNormals,
     GifWriter,
     SheetView,
     count_frames,
@@ -353,3 +355,21 @@ def test_live_window_cone_mode_closes_a_sector(tmp_path):
     assert np.linalg.norm(x[a] - x[b]) == pytest.approx(0.2 * np.linalg.norm(pa - pb), rel=1e-6)
     assert np.ptp(x[:, 2]) > 0.3 and win.sim.max_strain() < 1e-6
     win.plotter.close()
+
+
+@pytest.mark.parametrize("fold_deg", [10.0, 90.0, 170.0])
+def test_corner_normals_keep_a_fold_sharp_and_a_bend_smooth(fold_deg):
+    """Two triangles on the hinge x = 0; the right one turned up by the fold."""
+    from paperpbd.core.geometry import face_normals
+
+    a = np.radians(fold_deg)
+    x = np.array([[0, 0, 0], [0, 1, 0], [-1, 0, 0], [np.cos(a), 0, np.sin(a)]], float)
+    tri = np.array([[0, 1, 2], [1, 0, 3]])
+    n = CornerNormals(tri)(x).reshape(2, 3, 3)
+    left, right = face_normals(tri, x, unit=True)
+    if fold_deg < FEATURE_ANGLE:  # the hinge's corners share the mean normal
+        mean = (left + right) / np.linalg.norm(left + right)
+        assert np.allclose(n[0, :2], mean) and np.allclose(n[1, :2], mean)
+        assert np.allclose(n[0, 2], left) and np.allclose(n[1, 2], right)
+    else:  # each triangle lit as its own face
+        assert np.allclose(n[0], left) and np.allclose(n[1], right)

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from paperpbd.core.geometry import edge_lengths, edge_strain, vertex_normals
+from paperpbd.core.geometry import edge_lengths, edge_strain, face_normals
 from paperpbd.errors import PaperpbdError
 from paperpbd.progress import count_frames  # noqa: F401 - re-exported
 from paperpbd.render.view import View
@@ -165,6 +165,60 @@ def make_plotter(view: View, off_screen: bool = True, window_size=None):
     return plotter
 
 
+#: neighbouring triangles meeting at more than this angle (degrees) are lit as two
+#: faces with an edge between them (a fold); below it, as one smooth surface (paper
+#: bending over a few triangles).  VTK's own feature angle.
+FEATURE_ANGLE = 30.0
+
+
+class CornerNormals:
+    """Smooth shading that keeps folds sharp: the normal at each corner of each triangle
+    (``(3 M, 3)``, corners in the triangles' order) is the area-weighted normal of the
+    triangles around its vertex that reach it across edges folded less than
+    FEATURE_ANGLE.  With one normal a vertex, a cube net folded up was lit as a pillow:
+    each face shaded from its middle to its edges, where its normals turned to the
+    neighbouring face's."""
+
+    def __init__(self, triangles: np.ndarray):
+        tri = np.asarray(triangles, np.int64)
+        m = len(tri)
+        n = int(tri.max()) + 1 if m else 0
+        # each triangle side once: its two corners, and the key of its vertex pair
+        k0 = np.arange(3 * m, dtype=np.int64)
+        k1 = (k0 // 3) * 3 + (k0 % 3 + 1) % 3
+        a, b = tri.ravel()[k0], tri.ravel()[k1]
+        key = np.minimum(a, b) * n + np.maximum(a, b)
+        order = np.argsort(key, kind="stable")
+        same = np.flatnonzero(key[order][1:] == key[order][:-1])
+        s, t = order[same], order[same + 1]  # the two sides of an interior edge
+        direct = a[s] == a[t]  # the two sides run the same way (an inconsistent mesh)
+        self._pairs = np.stack([np.r_[k0[s], k1[s]],
+                                np.r_[np.where(direct, k0[t], k1[t]),
+                                      np.where(direct, k1[t], k0[t])]])
+        self._tri_a, self._tri_b = s // 3, t // 3
+        self.triangles = tri
+
+    def __call__(self, positions: np.ndarray) -> np.ndarray:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        fn = face_normals(self.triangles, positions)  # area-weighted
+        size = np.linalg.norm(fn, axis=1)
+        unit = fn / np.where(size > 0, size, 1.0)[:, None]
+        smooth = (unit[self._tri_a] * unit[self._tri_b]).sum(1) \
+            >= np.cos(np.radians(FEATURE_ANGLE))
+        keep = np.r_[smooth, smooth]
+        corners = 3 * len(self.triangles)
+        i, j = self._pairs[0, keep], self._pairs[1, keep]
+        graph = coo_matrix((np.ones(i.size), (i, j)), shape=(corners, corners))
+        _, group = connected_components(graph, directed=False)
+        total = np.zeros((group.max() + 1 if corners else 0, 3))
+        np.add.at(total, group, np.repeat(fn, 3, axis=0))
+        out = total[group]
+        norm = np.linalg.norm(out, axis=1, keepdims=True)
+        return out / np.where(norm > 0, norm, 1.0)
+
+
 class SheetView:
     """A sheet on a plotter, updated in place frame by frame.
 
@@ -190,10 +244,14 @@ class SheetView:
         positions = np.asarray(positions, dtype=np.float64)
         self.size = float(size if size is not None else
                           np.linalg.norm(np.ptp(positions, axis=0)) or 1.0)
-        faces = np.hstack([np.full((len(self.triangles), 1), 3, np.int64), self.triangles])
-        self.mesh = pv.PolyData(positions.copy(), faces.ravel())
-        self.mesh.active_texture_coordinates = np.asarray(uv, dtype=np.float64)
-        self.mesh.point_data["Normals"] = vertex_normals(self.triangles, positions)
+        # a point for each corner of each triangle, so that a fold shows as an edge
+        self._normals = CornerNormals(self.triangles)
+        corners = self.triangles.ravel()
+        own = np.arange(corners.size, dtype=np.int64).reshape(-1, 3)
+        faces = np.hstack([np.full((len(own), 1), 3, np.int64), own])
+        self.mesh = pv.PolyData(positions[corners], faces.ravel())
+        self.mesh.active_texture_coordinates = np.asarray(uv, dtype=np.float64)[corners]
+        self.mesh.point_data["Normals"] = self._normals(positions)
         self.mesh.point_data.active_normals_name = "Normals"
         shading = dict(ambient=0.35, diffuse=0.65, specular=0.05)
         self.strain_on = bool(view.strain) and self.rest is not None
@@ -245,8 +303,8 @@ class SheetView:
     def update(self, positions: np.ndarray, grabbed=()) -> None:
         """Move the sheet to ``positions`` (N, 3) and draw handles on the ``grabbed`` vertices."""
         positions = np.asarray(positions, dtype=np.float64)
-        self.mesh.points[:] = positions
-        self.mesh.point_data["Normals"][:] = vertex_normals(self.triangles, positions)
+        self.mesh.points[:] = positions[self.triangles.ravel()]
+        self.mesh.point_data["Normals"][:] = self._normals(positions)
         self.mesh.GetPointData().GetNormals().Modified()
         if self.strain_on:
             self.mesh.cell_data["log10 strain"][:] = self._log_strain(positions)
