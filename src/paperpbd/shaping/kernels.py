@@ -4,6 +4,7 @@
   (the influence range of a cone, paper 4.3.3, and the non-rotating regions of a
   cylinder, paper Fig. 7).
 * ``correct_springs``: the mass-spring distortion correction of paper eq. 9.
+* ``turn_hinges``: a fold's rigid motion, hinge by hinge (shaping/rigid_fold.py).
 """
 
 from __future__ import annotations
@@ -173,3 +174,97 @@ def correct_springs(x, edges, rest, movable, stiffness, iterations, delta, count
                 x[i, 1] += s * delta[i, 1]
                 x[i, 2] += s * delta[i, 2]
     return worst
+
+
+@nb.njit(cache=True)
+def _fold_angle(x, i, j, k, l):
+    """FOLD's signed fold angle of hinge (i, j) with wings k, l (geometry.fold_angle)."""
+    e0, e1, e2 = x[j, 0] - x[i, 0], x[j, 1] - x[i, 1], x[j, 2] - x[i, 2]
+    a0, a1, a2 = x[k, 0] - x[i, 0], x[k, 1] - x[i, 1], x[k, 2] - x[i, 2]
+    b0, b1, b2 = x[l, 0] - x[i, 0], x[l, 1] - x[i, 1], x[l, 2] - x[i, 2]
+    na0, na1, na2 = e1 * a2 - e2 * a1, e2 * a0 - e0 * a2, e0 * a1 - e1 * a0
+    nb0, nb1, nb2 = b1 * e2 - b2 * e1, b2 * e0 - b0 * e2, b0 * e1 - b1 * e0
+    c0, c1, c2 = nb1 * na2 - nb2 * na1, nb2 * na0 - nb0 * na2, nb0 * na1 - nb1 * na0
+    el = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    return np.arctan2((c0 * e0 + c1 * e1 + c2 * e2) / el, na0 * nb0 + na1 * nb1 + na2 * nb2)
+
+
+@nb.njit(cache=True)
+def _wrap(a):
+    return (a + np.pi) % TWO_PI - np.pi
+
+
+@nb.njit(cache=True)
+def _rotate(x, moved, m0, m1, p, u, angle):
+    c, s = np.cos(angle), np.sin(angle)
+    for q in range(m0, m1):
+        v = moved[q]
+        r0, r1, r2 = x[v, 0] - p[0], x[v, 1] - p[1], x[v, 2] - p[2]
+        d = r0 * u[0] + r1 * u[1] + r2 * u[2]
+        x[v, 0] = p[0] + r0 * c + (u[1] * r2 - u[2] * r1) * s + d * u[0] * (1.0 - c)
+        x[v, 1] = p[1] + r1 * c + (u[2] * r0 - u[0] * r2) * s + d * u[1] * (1.0 - c)
+        x[v, 2] = p[2] + r2 * c + (u[0] * r1 - u[1] * r0) * s + d * u[2] * (1.0 - c)
+
+
+@nb.njit(cache=True)
+def turn_hinges(x, target, verts, unsigned, rows_ptr, rows, ends_ptr, ends, moved_ptr,
+                moved, straight, probe):
+    """Turn each hinge h (parents first) so that its crease rows ``rows[rows_ptr[h]:
+    rows_ptr[h + 1]]`` reach their mean ``target``: the vertices ``moved[moved_ptr[h]:
+    ...]`` rotate about the line through its hinge vertices ``ends[ends_ptr[h]:...]``.
+    In place on ``x`` (N, 3); returns False (x part-turned) where a hinge's vertices lie
+    farther than ``straight`` from their line.  A row folded over onto the other side of
+    its line sees the turn reversed: each row's sign comes from a ``probe`` turn."""
+    p = np.empty(3)
+    u = np.empty(3)
+    for h in range(len(rows_ptr) - 1):
+        e0, e1 = ends_ptr[h], ends_ptr[h + 1]
+        # the axis: the hinge vertex farthest from the first, and the one farthest from it
+        a = ends[e0]
+        best = -1.0
+        for q in range(e0, e1):
+            v = ends[q]
+            d = (x[v, 0] - x[ends[e0], 0]) ** 2 + (x[v, 1] - x[ends[e0], 1]) ** 2 \
+                + (x[v, 2] - x[ends[e0], 2]) ** 2
+            if d > best:
+                best, a = d, v
+        b = a
+        best = -1.0
+        for q in range(e0, e1):
+            v = ends[q]
+            d = (x[v, 0] - x[a, 0]) ** 2 + (x[v, 1] - x[a, 1]) ** 2 + (x[v, 2] - x[a, 2]) ** 2
+            if d > best:
+                best, b = d, v
+        length = np.sqrt(best)
+        if not length > straight:
+            return False
+        for c in range(3):
+            p[c] = x[a, c]
+            u[c] = (x[b, c] - x[a, c]) / length
+        for q in range(e0, e1):
+            v = ends[q]
+            r0, r1, r2 = x[v, 0] - p[0], x[v, 1] - p[1], x[v, 2] - p[2]
+            c0, c1, c2 = r1 * u[2] - r2 * u[1], r2 * u[0] - r0 * u[2], r0 * u[1] - r1 * u[0]
+            if c0 * c0 + c1 * c1 + c2 * c2 > straight * straight:
+                return False
+        m0, m1 = moved_ptr[h], moved_ptr[h + 1]
+        if m1 == m0:
+            continue
+        r0, r1 = rows_ptr[h], rows_ptr[h + 1]
+        theta = np.empty(r1 - r0)
+        for q in range(r0, r1):
+            k = rows[q]
+            theta[q - r0] = _fold_angle(x, verts[k, 0], verts[k, 1], verts[k, 2], verts[k, 3])
+        _rotate(x, moved, m0, m1, p, u, probe)
+        turn = 0.0
+        for q in range(r0, r1):
+            k = rows[q]
+            t = theta[q - r0]
+            want = target[k]
+            if unsigned[k]:
+                want = abs(want) if t >= 0 else -abs(want)
+            after = _fold_angle(x, verts[k, 0], verts[k, 1], verts[k, 2], verts[k, 3])
+            sign = 1.0 if _wrap(after - t) >= 0 else -1.0
+            turn += sign * _wrap(want - t)
+        _rotate(x, moved, m0, m1, p, u, turn / (r1 - r0) - probe)
+    return True

@@ -28,7 +28,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
-from paperpbd.core.geometry import fold_angle
+from paperpbd.shaping.kernels import turn_hinges
 
 #: hinge vertices farther than this (relative to the sheet size) from their line's
 #: best straight line make it a curved crease: no rigid motion turns it
@@ -38,62 +38,37 @@ PROBE = 1e-4
 
 
 @dataclass(frozen=True)
-class _Hinge:
-    rows: np.ndarray  # crease rows on this line
-    ends: np.ndarray  # the line's hinge vertices
-    moved: np.ndarray  # vertices that turn with the child region (its whole subtree)
-
-
-@dataclass(frozen=True)
 class RigidFold:
-    """The hinges of one fold step, parents before children."""
+    """The hinges of one fold step, parents before children, as CSR lists: hinge h has
+    crease rows ``rows[rows_ptr[h]:rows_ptr[h + 1]]``, hinge vertices ``ends[...]`` (on
+    its line) and the vertices that turn with it (its child's whole subtree)
+    ``moved[...]``."""
 
-    hinges: tuple[_Hinge, ...]
     verts: np.ndarray  # (K, 4) crease rows' vertices
     unsigned: np.ndarray  # (K,) bool: rows whose target is on |angle|
+    rows_ptr: np.ndarray
+    rows: np.ndarray
+    ends_ptr: np.ndarray
+    ends: np.ndarray
+    moved_ptr: np.ndarray
+    moved: np.ndarray
     size: float  # the sheet's
 
     def apply(self, x: np.ndarray, target: np.ndarray) -> np.ndarray | None:
         """Positions with every hinge turned to its rows' mean ``target`` (K,) radians,
         from ``x`` (N, 3) (a new array); None where a hinge's vertices are not on one
         straight line in space (a curved crease, or faces bent across it)."""
-        x = np.array(x, dtype=np.float64)
-        for h in self.hinges:
-            axis = _axis(x, h.ends, self.size)
-            if axis is None:
-                return None
-            verts = self.verts[h.rows]
-            theta = fold_angle(x, verts)
-            want = target[h.rows]
-            flip = self.unsigned[h.rows]
-            want = np.where(flip, np.where(theta < 0, -1.0, 1.0) * np.abs(want), want)
-            if not h.moved.size:
-                continue
-            # how each row's angle follows a turn of the hinge: +1 or -1 (a row folded
-            # over onto the other side of its line sees the same turn reversed)
-            probe = fold_angle(_turned(x, h.moved, axis, PROBE), verts)
-            sign = np.where(_wrap(probe - theta) >= 0, 1.0, -1.0)
-            turn = float(np.mean(sign * _wrap(want - theta)))
-            if turn != 0.0:
-                x = _turned(x, h.moved, axis, turn)
-        return x
+        out = np.array(x, dtype=np.float64)
+        ok = turn_hinges(out, np.ascontiguousarray(target, dtype=np.float64), self.verts,
+                         self.unsigned, self.rows_ptr, self.rows, self.ends_ptr, self.ends,
+                         self.moved_ptr, self.moved, STRAIGHT * self.size, PROBE)
+        return out if ok else None
 
 
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return np.angle(np.exp(1j * a))
-
-
-def _turned(x: np.ndarray, moved: np.ndarray, axis: tuple[int, int],
-            angle: float) -> np.ndarray:
-    """x with ``moved`` rotated by ``angle`` about the line through its axis vertices."""
-    a, b = x[axis[0]], x[axis[1]]
-    u = (b - a) / np.linalg.norm(b - a)
-    p = x[moved] - a
-    c, s = np.cos(angle), np.sin(angle)
-    rotated = p * c + np.cross(u, p) * s + np.outer(p @ u, u) * (1.0 - c)
-    out = x.copy()
-    out[moved] = a + rotated
-    return out
+def _csr(lists: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    ptr = np.zeros(len(lists) + 1, np.int64)
+    ptr[1:] = np.cumsum([len(v) for v in lists])
+    return ptr, (np.concatenate(lists).astype(np.int64) if lists else np.zeros(0, np.int64))
 
 
 def plan(sheet, crease, rows: np.ndarray, grabbed: np.ndarray) -> RigidFold | None:
@@ -147,9 +122,13 @@ def plan(sheet, crease, rows: np.ndarray, grabbed: np.ndarray) -> RigidFold | No
             outside = np.zeros(sheet.n_vertices, bool)
             outside[corner[~inside]] = True
             moved = np.setdiff1d(np.unique(corner[inside]), np.flatnonzero(outside))
-            hinges.append(_Hinge(line, ends, moved))
-    unsigned = crease.params[:, 1] > 0
-    return RigidFold(tuple(hinges), crease.verts, unsigned, float(sheet.size))
+            hinges.append((line, ends, moved))
+    rows_ptr, rows_csr = _csr([h[0] for h in hinges])
+    ends_ptr, ends = _csr([h[1] for h in hinges])
+    moved_ptr, moved = _csr([h[2] for h in hinges])
+    return RigidFold(np.ascontiguousarray(crease.verts, np.int64),
+                     np.ascontiguousarray(crease.params[:, 1] > 0), rows_ptr, rows_csr,
+                     ends_ptr, ends, moved_ptr, moved, float(sheet.size))
 
 
 def _subtree(order: np.ndarray, parent: np.ndarray, top: int) -> np.ndarray:
@@ -184,19 +163,3 @@ def _roots(sheet, region, tree_of, n_trees, grabbed) -> list[int] | None:
             regs = set(np.flatnonzero(tree_of == t).tolist())
         roots.append(max(regs, key=lambda r: counts[r]))
     return roots
-
-
-def _axis(x: np.ndarray, ends: np.ndarray, size: float) -> tuple[int, int] | None:
-    """The two vertices of ``ends`` farthest apart in ``x``, if every one lies on their
-    line (to STRAIGHT of the sheet size)."""
-    p = x[ends]
-    a = int(np.argmax(np.linalg.norm(p - p[0], axis=1)))
-    b = int(np.argmax(np.linalg.norm(p - p[a], axis=1)))
-    d = p[b] - p[a]
-    length = float(np.linalg.norm(d))
-    if not length > STRAIGHT * size:
-        return None
-    off = np.linalg.norm(np.cross(p - p[a], d / length), axis=1)
-    if off.max() > STRAIGHT * size:
-        return None
-    return int(ends[a]), int(ends[b])
