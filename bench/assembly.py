@@ -1,12 +1,14 @@
 """Net assembly through what a user runs: each model unfolded (`unfold`), its scene
 played by the scene runner with the default method, and the result compared with the
-model after a rigid fit.
+model after a rigid fit; and one straight line folded on a 770-vertex square, with the
+fold's rigid motion (shaping/rigid_fold.py, what a fold step does) and with the solver
+alone (the motion switched off), in the same run.
 
     python bench/assembly.py
 
 Prints one line per model: net size, pieces, method, the largest vertex distance from
 the model and seam gap (in edge lengths), strain, crease error, iterations and the
-wall time of the run."""
+wall time of the run; then one line per way of folding the square."""
 
 from __future__ import annotations
 
@@ -18,7 +20,11 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tests.test_assemble_run import assemble  # noqa: E402
+from tests.test_rigid_fold import MAP_FOLD_SVG  # noqa: E402
 from tests.test_unfold import bumpy_sphere, cube, icosahedron, octahedron  # noqa: E402
+
+from paperpbd.scene import parse_scene, run_scene  # noqa: E402
+from paperpbd.shaping import rigid_fold  # noqa: E402
 
 
 def main() -> None:
@@ -33,6 +39,31 @@ def main() -> None:
               f"edges, seam gap {r['seam_gap']:.2g} edges, strain {r['strain']:.2g}, crease "
               f"error {m['max_crease_error_deg']:.2g} deg, {m['iterations']} iterations, "
               f"run {m['wall_time']:.2f} s (with loading {time.perf_counter() - t:.2f} s)")
+    one_line_fold()
+
+
+def one_line_fold(spacing: float = 5.0) -> None:
+    """The 100 x 100 map-fold square of tests/test_rigid_fold.py held at one point, its
+    line x = 50 folded to 90 degrees in 20 frames, then solved to 1e-6 (at most 500
+    iterations)."""
+    folder = Path(tempfile.mkdtemp())
+    (folder / "map.svg").write_text(MAP_FOLD_SVG)
+    raw = {"pattern": {"file": "map.svg", "spacing": spacing},
+           "steps": [{"grab": [{"near": [25, 25]}]},
+                     {"fold": {"creases": {"near": [50, 75]}, "angle": 90, "frames": 20}},
+                     {"solve": {"tolerance": 1e-6, "max_iterations": 500}}]}
+    plan = rigid_fold.plan
+    for how, fold_plan in (("rigid motion", plan), ("solver alone", lambda *a: None)):
+        rigid_fold.plan = fold_plan
+        try:
+            run = run_scene(parse_scene(raw, "fold.json", folder))
+        finally:
+            rigid_fold.plan = plan
+        m, solve = run.metrics(), run.solves[-1]
+        print(f"one line folded, {how}: {m['vertices']} vertices, method {m['method']}, "
+              f"{m['iterations']} iterations, run {m['wall_time']:.2f} s, residual "
+              f"{solve['residual']:.2g} ({'converged' if solve['converged'] else 'not converged'}"
+              f"), crease error {m['max_crease_error_deg']:.2g} deg, strain {m['max_strain']:.2g}")
 
 
 if __name__ == "__main__":
