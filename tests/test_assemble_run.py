@@ -67,11 +67,13 @@ def test_the_soft_start_folds_a_net_in_fewer_iterations(tmp_path, monkeypatch):
     throughout (457 before newton's geodesic correction of rejected steps; the bumpy
     sphere's net: 224 against 1806); both end within the solve's tolerance.  Measured
     without the fold's rigid motion (shaping/rigid_fold.py), which folds a net exactly and
-    leaves its solver nothing to do (the next test)."""
+    leaves its solver nothing to do (the next test), and without its frames continuing
+    the last frame's motion (61 and 62 iterations with it)."""
     from paperpbd.shaping import rigid_fold
     from paperpbd.solvers import newton
 
     monkeypatch.setattr(rigid_fold, "plan", lambda *args: None)
+    monkeypatch.setattr(rigid_fold.RegionMotion, "continued", lambda *args: None)
     points, faces = cube()[:2]
     runs, default = {}, newton.SOFT_PENALTY
     for soft in (default, 1.0):

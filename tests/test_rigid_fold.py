@@ -47,10 +47,17 @@ def test_one_line_folds_as_a_rigid_flap(tmp_path, monkeypatch):
                     np.column_stack([r, np.zeros(len(r))]))
     assert np.abs(sim.positions - want).max() < 1e-9 * sim.sheet.size
     assert sim.residual() < 1e-12 and done.sim.total_iterations == 0
-    # without it, Gauss-Newton's frames bend the faces next to the crease (22 degrees
-    # measured) and a solve to 1e-6 takes them out over 1442 steps
+    # without it, frames that continue the last frame's motion of each region (what a
+    # crease pattern whose regions form loops gets) bend the faces 1.9 degrees (a solve
+    # to 1e-6 then takes 5 steps) ...
     monkeypatch.setattr(rigid_fold, "plan", lambda *args: None)
-    bent = run(tmp_path, {"fold": {"creases": VERTICAL, "angle": 90, "frames": 10}})
+    fold = {"fold": {"creases": VERTICAL, "angle": 90, "frames": 10}}
+    continued = run(tmp_path, fold)
+    assert face_bend_deg(continued.sim) < 3.0 and continued.sim.residual() < 1e-3
+    # ... and Gauss-Newton's frames from where the last one ended bend them 22 degrees
+    # next to the crease (a solve to 1e-6 takes 1442 steps to take that out)
+    monkeypatch.setattr(rigid_fold.RegionMotion, "continued", lambda *args: None)
+    bent = run(tmp_path, fold)
     assert face_bend_deg(bent.sim) > 5.0 and bent.sim.residual() > 1e-4
 
 
@@ -86,3 +93,35 @@ def test_no_motion_where_it_is_not_one(tmp_path, grab, creases, why):
     sim = done.sim
     assert rigid_fold.plan(sim.sheet, sim.model.row("crease"), rows,
                            sim.control.grabbed) is None, why
+
+
+def test_region_motion_continues_each_regions_turn(tmp_path):
+    """Loops (every line of the map fold turning): each quadrant's rigid motion over the
+    last frame, applied once more; a vertex on a crease gets the mean of its regions'."""
+    (tmp_path / "map.svg").write_text(MAP_FOLD_SVG)
+    sim = pp.run_scene(parse_scene({"pattern": {"file": "map.svg", "spacing": 12.0},
+                                    "steps": []}, "s.json", tmp_path)).sim
+    crease = sim.model.row("crease")
+    motion = rigid_fold.RegionMotion(sim.sheet, crease, np.arange(len(crease)))
+    x0 = sim.positions.copy()
+
+    def turned(angle):  # the whole sheet about the axis (1, 2, 2) / 3 through (10, 0, 0)
+        u = np.array([1.0, 2.0, 2.0]) / 3.0
+        k = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
+        rot = np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+        return (x0 - [10, 0, 0]) @ rot.T + [10, 0, 0]
+
+    assert np.abs(motion.continued(turned(0.1), turned(0.25)) - turned(0.4)).max() < 1e-9
+    # the right half turned up about x = 50 by 10 then 20 degrees: 30 next, and the
+    # vertices on the line stay on it
+    r = sim.sheet.rest
+    right = r[:, 0] > 50 + 1e-9
+
+    def flap(deg):
+        a = np.radians(deg)
+        x = x0.copy()
+        x[right, 0] = 50 + (r[right, 0] - 50) * np.cos(a)
+        x[right, 2] = (r[right, 0] - 50) * np.sin(a)
+        return x
+
+    assert np.abs(motion.continued(flap(10), flap(20)) - flap(30)).max() < 1e-9

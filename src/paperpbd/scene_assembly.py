@@ -233,14 +233,20 @@ def run_fold(step: Fold, sim, run) -> None:
     glued = "glue" in sim.control.row_scale and (sim.control.row_scale["glue"] > 0).any()
     turns = step.rows[end != start[step.rows]]
     motion = None if glued else rigid_fold.plan(sim.sheet, kind, turns, sim.control.grabbed)
+    regions = rigid_fold.RegionMotion(sim.sheet, kind, turns) if turns.size else None
+    before = None
     for f in range(1, frames + 1):
         t = start.copy()
         t[step.rows] = start[step.rows] + (end - start[step.rows]) * (f / frames)
         sim.set_row_target("crease", t)
-        turned = None if motion is None else motion.apply(sim.positions, t)
+        now = sim.positions.copy()
+        turned = None if motion is None else motion.apply(now, t)
+        if turned is None and before is not None and regions is not None:
+            turned = regions.continued(before, now)  # the last frame's motion, again
         if turned is not None:  # the frame starts from the fold's rigid motion
             sim.set_positions(turned)
         sim.step(step.iterations)
+        before = now
         run.frame_done(sim)
 
 

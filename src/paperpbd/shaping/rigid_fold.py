@@ -17,7 +17,10 @@ regions form a tree in each piece, the grabbed vertices lie in one region of eac
 tree (or on its hinges), and no seam is glued (glue closes loops).  A net folding
 along its tree of creases, a flap lifted about one line, a crease pattern folded one
 line at a time.  Anything else -- a crease pattern folding at its interior vertices,
-whose regions form loops -- gets no prediction (``plan`` returns None).
+whose regions form loops -- has ``plan`` return None; its frames continue the last
+frame's motion of each region instead (``RegionMotion``): the 4.2k-vertex pop-up card
+(the gallery's at spacing 3.5) 1368 -> 1144 iterations, its solve after the fold 168 ->
+7; the 557-vertex one 81 -> 42.
 """
 
 from __future__ import annotations
@@ -57,12 +60,13 @@ class RigidFold:
     def apply(self, x: np.ndarray, target: np.ndarray) -> np.ndarray | None:
         """Positions with every hinge turned to its rows' mean ``target`` (K,) radians,
         from ``x`` (N, 3) (a new array); None where a hinge's vertices are not on one
-        straight line in space (a curved crease, or faces bent across it)."""
+        straight line in space (a curved crease, or faces bent across it) or a hinge has
+        no length (a crushed sheet)."""
         out = np.array(x, dtype=np.float64)
         ok = turn_hinges(out, np.ascontiguousarray(target, dtype=np.float64), self.verts,
                          self.unsigned, self.rows_ptr, self.rows, self.ends_ptr, self.ends,
                          self.moved_ptr, self.moved, STRAIGHT * self.size, PROBE)
-        return out if ok else None
+        return out if ok and np.isfinite(out).all() else None
 
 
 def _csr(lists: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -78,19 +82,8 @@ def plan(sheet, crease, rows: np.ndarray, grabbed: np.ndarray) -> RigidFold | No
     rows = np.unique(np.asarray(rows, np.int64))
     if not rows.size:
         return None
-    n_tri = sheet.triangles.shape[0]
-    keys = sheet.edges[:, 0] * sheet.n_vertices + sheet.edges[:, 1]
-    by_key = np.argsort(keys)
-    hinge = np.sort(crease.verts[rows, :2], axis=1)
-    at = by_key[np.searchsorted(keys[by_key], hinge[:, 0] * sheet.n_vertices + hinge[:, 1])]
-    turning = np.zeros(sheet.n_edges, bool)
-    turning[at] = True
-    # regions: triangles joined across every interior edge that does not turn
+    n_regions, region, at = regions(sheet, crease, rows)
     tri = sheet.edge_triangles
-    join = (tri >= 0).all(axis=1) & ~turning
-    graph = coo_matrix((np.ones(int(join.sum())), (tri[join, 0], tri[join, 1])),
-                       shape=(n_tri, n_tri))
-    n_regions, region = connected_components(graph, directed=False)
     side_a, side_b = region[tri[at, 0]], region[tri[at, 1]]
     if (side_a == side_b).any():
         return None  # a turning crease that does not cut its piece
@@ -129,6 +122,55 @@ def plan(sheet, crease, rows: np.ndarray, grabbed: np.ndarray) -> RigidFold | No
     return RigidFold(np.ascontiguousarray(crease.verts, np.int64),
                      np.ascontiguousarray(crease.params[:, 1] > 0), rows_ptr, rows_csr,
                      ends_ptr, ends, moved_ptr, moved, float(sheet.size))
+
+
+def regions(sheet, crease, rows: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
+    """The sheet cut along crease ``rows``: (the number of regions, each triangle's
+    region, each row's index in ``sheet.edges``); triangles join across every interior
+    edge that is not cut."""
+    keys = sheet.edges[:, 0] * sheet.n_vertices + sheet.edges[:, 1]
+    by_key = np.argsort(keys)
+    hinge = np.sort(crease.verts[rows, :2], axis=1)
+    at = by_key[np.searchsorted(keys[by_key], hinge[:, 0] * sheet.n_vertices + hinge[:, 1])]
+    cut = np.zeros(sheet.n_edges, bool)
+    cut[at] = True
+    tri = sheet.edge_triangles
+    join = (tri >= 0).all(axis=1) & ~cut
+    n_tri = sheet.triangles.shape[0]
+    graph = coo_matrix((np.ones(int(join.sum())), (tri[join, 0], tri[join, 1])),
+                       shape=(n_tri, n_tri))
+    n_regions, region = connected_components(graph, directed=False)
+    return n_regions, region, at
+
+
+class RegionMotion:
+    """A fold step's frames where its regions form loops (a crease pattern folding at
+    its interior vertices): each frame starts from the last frame's motion continued,
+    every region's best rigid motion over that frame applied once more (Kabsch), a
+    vertex on a crease the mean of its regions'.  Without it a fold frame started
+    where the last one ended, 1/frames of the way behind."""
+
+    def __init__(self, sheet, crease, rows: np.ndarray):
+        rows = np.unique(np.asarray(rows, np.int64))
+        n_regions, region, _ = regions(sheet, crease, rows)
+        corner = sheet.triangles.ravel()
+        key = np.unique(np.repeat(region, 3) * sheet.n_vertices + corner)
+        self.region_of, self.vertex = key // sheet.n_vertices, key % sheet.n_vertices
+        self.starts = np.searchsorted(self.region_of, np.arange(n_regions + 1))
+        self.count = np.bincount(self.vertex, minlength=sheet.n_vertices).astype(np.float64)
+
+    def continued(self, before: np.ndarray, now: np.ndarray) -> np.ndarray:
+        """Positions one more frame on from ``now`` (N, 3), ``before`` the frame before."""
+        out = np.zeros_like(now)
+        for r in range(len(self.starts) - 1):
+            v = self.vertex[self.starts[r]:self.starts[r + 1]]
+            a, b = before[v], now[v]
+            ca, cb = a.mean(0), b.mean(0)
+            u, _, wt = np.linalg.svd((a - ca).T @ (b - cb))
+            d = np.sign(np.linalg.det(u @ wt)) or 1.0
+            rot = (u * [1.0, 1.0, d]) @ wt  # a -> b: (a - ca) @ rot + cb
+            out[v] += (b - ca) @ rot + cb
+        return out / self.count[:, None]
 
 
 def _subtree(order: np.ndarray, parent: np.ndarray, top: int) -> np.ndarray:
