@@ -1,8 +1,9 @@
 """Net assembly through what a user runs: each model unfolded (`unfold`), its scene
 played by the scene runner with the default method, and the result compared with the
 model after a rigid fit; and one straight line folded on a 770-vertex square, with the
-fold's rigid motion (shaping/rigid_fold.py, what a fold step does) and with the solver
-alone (the motion switched off), in the same run.
+fold's rigid motion (shaping/rigid_fold.py, what a fold step does), with its frames
+continuing each region's last motion instead (what a crease pattern with loops gets),
+and with the solver alone, in the same run.
 
     python bench/assembly.py
 
@@ -52,13 +53,16 @@ def one_line_fold(spacing: float = 5.0) -> None:
            "steps": [{"grab": [{"near": [25, 25]}]},
                      {"fold": {"creases": {"near": [50, 75]}, "angle": 90, "frames": 20}},
                      {"solve": {"tolerance": 1e-6, "max_iterations": 500}}]}
-    plan = rigid_fold.plan
-    for how, fold_plan in (("rigid motion", plan), ("solver alone", lambda *a: None)):
-        rigid_fold.plan = fold_plan
+    plan, continued = rigid_fold.plan, rigid_fold.RegionMotion.continued
+    ways = (("rigid motion", plan, continued),
+            ("each region's last motion continued", lambda *a: None, continued),
+            ("solver alone", lambda *a: None, lambda *a: None))
+    for how, fold_plan, fold_continued in ways:
+        rigid_fold.plan, rigid_fold.RegionMotion.continued = fold_plan, fold_continued
         try:
             run = run_scene(parse_scene(raw, "fold.json", folder))
         finally:
-            rigid_fold.plan = plan
+            rigid_fold.plan, rigid_fold.RegionMotion.continued = plan, continued
         m, solve = run.metrics(), run.solves[-1]
         print(f"one line folded, {how}: {m['vertices']} vertices, method {m['method']}, "
               f"{m['iterations']} iterations, run {m['wall_time']:.2f} s, residual "

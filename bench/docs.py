@@ -253,8 +253,9 @@ Each model unfolded (`unfold`), its scene (fold 60 frames, glue 40 frames, solve
 1e-6) played by the scene runner with the default method; errors in mean edge lengths
 after a rigid fit to the model.  Then one straight line of a square folded to 90 degrees
 (20 frames, then a solve to 1e-6 of at most 500 iterations), with the fold's rigid motion
-(what a fold step does where its creases cut the sheet into a tree of regions) and with
-the solver alone, in the same run.
+(what a fold step does where its creases cut the sheet into a tree of regions), with each
+region's last motion continued (what it does where they form loops) and with the solver
+alone, in the same run.
 
 ```
 {nets.getvalue().strip()}
