@@ -125,3 +125,15 @@ def test_region_motion_continues_each_regions_turn(tmp_path):
         return x
 
     assert np.abs(motion.continued(flap(10), flap(20)) - flap(30)).max() < 1e-9
+
+
+def test_a_continued_motion_that_strays_from_the_targets_is_not_used(tmp_path, monkeypatch):
+    """Regions that do not move rigidly (hypar.svg's twisting strips) were carried into a
+    strain that grew frame by frame: a frame takes the continued motion only where it
+    brings the sheet nearer the frame's targets."""
+    fold = {"fold": {"creases": "all", "fraction": 0.5, "frames": 6, "iterations": 5}}
+    monkeypatch.setattr(rigid_fold.RegionMotion, "continued", lambda self, a, b: None)
+    plain = run(tmp_path, fold).sim.positions
+    monkeypatch.setattr(rigid_fold.RegionMotion, "continued", lambda self, a, b: 5.0 * b)
+    stretched = run(tmp_path, fold).sim.positions
+    assert np.array_equal(plain, stretched)

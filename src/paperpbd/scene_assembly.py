@@ -39,6 +39,7 @@ from paperpbd.core.geometry import rigid_align
 from paperpbd.errors import PaperpbdError, SceneError
 from paperpbd.pattern.marks import Seam
 from paperpbd.shaping import rigid_fold
+from paperpbd.solvers.base import residual
 
 
 @dataclass
@@ -243,6 +244,12 @@ def run_fold(step: Fold, sim, run) -> None:
         turned = None if motion is None else motion.apply(now, t)
         if turned is None and before is not None and regions is not None:
             turned = regions.continued(before, now)  # the last frame's motion, again
+            # ... where it brings the sheet nearer this frame's targets: regions that do
+            # not move rigidly (hypar.svg's twisting strips) were carried into a strain
+            # that grew frame by frame (6.5 after 33 frames, against 0.58 without)
+            if turned is not None and not residual(sim.solver, turned, sim.control) \
+                    < residual(sim.solver, now, sim.control):
+                turned = None
         if turned is not None:  # the frame starts from the fold's rigid motion
             sim.set_positions(turned)
         sim.step(step.iterations)

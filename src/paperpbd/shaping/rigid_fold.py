@@ -18,9 +18,10 @@ tree (or on its hinges), and no seam is glued (glue closes loops).  A net foldin
 along its tree of creases, a flap lifted about one line, a crease pattern folded one
 line at a time.  Anything else -- a crease pattern folding at its interior vertices,
 whose regions form loops -- has ``plan`` return None; its frames continue the last
-frame's motion of each region instead (``RegionMotion``): the 4.2k-vertex pop-up card
-(the gallery's at spacing 3.5) 1368 -> 1144 iterations, its solve after the fold 168 ->
-7; the 557-vertex one 81 -> 42.
+frame's motion of each region instead (``RegionMotion``), where that brings the sheet
+nearer the frame's targets: the 4.2k-vertex pop-up card (the gallery's at spacing 3.5)
+1368 -> 1245 iterations, its solve after the fold 168 -> 85; the 557-vertex one 81 ->
+42.
 """
 
 from __future__ import annotations
