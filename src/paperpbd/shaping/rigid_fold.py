@@ -32,6 +32,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
+from paperpbd.core.geometry import rigid_align
 from paperpbd.shaping.kernels import turn_hinges
 
 #: hinge vertices farther than this (relative to the sheet size) from their line's
@@ -147,7 +148,7 @@ def regions(sheet, crease, rows: np.ndarray) -> tuple[int, np.ndarray, np.ndarra
 class RegionMotion:
     """A fold step's frames where its regions form loops (a crease pattern folding at
     its interior vertices): each frame starts from the last frame's motion continued,
-    every region's best rigid motion over that frame applied once more (Kabsch), a
+    every region's best rigid motion over that frame (``rigid_align``) applied once more, a
     vertex on a crease the mean of its regions'.  Without it a fold frame started
     where the last one ended, 1/frames of the way behind."""
 
@@ -165,12 +166,7 @@ class RegionMotion:
         out = np.zeros_like(now)
         for r in range(len(self.starts) - 1):
             v = self.vertex[self.starts[r]:self.starts[r + 1]]
-            a, b = before[v], now[v]
-            ca, cb = a.mean(0), b.mean(0)
-            u, _, wt = np.linalg.svd((a - ca).T @ (b - cb))
-            d = np.sign(np.linalg.det(u @ wt)) or 1.0
-            rot = (u * [1.0, 1.0, d]) @ wt  # a -> b: (a - ca) @ rot + cb
-            out[v] += (b - ca) @ rot + cb
+            out[v] += rigid_align(before[v], now[v], points=now[v])
         return out / self.count[:, None]
 
 
