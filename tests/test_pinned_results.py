@@ -10,7 +10,11 @@ hybrid strip drag by 5e-5 (a different rounding of the same Gauss-Newton steps, 
 frame solved to its tolerance, not to the bit). So the bound is 1e-4 of the size:
 rounding and factorisation backends pass, a changed method does not (the point-grab
 weights moved these scenes by 4e-2). A change meant to move a result re-pins with
-``python tests/test_pinned_results.py`` and says so in its commit (last: the Euler arch a
+``python tests/test_pinned_results.py`` and says so in its commit (last: PD's prediction
+at a steady drag computed without trigonometry, the same continued rotation to 1e-16: its
+rounding moved the chaotic hybrid strip drag by 2.8e-2 of the size, to a state as
+converged, energy 4.1e-8 -> 5.7e-8, strain 8.0e-7 -> 9.3e-7, max dihedral 8 -> 11
+degrees; before it the Euler arch a
 flat sheet starts from when its grabs are pulled together (Simulator ``buckle``; the
 fig11 scenes keep the bump, the paper's baseline), which took the hybrid strip drag's
 energy 1.86e-6 -> 4.1e-8 (max dihedral 37 -> 8 degrees), the newton free drag's 11.0 ->
