@@ -168,6 +168,13 @@ def test_a_solve_whose_creases_fight_names_the_crease(tmp_path):
     x, y, angle = (float(v) for v in m.groups()[:3])
     assert min(abs(x - 50), abs(y - 50)) < 1e-9  # a point on a crease line
     assert abs(angle - float(m.group(4))) > 10  # and far from its target
+    # a solve stopped by its cap says so, and what is left
+    capped = pp.run_scene(pp.scene.parse_scene({**base, "steps": [
+        grab, {"fold": {"creases": "all", "fraction": 0.5, "frames": 10}},
+        {"solve": {"tolerance": 1e-6, "max_iterations": 2}}]}, "s.json", tmp_path))
+    assert capped.solves[0]["reason"].startswith(
+        "the iteration cap (2) was reached; the creases did not all reach their fold "
+        "angles: the crease at {\"near\": ["), capped.solves[0]["reason"]
     # the same lines folded in turn reach their angles: the full line flat, then the
     # other (its two halves together, through the two layers)
     turned = pp.run_scene(pp.scene.parse_scene({**base, "steps": [
@@ -219,3 +226,22 @@ def test_material_presets_and_the_isometric_bending_option(tmp_path):
     with pytest.raises(SceneError, match="material.paper: 'tissue' is not one of"):
         parse_scene({**base, "material": {"paper": "tissue", "length_unit": 1}}, "m.json",
                     tmp_path)
+
+
+def test_a_solve_whose_seam_cannot_close_names_the_open_point(tmp_path):
+    """A strip's short edges glued while both stay held where they lie, a strip's length
+    apart: the seam stays open, and the reason says where."""
+    raw = {"pattern": {"generator": "rectangle", "width": 1.0, "height": 0.25, "nx": 8,
+                       "ny": 2},
+           "steps": [{"grab": [{"near": [0, 0.125]}, {"near": [1, 0.125]}]},
+                     {"glue": {"seams": [{"a": [{"near": [0, 0]}, {"near": [0, 0.25]}],
+                                          "b": [{"near": [1, 0]}, {"near": [1, 0.25]}]}],
+                               "frames": 2}},
+                     {"solve": {"tolerance": 1e-6, "max_iterations": 200}}]}
+    s = pp.run_scene(pp.scene.parse_scene(raw, "s.json", tmp_path)).solves[0]
+    assert not s["converged"], s
+    m = re.search(r'the seams did not all close: the glued point at \{"near": \[([-\d.e]+), '
+                  r'([-\d.e]+)\]\} is ([\d.e+-]+) mean edges from its partner', s["reason"])
+    assert m, s["reason"]
+    x, y, gap = (float(v) for v in m.groups())
+    assert min(abs(x), abs(x - 1)) < 1e-9 and gap > 1.0  # on a glued edge, far open

@@ -256,16 +256,17 @@ def _run_solve(step: Solve, sim: Simulator, run: SceneRun) -> None:
             f"the grabbed vertices {infeasible[:5].tolist()} are asked to be farther apart "
             "than the paper between them allows" if infeasible.size else
             f"the iteration cap ({step.max_iterations}) was reached"
+            + ("" if (cause := _row_cause(sim, strain)) is None else f"; {cause}")
             if done >= step.max_iterations else
             f"the solver stopped making progress after {done} iterations at residual "
-            f"{residual:.1e}: " + _stall_cause(sim, strain))
+            f"{residual:.1e}: " + (_row_cause(sim, strain) or _GENERIC_CAUSE))
     run.solves.append(record)
     run.frame_done(sim)
 
 
-def _stall_cause(sim: Simulator, strain: float) -> str:
-    """Why a solve that stalled is not within its tolerance, from the largest part of
-    its residual: a crease held off its angle, a seam held open, or the stretch."""
+def _row_cause(sim: Simulator, strain: float) -> str | None:
+    """What keeps a solve from its tolerance where the largest part of its residual is a
+    crease held off its angle or a seam held open (None where it is the stretch)."""
     from paperpbd import metrics
 
     x, rest = sim.positions, sim.sheet.rest
@@ -285,12 +286,15 @@ def _stall_cause(sim: Simulator, strain: float) -> str:
         k = int(np.nanargmax(gaps))
         v = sim.model.row("glue").verts[k, 0]
         at = ", ".join(f"{c:.6g}" for c in rest[v])
-        return (f"the seams cannot all close: the glued point at {{\"near\": [{at}]}} "
-                f"stays {worst_gap:.3g} mean edges from its partner (seams that fight "
-                "each other, or the folds, or the grabs)")
-    return ("the model's equilibrium is not within the tolerance here (constraints "
-            "that fight, a bending weight against the stretch penalty, or a "
-            "triangulation with no straight lines of edges to bend along)")
+        return (f"the seams did not all close: the glued point at {{\"near\": [{at}]}} "
+                f"is {worst_gap:.3g} mean edges from its partner (seams that fight each "
+                "other, or the folds, or the grabs)")
+    return None
+
+
+_GENERIC_CAUSE = ("the model's equilibrium is not within the tolerance here (constraints "
+                  "that fight, a bending weight against the stretch penalty, or a "
+                  "triangulation with no straight lines of edges to bend along)")
 
 
 @dataclass
