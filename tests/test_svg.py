@@ -498,3 +498,29 @@ def test_fold_angle_and_flat_faces_options():
     assert np.all(cr.angle[~on_folds] == 0.0)
     with pytest.raises(PatternError, match=r"fold_angle must be a number of degrees in 0..180"):
         load_pattern(GALLERY / "cube_net.svg", fold_angle=270)
+
+
+@needs_data
+def test_flat_faces_stay_flat_where_no_folded_state_meets_the_targets():
+    """brochurefold.svg folded at one fraction: its two mountain lines and five valleys
+    cannot all be at 90 degrees at once.  Its faces held flat are hard rows, as stretch
+    is, so the fold gives up crease angles and the faces stay flat (with the folds'
+    weight they bent 38.8 degrees, the sheet curled, strain 3.0e-3)."""
+    import paperpbd as pp
+    from paperpbd.constraints.crease import fold_angle
+    from paperpbd.scene import parse_scene
+
+    raw = {"pattern": {"file": str(SVG_DIR / "brochurefold.svg"), "flat_faces": True,
+                       "spacing": 100.0},
+           "steps": [{"grab": [{"near": [1870, 4176]}]},
+                     {"fold": {"creases": "all", "fraction": 0.5, "frames": 10}},
+                     {"solve": {"tolerance": 1e-6, "max_iterations": 300}}]}
+    sim = pp.run_scene(parse_scene(raw, "s.json", SVG_DIR)).sim
+    kind = sim.model.row("crease")
+    held = kind.target == 0
+    assert held.sum() > 1000 and np.isinf(kind.weight[held]).all()
+    theta = np.degrees(fold_angle(sim.positions, kind.verts))
+    assert np.abs(theta[held]).max() < 0.5  # 0.011
+    # the folds did fold: only some give up their angle
+    assert np.median(np.abs(theta[~held])) > 45.0
+    assert sim.max_strain() < 1e-3  # 2.1e-4

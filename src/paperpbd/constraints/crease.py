@@ -45,8 +45,15 @@ from paperpbd.pattern.marks import Creases
 CREASE_HINGE_LENGTH = 0
 CREASE_UNSIGNED = 1
 
-#: default crease weight w (energy 0.5 w c^2, c in length units): stiff against the
-#: bend links, soft against the (hard) stretch links
+#: default weight w of a crease folded to an angle (energy 0.5 w c^2, c in length units):
+#: stiff against the bend links, soft against the (hard) stretch links.  A crease drawn
+#: at 0 degrees -- the faces ``flat_faces`` holds flat, a polygon's diagonals -- is
+#: hard, as stretch is: card does not bend there, and a fold whose targets no folded
+#: state meets has to give up crease angles, not bend the faces.  With them at this
+#: weight, Origami Simulator's SVGs folded at one fraction (../shared/data/svg, flat
+#: faces, every line to 0.5) ended with their faces bent by the folds' pull: miura-ori
+#: a crumpled sheet, brochurefold curled (hard: both a rigid folded state), at strain
+#: 1.9e-3 and 2.5e-3 after their solves (hard: 3.1e-4 and 2.6e-4)
 CREASE_WEIGHT = 1e3
 
 
@@ -176,12 +183,14 @@ def crease_hinges(triangles: np.ndarray, edges: np.ndarray, names=None,
 
 
 def crease_constraints(pattern, creases: Creases | None = None,
-                       weight: float | np.ndarray = CREASE_WEIGHT) -> RowConstraints:
+                       weight: float | np.ndarray | None = None) -> RowConstraints:
     """The crease constraints of a pattern (or anything with ``rest`` (N, 2),
     ``triangles`` (M, 3) and ``creases``: a Pattern or a SheetModel).
 
     creases: defaults to ``pattern.creases``; free creases ('F') are left out.
-    weight: scalar or one per crease of ``creases`` (before the free ones are dropped).
+    weight: scalar or one per crease of ``creases`` (before the free ones are dropped);
+        None: CREASE_WEIGHT, and hard (inf) for mountain and valley creases drawn at 0
+        degrees (held flat).
     The returned target is each crease's full fold angle in radians; a scene scales it.
     """
     if creases is None:
@@ -189,6 +198,9 @@ def crease_constraints(pattern, creases: Creases | None = None,
     source = getattr(pattern, "source", None) or getattr(getattr(pattern, "pattern", None),
                                                          "source", "<pattern>")
     rest = np.asarray(pattern.rest, np.float64)
+    if weight is None:
+        flat = (np.asarray(creases.angle) == 0) & np.isin(creases.assignment, ("M", "V"))
+        weight = np.where(flat, np.inf, CREASE_WEIGHT)
     weight = np.broadcast_to(np.asarray(weight, np.float64), (len(creases),))
     names = [creases.line_names[q] if q < len(creases.line_names) else f"line {q}"
              for q in creases.line]
