@@ -137,3 +137,24 @@ def test_a_continued_motion_that_strays_from_the_targets_is_not_used(tmp_path, m
     monkeypatch.setattr(rigid_fold.RegionMotion, "continued", lambda self, a, b: 5.0 * b)
     stretched = run(tmp_path, fold).sim.positions
     assert np.array_equal(plain, stretched)
+
+
+def test_pd_frames_of_a_fold_no_folded_state_meets_stay_near_paper(tmp_path):
+    """The map-fold vertex, faces held flat, every line to 90 degrees at once: no folded
+    state has all four there.  On a sheet for PD's frames (1146 vertices), PD's minimum
+    trades the folds' error against stretch; frames that end stretched past NOT_PAPER
+    lower the folds' PD weight, so the creases give up angle instead (with a fixed
+    weight the strain grew every frame, to 0.22 in the tenth)."""
+    from paperpbd.solvers import pd
+
+    (tmp_path / "map.svg").write_text(MAP_FOLD_SVG)
+    raw = {"pattern": {"file": "map.svg", "spacing": 4.0, "flat_faces": True},
+           "steps": [{"grab": [{"near": [25, 25]}]},
+                     {"fold": {"creases": "all", "fraction": 0.5, "frames": 10}}]}
+    strain = []
+    done = pp.run_scene(parse_scene(raw, "s.json", tmp_path),
+                        lambda sim: strain.append(sim.max_strain()))
+    assert done.sim.sheet.n_vertices > 1000 and done.sim.method == "hybrid"
+    assert max(strain) < 3 * pd.NOT_PAPER  # 1.9e-2, the frame before the first change
+    assert strain[-1] < 2 * pd.NOT_PAPER  # 1.0e-2
+    assert done.sim.solver.pd.fold_scale < 1.0

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse import csr_matrix
 
+from paperpbd.constraints.links import max_strain
 from paperpbd.core.geometry import edge_strain
 from paperpbd.model import Model
 from paperpbd.solvers.base import Solver, residual
@@ -190,6 +191,9 @@ class HybridSolver(Solver):
         if not self.frame.started and self._still(state, control):
             self.frame = self._ended  # nothing moved: this frame goes on with the last
         done = self._step(state, control, iterations, tolerance)
+        if not self._long_call:
+            self.pd.end_frame(max_strain(state.positions, self.sheet.edges,
+                                         self.sheet.edge_rest_length))
         self._last_used_gn = self.frame.used_gn
         self.pd.mark_end(state.positions)
         self._end = (state.positions.copy(), control.targets.copy(), control.version,

@@ -101,6 +101,18 @@ ENERGY_ROW_WEIGHT = 5e-3
 #:
 #: (without the Gram, cap 1 took the card to strain 3.6e-2, cap 0.01 lagged 0.18 rad)
 GRADIENT_ROW_WEIGHT = 1.0
+#: a frame that ends stretched more than NOT_PAPER scales the PD weight of the folds (the
+#: gradient rows of finite weight; hard ones, the faces ``flat_faces`` holds flat, keep
+#: GRADIENT_ROW_WEIGHT) by FOLD_SOFTEN, down to FOLD_SCALE_MIN; one that ends below
+#: NOT_PAPER * FOLD_SOFTEN takes a step back.  A fold whose targets no folded state
+#: meets (Origami Simulator's SVGs at one fraction) has PD's minimum trade the folds'
+#: error against stretch at the weights' ratio: miura-ori.svg's 20 frames to 0.5 with
+#: flat faces stretched to 0.27 (brochurefold 0.28), frame after frame; lower weights
+#: from the start lag the folds that can be met (a 4.2k pop-up card at 1e-2: 8-16
+#: degrees behind its targets against 0.01-0.1)
+NOT_PAPER = 1e-2
+FOLD_SOFTEN = 0.1
+FOLD_SCALE_MIN = 1e-3
 #: the gradient rows' Gram is remade every GRAM_FRAMES frames: it follows the fold
 #: angles, slowly (the card at cap 10: remade every frame 8.0e-4 and 0.23 s a frame,
 #: every 4th 8.6e-4 and 0.17 s, every 8th 1.3e-3; made once, flat, 6.0e-3)
@@ -152,6 +164,8 @@ class ProjectiveDynamics(Solver):
         self._matrix = self._factor = None
         self.capped_rows = False
         self._gradient_rows, self._row_gram, self._frames_since_gram = [], None, 0
+        self._gradient_base = []
+        self.fold_scale = 1.0  # the folds' PD weight factor (NOT_PAPER)
         self._d_g = None
         self._prev_end = self._end = None
 
@@ -195,7 +209,7 @@ class ProjectiveDynamics(Solver):
         one = self.link_weight[: len(e)]
         parts = [sp.coo_matrix((np.r_[one, one, -one, -one],
                                 (np.r_[i, j, i, j], np.r_[i, j, j, i])), shape=(n, n))]
-        self._gradient_rows, self._linear_rows = [], []
+        self._gradient_base, self._linear_rows = [], []
         # rows weighted less here than in the paper's energy: PD's minimum is not its
         self.capped_rows = False
         h2 = float(np.mean(self.sheet.edge_rest_length ** 2)) if len(e) else 1.0
@@ -210,8 +224,9 @@ class ProjectiveDynamics(Solver):
                 parts.append(_linear_rows_matrix(kind, w, n))
                 self._linear_rows.append((kind, w))
             else:
-                self._gradient_rows.append((kind, np.minimum(w, GRADIENT_ROW_WEIGHT)))
+                self._gradient_base.append((kind, np.minimum(w, GRADIENT_ROW_WEIGHT)))
                 self.capped_rows = self.capped_rows or bool((w > GRADIENT_ROW_WEIGHT).any())
+        self._scale_folds()
         lap = sum(parts[1:], parts[0]).tocsr()
         self._lap_fixed = lap[free][:, ~free].tocsr()
         self._fixed = np.flatnonzero(~free)
@@ -230,6 +245,28 @@ class ProjectiveDynamics(Solver):
         self._frames_since_gram = 0
         self._gram_slots = [self._row_slots(kind) for kind, _ in self._gradient_rows]
         self.begin_frame()
+
+    def _scale_folds(self) -> None:
+        """The gradient rows' PD weights: their base (capped at GRADIENT_ROW_WEIGHT), the
+        folds' (finite weight) times fold_scale."""
+        self._gradient_rows = [(kind, np.where(np.isinf(kind.weight), w, self.fold_scale * w))
+                               for kind, w in self._gradient_base]
+
+    def end_frame(self, strain: float) -> None:
+        """A frame ended at max edge strain ``strain``: the folds' PD weight follows it
+        (NOT_PAPER); their Gram is remade at the next step."""
+        if not any(np.isfinite(kind.weight).any() for kind, _ in self._gradient_base):
+            return
+        scale = self.fold_scale
+        if strain > NOT_PAPER:
+            scale = max(scale * FOLD_SOFTEN, FOLD_SCALE_MIN)
+        elif strain < NOT_PAPER * FOLD_SOFTEN:
+            scale = min(scale / FOLD_SOFTEN, 1.0)
+        if scale != self.fold_scale:
+            self.fold_scale = scale
+            self._scale_folds()
+            self._row_gram = None
+            self.local = None
 
     @property
     def nothing_free(self) -> bool:
