@@ -168,6 +168,15 @@ def test_a_solve_whose_creases_fight_names_the_crease(tmp_path):
     x, y, angle = (float(v) for v in m.groups()[:3])
     assert min(abs(x - 50), abs(y - 50)) < 1e-9  # a point on a crease line
     assert abs(angle - float(m.group(4))) > 10  # and far from its target
+    assert "the faces bend instead (hold them flat: the pattern option flat_faces)" \
+        in s["reason"]
+    # faces held flat do not bend: there the creases give up angle
+    held = pp.run_scene(pp.scene.parse_scene({
+        "pattern": {**base["pattern"], "flat_faces": True}, "steps": [
+            grab, {"fold": {"creases": "all", "fraction": 0.5, "frames": 10}}, solve]},
+        "s.json", tmp_path)).solves[0]
+    assert not held["converged"] and "once, some creases give up their angle: fold the " \
+        "lines in turn" in held["reason"], held["reason"]
     # a solve stopped by its cap says so, and what is left
     capped = pp.run_scene(pp.scene.parse_scene({**base, "steps": [
         grab, {"fold": {"creases": "all", "fraction": 0.5, "frames": 10}},

@@ -275,13 +275,19 @@ def _row_cause(sim: Simulator, strain: float) -> str | None:
     worst_gap = float(np.nanmax(gaps)) if np.isfinite(gaps).any() else 0.0
     if err.size and err.max() > max(strain, worst_gap):
         k = int(np.argmax(err))
-        i, j = sim.model.row("crease").verts[k, :2]
+        kind = sim.model.row("crease")
+        i, j = kind.verts[k, :2]
         at = ", ".join(f"{v:.6g}" for v in (rest[i] + rest[j]) / 2)
+        # faces held flat are hard rows: there the folds give up angle, elsewhere the
+        # faces bend
+        held = bool(np.isinf(kind.weight).any())
+        then = ("some creases give up their angle" if held else
+                "the faces bend instead (hold them flat: the pattern option flat_faces)")
         return (f"the creases did not all reach their fold angles: the crease at "
                 f"{{\"near\": [{at}]}} is at {np.degrees(theta[k]):.3g} degrees, its target "
                 f"{np.degrees(target[k]):.3g} (where no folded state has every crease at "
-                "its angle at once, the faces bend instead: fold the lines in turn, or "
-                "give each the angle a folded state takes)")
+                f"its angle at once, {then}: fold the lines in turn, or give each the angle "
+                "a folded state takes)")
     if worst_gap > strain:
         k = int(np.nanargmax(gaps))
         v = sim.model.row("glue").verts[k, 0]
