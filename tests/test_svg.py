@@ -524,3 +524,47 @@ def test_flat_faces_stay_flat_where_no_folded_state_meets_the_targets():
     # the folds did fold: only some give up their angle
     assert np.median(np.abs(theta[~held])) > 45.0
     assert sim.max_strain() < 1e-3  # 2.1e-4
+
+
+@needs_data
+def test_lines_that_meet_at_a_small_angle_are_named_and_a_role_can_be_left_out(capsys):
+    """hypar.svg splits every trapezoid between its squares by an undriven (magenta)
+    line that meets the squares' sides at 1.2 degrees: the mesh grades down to edges
+    of 0.085 px there (11k vertices at spacing 30).  The reader says where, and
+    ``colours: {"undriven": null}`` leaves those lines out."""
+    path = SVG_DIR / "hypar.svg"
+    notes = load_pattern(path).notes
+    assert any(re.search(r"meet at 1\.2 degrees at \([\d.]+, [\d.]+\) \(\d+ place\(s\) under "
+                         r"5 degrees\): near them the mesh grades down to edges of 0\.0", n)
+               and '{"undriven": null}' in n for n in notes), notes
+    p = load_pattern(path, colours={"undriven": None})
+    assert not any("meet at" in n for n in p.notes)
+    assert "F" not in set(p.creases.assignment) and p.n_vertices < 2000  # 1464
+    assert np.min(np.linalg.norm(np.diff(p.rest[p.triangles[:, [0, 1]]], axis=1), axis=2)) > 5
+    with pytest.raises(PatternError, match=r"colours\.undriven: 'pink-ish' is not a colour"):
+        load_pattern(path, colours={"undriven": "pink-ish"})
+
+
+@needs_data
+def test_hypar_folds_into_a_saddle_without_its_undriven_lines():
+    """Every line of hypar.svg to half its angle, its undriven lines left out (the paper
+    between the squares bends): the hyperbolic paraboloid, its four corners alternately
+    up and down by a quarter of the sheet's size; frames stay near paper."""
+    import paperpbd as pp
+    from paperpbd.scene import parse_scene
+
+    raw = {"pattern": {"file": str(SVG_DIR / "hypar.svg"), "colours": {"undriven": None}},
+           "steps": [{"grab": [{"near": [576, 598]}]},
+                     {"fold": {"creases": "all", "fraction": 0.5, "frames": 20}},
+                     {"solve": {"tolerance": 1e-6, "max_iterations": 300}}]}
+    strain = []
+    done = pp.run_scene(parse_scene(raw, "s.json", SVG_DIR),
+                        lambda sim: strain.append(sim.max_strain()))
+    sim = done.sim
+    p = sim.sheet.pattern
+    corners = [p.nearest_vertex(c)[0] for c in ([144, 166], [1008, 166], [1008, 1030],
+                                                 [144, 1030])]
+    z = sim.positions[corners, 2] - sim.positions[p.nearest_vertex([576, 598])[0], 2]
+    assert np.all(np.abs(z) > 0.2 * sim.sheet.size), z  # 290-305 of 1222
+    assert z[0] * z[2] > 0 and z[1] * z[3] > 0 and z[0] * z[1] < 0, z  # a saddle
+    assert max(strain) < 5e-2 and sim.max_strain() < 1e-2  # 3.1e-2, 3.6e-3

@@ -58,6 +58,9 @@ def run(args: argparse.Namespace) -> int:
         raise PaperpbdError(f"{args.output}: cannot write mesh format "
                             f"'{args.output.suffix or '(none)'}'; valid extensions: "
                             f"{', '.join(MESH_OUTPUT_EXTENSIONS)}")
+    if not args.quiet:
+        for note in scene.pattern.notes:
+            print(f"  note: {scene.pattern.source}: {note}")
     if args.method:
         scene.method = args.method
     if args.iterations is not None:

@@ -180,7 +180,10 @@ def _in_triangle(p, a, b, c, sign) -> bool:
 def load_fold(path: str | Path, spacing: float | None = None, faces_from_edges: bool = False,
               min_angle: float = 20.0) -> Pattern:
     """A FOLD crease pattern as a Pattern (see the module docstring)."""
-    return layout_fold(path, spacing, faces_from_edges, min_angle)[0]
+    import dataclasses
+
+    pattern, summary = layout_fold(path, spacing, faces_from_edges, min_angle)
+    return dataclasses.replace(pattern, notes=tuple(summary["problems"]))
 
 
 def layout_fold(path: str | Path, spacing: float | None = None, faces_from_edges: bool = False,

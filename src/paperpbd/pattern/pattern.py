@@ -27,6 +27,8 @@ class Pattern:
         creases: crease lines (pattern/marks.py); empty when the source has none.
         seams: glue seams the source names (printed glue numbers, FOLD joins, unfold cuts).
         units: unit of the rest coordinates ("mm", "px", ...; "" when the source says none).
+        notes: what the reader found in the source and went past (a drawing's elements
+            skipped, lines that meet at a small angle), one message each.
     """
 
     rest: np.ndarray
@@ -37,6 +39,7 @@ class Pattern:
     creases: Creases = field(default_factory=Creases)
     seams: tuple[Seam, ...] = ()
     units: str = ""
+    notes: tuple[str, ...] = ()
 
     @classmethod
     def from_arrays(

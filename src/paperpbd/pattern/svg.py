@@ -236,7 +236,8 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
 
     Args:
         convention: "auto", "origami" or "net".
-        colours: origami convention: role -> colour overrides, e.g. {"mountain": "#e00000"}
+        colours: origami convention: role -> colour overrides, e.g. {"mountain": "#e00000"};
+            a role's colour None leaves that role's lines out (e.g. {"undriven": None})
             (roles: boundary, mountain, valley, cut, undriven, facet, unassigned).
         mountain, valley: net convention: how each fold direction is drawn ("dash",
             "dash-dot", a dash array such as "4 1 1 1", or a colour).
@@ -358,11 +359,16 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
     lines = []
     if convention == "origami":
         table = dict(ORIGAMI_COLOURS)
+        left_out = {}  # colour -> role: lines the caller leaves out (a role's colour null)
         for role, colour in (colours or {}).items():
             if role not in ROLE_NAMES:
                 raise PatternError(f"{path}: unknown line role {role!r} in colours "
                                    f"(valid: {', '.join(sorted(ROLE_NAMES))})")
             kind = ROLE_NAMES[role]
+            if colour is None:
+                left_out.update({c: role for c, k in table.items() if k == kind})
+                table = {c: k for c, k in table.items() if k != kind}
+                continue
             table = {c: k for c, k in table.items() if k != kind}
             try:
                 table[_hex(_colour(colour))] = kind
@@ -372,6 +378,9 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
         for q, closed, stroke, _dash, op, name in raw:
             kind = table.get(stroke) or next(
                 (k for c, k in table.items() if _near(stroke, c)), None)
+            if kind is None and (stroke in left_out
+                                 or any(_near(stroke, c) for c in left_out)):
+                continue  # colours.<role>: null
             if kind is None:
                 problems.append(f"{name}: stroke colour {stroke} is none of the crease "
                                 "pattern colours (ignored)")
@@ -445,7 +454,8 @@ def layout_svg(path: str | Path, spacing: float | None = None, convention: str =
     layout.problems[:0] = drawing.problems
     seams, seam_problems = _seams(layout, drawing)
     layout.problems += seam_problems
-    layout.pattern = dataclasses.replace(layout.pattern, seams=tuple(seams))
+    layout.pattern = dataclasses.replace(layout.pattern, seams=tuple(seams),
+                                         notes=tuple(layout.problems))
     return layout, drawing
 
 

@@ -47,6 +47,14 @@ JOIN = 2e-3
 MAX_TRIANGLES = 5e6
 #: default spacing, as a fraction of the drawing's diagonal, when none is given
 DEFAULT_SPACING_FRACTION = 1.0 / 40.0
+#: two lines that meet at less than this angle (degrees) make the mesh grade down to
+#: edges far shorter than the spacing next to their meeting point (no triangle there
+#: can keep MIN_ANGLE), and a problem names the place where the mesh's shortest edge
+#: is under TINY_FRACTION of the spacing: Origami Simulator's hypar.svg splits every
+#: trapezoid by an undriven line that meets its sides at 1.2 degrees, 11,333 vertices
+#: with edges down to 0.085 px at spacing 30 (1,464 without those lines, 18 px)
+SMALL_ANGLE = 5.0
+TINY_FRACTION = 0.05
 
 
 @dataclass
@@ -632,8 +640,43 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
     slit_lines = sorted({int(seg_line[parent[q]]) for q in kq if role[q] == "slit"})
     facet_lines = sorted({int(seg_line[parent[q]]) for q in kq if role[q] == "facet"})
     pattern = dataclasses.replace(pattern, creases=creases, units=units)
+    pr, pt = pattern.rest, pattern.triangles
+    shortest = float(np.min(np.linalg.norm(pr[pt] - pr[np.roll(pt, 1, axis=1)], axis=2))) \
+        if len(pt) else 0.0
+    if shortest < TINY_FRACTION * spacing:
+        msg = _small_angle_message(nodes, edges, parent, seg_line, lines)
+        if msg:
+            probs.add(f"{msg}: near them the mesh grades down to edges of {shortest:.3g} (spacing "
+                      f"{spacing:.3g}; leave one line out, e.g. Origami Simulator's undriven "
+                      'lines with colours {"undriven": null}, or redraw it)', fatal=False)
     return Layout(pattern, lines, probs.messages, pieces, hole_regions, slit_lines,
                   crease_lines, facet_lines, boundary, edge_line, edge_seg)
+
+
+def _small_angle_message(nodes, edges, parent, seg_line, lines) -> str:
+    """"lines A and B meet at a degrees at (x, y) (n places under SMALL_ANGLE)" for the
+    smallest angle between two noded edges at a node, or "" when none is that small."""
+    d = nodes[edges[:, 1]] - nodes[edges[:, 0]]
+    at = np.r_[edges[:, 0], edges[:, 1]]
+    q = np.r_[parent, parent]
+    ang = np.arctan2(*np.r_[d, -d].T[::-1])
+    order = np.lexsort((ang, at))
+    at, q, ang = at[order], q[order], ang[order]
+    # the gap from each direction to the next about its node (the last wraps to the first)
+    nxt = np.arange(len(at)) + 1
+    last = np.r_[at[1:] != at[:-1], True]
+    start = np.flatnonzero(np.r_[True, at[1:] != at[:-1]])
+    nxt[last] = start
+    gap = np.degrees(np.mod(ang[nxt] - ang, 2 * np.pi))
+    gap[nxt == np.arange(len(at))] = 360.0  # a node with one edge
+    small = gap < SMALL_ANGLE
+    if not small.any():
+        return ""
+    k = int(np.argmin(gap))
+    la, lb = int(seg_line[q[k]]), int(seg_line[q[nxt[k]]])
+    return (f"lines {_name(lines[la], la)} and {_name(lines[lb], lb)} meet at "
+            f"{gap[k]:.2g} degrees at {_fmt(nodes[at[k]])} "
+            f"({len(np.unique(at[small]))} place(s) under {SMALL_ANGLE:g} degrees)")
 
 
 def _open_outline(lines, nodes, edges, parent, seg_line, outline) -> str:
