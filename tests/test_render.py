@@ -373,3 +373,34 @@ def test_corner_normals_keep_a_fold_sharp_and_a_bend_smooth(fold_deg):
         assert np.allclose(n[0, 2], left) and np.allclose(n[1, 2], right)
     else:  # each triangle lit as its own face
         assert np.allclose(n[0], left) and np.allclose(n[1], right)
+
+
+def test_layers_folded_flat_are_drawn_apart_on_the_side_the_fold_puts_them():
+    """A zigzag of three strips on the hinges x = 0 (valley) and x = -1 (mountain),
+    folded flat: the strip x in [0, 1] turned onto the middle one over the printed side,
+    the strip x in [-2, -1] under it.  At 180 degrees the three lie in one plane;
+    drawn, the valley's flap is above the middle strip and the mountain's below it, the
+    middle strip (next to both) in between.  Short of FLAT_FOLD nothing moves."""
+    from paperpbd.core.geometry import face_normals
+    from paperpbd.render.offscreen import FLAT_FOLD, FlatLayers
+
+    rest = np.array([[-2, 0], [-2, 1], [-1, 0], [-1, 1], [0, 0], [0, 1], [1, 0], [1, 1]], float)
+    tri = np.array([[0, 2, 3], [0, 3, 1], [2, 4, 5], [2, 5, 3], [4, 6, 7], [4, 7, 5]])
+
+    def folded(deg):
+        a = np.radians(deg)
+        x = np.column_stack([rest, np.zeros(8)])
+        # the valley flap x > 0 turns up about x = 0, the mountain flap x < -1 down
+        for v, sign, hinge in ((6, 1, 0.0), (7, 1, 0.0), (0, -1, -1.0), (1, -1, -1.0)):
+            d = abs(rest[v, 0] - hinge)
+            x[v, 0] = hinge + np.sign(rest[v, 0] - hinge) * d * np.cos(a)
+            x[v, 2] = sign * d * np.sin(a)
+        return x
+
+    layers = FlatLayers(CornerNormals(tri), [[4, 5], [2, 3]], [1.0, -1.0])
+    x = folded(180.0)
+    unit = face_normals(tri, x, unit=True)
+    z = layers(unit, 1e-3)[:, 2]
+    assert np.all(z[4:] > 0) and np.all(z[:2] < 0) and np.allclose(z[2:4], 0)  # flap over
+    assert np.allclose(np.abs(z[z != 0]), 1e-3)
+    assert layers(face_normals(tri, folded(FLAT_FOLD - 1), unit=True), 1e-3) is None

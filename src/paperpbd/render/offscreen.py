@@ -191,6 +191,7 @@ class CornerNormals:
         order = np.argsort(key, kind="stable")
         same = np.flatnonzero(key[order][1:] == key[order][:-1])
         s, t = order[same], order[same + 1]  # the two sides of an interior edge
+        self.edge_key, self.n_vertices = key[order][same], n
         direct = a[s] == a[t]  # the two sides run the same way (an inconsistent mesh)
         self._pairs = np.stack([np.r_[k0[s], k1[s]],
                                 np.r_[np.where(direct, k0[t], k1[t]),
@@ -219,6 +220,59 @@ class CornerNormals:
         return out / np.where(norm > 0, norm, 1.0)
 
 
+#: a fold closed past this (degrees) has its two layers drawn apart ...
+FLAT_FOLD = 175.0
+#: ... each moved by this fraction of the sheet size along its normal
+LAYER_GAP = 1e-3
+
+
+class FlatLayers:
+    """Offsets that draw the layers of a sheet folded flat apart: a fold at 180 degrees
+    lays them in one plane, where the depth test picks either in speckles.  Each flat
+    region (triangles joined across edges bent under FEATURE_ANGLE) next to a fold
+    closed past FLAT_FOLD moves LAYER_GAP of the sheet size away from the side that fold
+    closes onto: a valley brings the printed sides together, so its layers move along
+    their backs; a mountain's along their printed sides.  A region next to both (a
+    zigzag's middle layer) stays where it is, between the two.  The fold's direction
+    comes from the pattern (``folds``: vertex pairs and +1 valley / -1 mountain): at
+    exactly 180 degrees the geometry no longer tells."""
+
+    def __init__(self, normals: CornerNormals, folds: np.ndarray, signs: np.ndarray):
+        folds = np.sort(np.asarray(folds, np.int64).reshape(-1, 2), axis=1)
+        n = normals.n_vertices
+        key = folds[:, 0] * n + folds[:, 1]
+        at = np.searchsorted(normals.edge_key, key)
+        at = np.minimum(at, max(len(normals.edge_key) - 1, 0))
+        hit = (len(normals.edge_key) > 0) & (normals.edge_key[at] == key) \
+            & (np.asarray(signs) != 0)
+        self._edges = at[hit]  # interior edges (CornerNormals' pairs) that are folds
+        self._signs = np.sign(np.asarray(signs, np.float64)[hit])
+        self._normals = normals
+
+    def __call__(self, unit: np.ndarray, gap: float) -> np.ndarray | None:
+        """(M, 3) offsets of the triangles for unit face normals ``unit`` (M, 3), or None
+        where no fold is closed flat."""
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        a, b = self._normals._tri_a, self._normals._tri_b
+        dots = (unit[a] * unit[b]).sum(1)
+        flat = dots[self._edges] < np.cos(np.radians(FLAT_FOLD))
+        if not flat.any():
+            return None
+        m = len(unit)
+        smooth = dots >= np.cos(np.radians(FEATURE_ANGLE))
+        graph = coo_matrix((np.ones(int(smooth.sum())), (a[smooth], b[smooth])), shape=(m, m))
+        count, region = connected_components(graph, directed=False)
+        edges, signs = self._edges[flat], self._signs[flat]
+        valley, mountain = np.zeros(count, bool), np.zeros(count, bool)
+        for side in (a, b):
+            valley[region[side[edges[signs > 0]]]] = True
+            mountain[region[side[edges[signs < 0]]]] = True
+        move = np.where(valley & ~mountain, -1.0, np.where(mountain & ~valley, 1.0, 0.0))
+        return (gap * move[region])[:, None] * unit
+
+
 class SheetView:
     """A sheet on a plotter, updated in place frame by frame.
 
@@ -230,11 +284,14 @@ class SheetView:
         rest: (N, 2) float64 rest coordinates (needed for the strain colour map).
         view: strain map on/off and its range.
         size: the sheet size (handle radius scale).
+        folds: the pattern's folds, ((F, 2) vertex pairs, (F,) +1 valley / -1 mountain),
+            whose layers are drawn apart where they are closed flat (FlatLayers).
     """
 
     def __init__(self, plotter, triangles: np.ndarray, uv: np.ndarray, positions: np.ndarray,
                  texture: Path | None = None, rest: np.ndarray | None = None,
-                 view: View | None = None, size: float | None = None):
+                 view: View | None = None, size: float | None = None,
+                 folds: tuple[np.ndarray, np.ndarray] | None = None):
         pv = _pv()
         view = view or View()
         self.plotter = plotter
@@ -246,10 +303,12 @@ class SheetView:
                           np.linalg.norm(np.ptp(positions, axis=0)) or 1.0)
         # a point for each corner of each triangle, so that a fold shows as an edge
         self._normals = CornerNormals(self.triangles)
+        self._layers = None if folds is None or not len(folds[0]) else \
+            FlatLayers(self._normals, *folds)
         corners = self.triangles.ravel()
         own = np.arange(corners.size, dtype=np.int64).reshape(-1, 3)
         faces = np.hstack([np.full((len(own), 1), 3, np.int64), own])
-        self.mesh = pv.PolyData(positions[corners], faces.ravel())
+        self.mesh = pv.PolyData(self._corner_points(positions), faces.ravel())
         self.mesh.active_texture_coordinates = np.asarray(uv, dtype=np.float64)[corners]
         self.mesh.point_data["Normals"] = self._normals(positions)
         self.mesh.point_data.active_normals_name = "Normals"
@@ -296,6 +355,17 @@ class SheetView:
         self.handle_actor = plotter.add_mesh(self.handles, color=HANDLE_COLOUR, ambient=0.3)
         self.handle_actor.SetVisibility(False)
 
+    def _corner_points(self, positions: np.ndarray) -> np.ndarray:
+        """(3 M, 3): each triangle's corners, the layers of flat folds drawn apart."""
+        points = positions[self.triangles.ravel()]
+        if self._layers is not None:
+            fn = face_normals(self.triangles, positions)
+            norm = np.linalg.norm(fn, axis=1, keepdims=True)
+            offset = self._layers(fn / np.where(norm > 0, norm, 1.0), LAYER_GAP * self.size)
+            if offset is not None:
+                points += np.repeat(offset, 3, axis=0)
+        return points
+
     def _log_strain(self, positions: np.ndarray) -> np.ndarray:
         s = triangle_strain(self.rest, self.triangles, positions)
         return np.log10(np.maximum(s, 1e-300))
@@ -303,7 +373,7 @@ class SheetView:
     def update(self, positions: np.ndarray, grabbed=()) -> None:
         """Move the sheet to ``positions`` (N, 3) and draw handles on the ``grabbed`` vertices."""
         positions = np.asarray(positions, dtype=np.float64)
-        self.mesh.points[:] = positions[self.triangles.ravel()]
+        self.mesh.points[:] = self._corner_points(positions)
         self.mesh.point_data["Normals"][:] = self._normals(positions)
         self.mesh.GetPointData().GetNormals().Modified()
         if self.strain_on:
@@ -338,10 +408,18 @@ def sheet_view_for(plotter, pattern, positions: np.ndarray, view: View,
                    camera_points: np.ndarray | None = None) -> SheetView:
     """A SheetView of a Pattern, with the view's camera (or an automatic, fixed one)."""
     sv = SheetView(plotter, pattern.triangles, pattern.uv, positions, pattern.texture,
-                   pattern.rest, view, pattern.size)
+                   pattern.rest, view, pattern.size, pattern_folds(pattern))
     pts = scene_points(pattern.rest) if camera_points is None else camera_points
     sv.set_camera(view.camera or camera_for(pts, view, sv.strain_on))
     return sv
+
+
+def pattern_folds(pattern) -> tuple[np.ndarray, np.ndarray]:
+    """(vertex pairs, +1 valley / -1 mountain) of a pattern's signed creases."""
+    cr = pattern.creases
+    sign = np.where(cr.assignment == "V", 1.0, np.where(cr.assignment == "M", -1.0, 0.0))
+    sign = np.where(np.asarray(cr.angle) == 0, 0.0, sign)  # held flat: no fold
+    return np.asarray(cr.edges, np.int64).reshape(-1, 2), sign
 
 
 def camera_for(points: np.ndarray, view: View, strain: bool = False) -> tuple:
@@ -599,6 +677,7 @@ class SheetPicture:
     texture: Path | None = None
     grabbed: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     source: str = "<sheet>"
+    folds: tuple[np.ndarray, np.ndarray] | None = None  # pattern_folds
 
 
 def picture_of_pattern(pattern, positions: np.ndarray | None = None, grabbed=()) -> SheetPicture:
@@ -607,7 +686,7 @@ def picture_of_pattern(pattern, positions: np.ndarray | None = None, grabbed=())
         positions = np.column_stack([pattern.rest, np.zeros(pattern.n_vertices)])
     return SheetPicture(pattern.triangles, pattern.uv, np.asarray(positions, np.float64),
                         pattern.rest, pattern.texture, np.asarray(grabbed, np.int64),
-                        pattern.source)
+                        pattern.source, pattern_folds(pattern))
 
 
 def _has_rest_data(path: Path) -> bool:
@@ -672,7 +751,7 @@ def render_still(picture: SheetPicture, view: View, path: Path | None = None,
         size = float(np.linalg.norm(np.ptp(picture.rest if picture.rest is not None
                                            else picture.positions, axis=0))) or 1.0
         sv = SheetView(plotter, picture.triangles, picture.uv, picture.positions,
-                       picture.texture, picture.rest, view, size)
+                       picture.texture, picture.rest, view, size, picture.folds)
         sv.update(picture.positions, picture.grabbed)
         pts = picture.positions if fit else scene_points(picture.rest)
         sv.set_camera(view.camera or camera_for(pts, view, sv.strain_on))
