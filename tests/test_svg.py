@@ -568,3 +568,21 @@ def test_hypar_folds_into_a_saddle_without_its_undriven_lines():
     assert np.all(np.abs(z) > 0.2 * sim.sheet.size), z  # 290-305 of 1222
     assert z[0] * z[2] > 0 and z[1] * z[3] > 0 and z[0] * z[1] < 0, z  # a saddle
     assert max(strain) < 5e-2 and sim.max_strain() < 1e-2  # 3.1e-2, 3.6e-3
+
+
+def test_run_prints_the_patterns_notes_before_it_plays(tmp_path, capsys):
+    """A valley line from a corner of the square meets its bottom side at 1.7 degrees:
+    ``run`` says where, before the scene plays."""
+    (tmp_path / "wedge.svg").write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" width="100px" height="100px" '
+        'viewBox="0 0 100 100"><path d="M0,0 H100 V100 H0 Z" fill="none" stroke="#000000"/>'
+        '<path d="M0,100 L100,97" fill="none" stroke="#0000FF"/></svg>')
+    (tmp_path / "s.json").write_text(json.dumps({
+        "pattern": {"file": "wedge.svg", "spacing": 10.0},
+        "steps": [{"grab": [{"near": [50, 50]}]}]}))
+    assert main(["run", str(tmp_path / "s.json")]) == 0
+    out = capsys.readouterr().out
+    note = re.search(r"  note: \S*wedge\.svg: lines .+ meet at 1\.7 degrees at \(0, 0\)", out)
+    assert note and note.start() < out.index("vertices, 0 frames"), out
+    assert main(["run", str(tmp_path / "s.json"), "-q"]) == 0
+    assert capsys.readouterr().out == ""

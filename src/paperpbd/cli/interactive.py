@@ -55,12 +55,14 @@ def run(args: argparse.Namespace) -> int:
     if args.method is not None and args.method not in METHOD_NAMES:
         raise PaperpbdError(f"--method {args.method!r} is not one of {', '.join(METHOD_NAMES)}")
     scene = load_scene(args.scene)
-    from paperpbd.cli.run import scene_inputs
+    from paperpbd.cli.run import print_pattern_notes, scene_inputs
 
     save = args.save or Path(args.scene.stem + "_state.vtu")
     check_outputs([Out("--screenshots", args.screenshots, folder=True), Out("--gif", args.gif),
                    Out("--save", save if not _will_be_offscreen(args) else args.save)],
                   scene_inputs(scene, args.scene))
+    if not args.quiet:
+        print_pattern_notes(scene)
     if args.method:
         scene.method = args.method
     if args.iterations is not None:

@@ -46,6 +46,13 @@ def scene_inputs(scene, scene_path: Path) -> list[tuple[str, Path | None]]:
     return inputs
 
 
+def print_pattern_notes(scene) -> None:
+    """What the pattern's reader went past (skipped elements, lines that meet at a small
+    angle), before a scene plays: a note can explain a slow or crumpled fold."""
+    for note in scene.pattern.notes:
+        print(f"  note: {scene.pattern.source}: {note}")
+
+
 def run(args: argparse.Namespace) -> int:
     from paperpbd.progress import FrameBar
 
@@ -59,8 +66,7 @@ def run(args: argparse.Namespace) -> int:
                             f"'{args.output.suffix or '(none)'}'; valid extensions: "
                             f"{', '.join(MESH_OUTPUT_EXTENSIONS)}")
     if not args.quiet:
-        for note in scene.pattern.notes:
-            print(f"  note: {scene.pattern.source}: {note}")
+        print_pattern_notes(scene)
     if args.method:
         scene.method = args.method
     if args.iterations is not None:
