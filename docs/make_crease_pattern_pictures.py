@@ -4,8 +4,8 @@ montage docs/images/os_patterns.png (docs/assembly.md), and one line of figures 
 
     PYTHONPATH=src python docs/make_crease_pattern_pictures.py [--data DIR]
 
-Every line of a pattern goes to the same fraction of its drawn angle over 20 frames, the
-centre held, then a solve; the scenes are written to a temporary folder.
+Every line of a pattern goes to the same fraction of its drawn angle over 20 frames, a
+point near the centre held, then a solve; the scenes are written to a temporary folder.
 """
 
 import argparse
@@ -25,6 +25,7 @@ PATTERNS = [
      "hypar, undriven lines out, 0.5"),
     ("brochurefold", {"flat_faces": True}, 0.5, [1870, 4176], "brochurefold, faces flat, 0.5"),
     ("honeycombKiri", {"flat_faces": True}, 0.5, [1710, 3456], "honeycombKiri, faces flat, 0.5"),
+    ("cubeunwrapping", {"flat_faces": True}, 1.0, [1388, 1104], "cubeunwrapping, faces flat, 1"),
 ]
 
 
