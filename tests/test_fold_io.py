@@ -148,3 +148,28 @@ def test_svg_pattern_written_as_fold_reads_back_the_same(tmp_path):
     assert rows(q) == rows(p)
     assert {a for a, _ in rows(p).values()} == {"M", "F"}  # -90 degree mountain, free crease
     assert {x for a, x in rows(p).values() if a == "M"} == {-90.0}
+
+
+def test_fold_flat_faces_hold_every_other_interior_edge_at_zero(tmp_path):
+    """``flat_faces``: the two quadrilateral faces' ear-clip diagonals and the flat 'F'
+    edge become creases held at 0 degrees (hard rows); the V and M creases keep their
+    angles.  Meshed with a spacing, every interior mesh edge off the drawn lines."""
+    from paperpbd.constraints.crease import crease_constraints
+
+    path = _square_fold(tmp_path, "V")
+    plain, held = load_pattern(path), load_pattern(path, flat_faces=True)
+    assert len(plain.creases) == 2 and len(held.creases) == 5  # + 2 diagonals, + the F edge
+    zero = held.creases.angle == 0
+    assert zero.sum() == 3 and sorted(held.creases.angle[~zero].tolist()) == [-45.0, 90.0]
+    assert np.isinf(crease_constraints(held).weight[zero]).all()
+    tri = held.triangles
+    sides = np.unique(np.sort(np.stack([tri.ravel(), tri[:, [1, 2, 0]].ravel()], 1), 1),
+                      axis=0, return_counts=True)
+    assert len(held.creases) == int((sides[1] == 2).sum())  # every interior edge
+    meshed = load_pattern(path, spacing=0.2, flat_faces=True)
+    tri = meshed.triangles
+    _, count = np.unique(np.sort(np.stack([tri.ravel(), tri[:, [1, 2, 0]].ravel()], 1), 1),
+                         axis=0, return_counts=True)
+    assert len(meshed.creases) == int((count == 2).sum())
+    assert (meshed.creases.angle != 0).sum() == len(load_pattern(path, spacing=0.2).creases) - \
+        (load_pattern(path, spacing=0.2).creases.assignment == "F").sum()

@@ -178,18 +178,22 @@ def _in_triangle(p, a, b, c, sign) -> bool:
 
 
 def load_fold(path: str | Path, spacing: float | None = None, faces_from_edges: bool = False,
-              min_angle: float = 20.0) -> Pattern:
+              min_angle: float = 20.0, flat_faces: bool = False) -> Pattern:
     """A FOLD crease pattern as a Pattern (see the module docstring)."""
     import dataclasses
 
-    pattern, summary = layout_fold(path, spacing, faces_from_edges, min_angle)
+    pattern, summary = layout_fold(path, spacing, faces_from_edges, min_angle,
+                                   flat_faces=flat_faces)
     return dataclasses.replace(pattern, notes=tuple(summary["problems"]))
 
 
 def layout_fold(path: str | Path, spacing: float | None = None, faces_from_edges: bool = False,
-                min_angle: float = 20.0, strict: bool = True) -> tuple[Pattern, dict]:
+                min_angle: float = 20.0, strict: bool = True,
+                flat_faces: bool = False) -> tuple[Pattern, dict]:
     """Read a FOLD file; returns the Pattern and a summary (counts by assignment, pieces,
-    problems) for ``info``."""
+    problems) for ``info``.  ``flat_faces`` holds the faces flat, as card: every interior
+    mesh edge that is no M, V or U edge (a face's triangulation, its flat 'F' edges)
+    becomes a crease held at 0 degrees (a hard row), as for SVGs."""
     path = Path(path)
     data = read_fold(path)
     xy = _coords(path, data)
@@ -211,7 +215,7 @@ def layout_fold(path: str | Path, spacing: float | None = None, faces_from_edges
                       float("nan") if a not in "MVU" or i in free else angle[i],
                       f"FOLD edge {i}") for i, (e, a) in enumerate(zip(edges, asg, strict=True))]
         layout: Layout = mesh_lines(lines, spacing, min_angle, None, str(path), units,
-                                    strict=strict)
+                                    strict=strict, flat_faces=bool(flat_faces))
         summary["problems"] = layout.problems
         summary["pieces"] = layout.pieces
         summary["holes"] = layout.holes
@@ -263,6 +267,8 @@ def layout_fold(path: str | Path, spacing: float | None = None, faces_from_edges
         angle=np.array([math.nan if i in free else angle[i] for i in rows], np.float64),
         line=np.arange(len(rows), dtype=np.int64),
         line_names=tuple(f"FOLD edge {i}" for i in rows))
+    if flat_faces:
+        creases = _hold_faces_flat(pattern.triangles, creases)
     pattern = dataclasses.replace(pattern, creases=creases, units=units)
     from scipy.sparse.csgraph import connected_components
 
@@ -275,6 +281,22 @@ def layout_fold(path: str | Path, spacing: float | None = None, faces_from_edges
     summary["pieces"] = int(connected_components(g, directed=False)[0])
     summary["holes"] = None
     return pattern, summary
+
+
+def _hold_faces_flat(tri: np.ndarray, creases: Creases) -> Creases:
+    """``creases`` plus a 0-degree crease on every interior edge of the triangles that is
+    no crease (named "flat face edge k", as the SVG reader names them)."""
+    sides = np.sort(np.stack([tri.ravel(), tri[:, [1, 2, 0]].ravel()], 1), axis=1)
+    inner, count = np.unique(sides, axis=0, return_counts=True)
+    have = {tuple(e) for e in creases.edges.tolist()}
+    e = np.array([x for x in inner[count == 2].tolist() if tuple(x) not in have],
+                 np.int64).reshape(-1, 2)
+    k, nl = len(e), len(creases.line_names)
+    return Creases(np.concatenate([creases.edges, e]),
+                   np.concatenate([creases.assignment, np.full(k, "V")]),
+                   np.concatenate([creases.angle, np.zeros(k)]),
+                   np.concatenate([creases.line, nl + np.arange(k)]),
+                   (*creases.line_names, *(f"flat face edge {i}" for i in range(k))))
 
 
 def write_fold(path: str | Path, pattern: Pattern, positions: np.ndarray | None = None) -> Path:

@@ -17,7 +17,7 @@ IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 DRAWING_OPTIONS = {
     ".svg": ("spacing", "convention", "colours", "mountain", "valley", "tolerance",
              "min_angle", "snap", "tabs", "fold_angle", "flat_faces"),
-    ".fold": ("spacing", "faces_from_edges", "min_angle"),
+    ".fold": ("spacing", "faces_from_edges", "min_angle", "flat_faces"),
 }
 
 

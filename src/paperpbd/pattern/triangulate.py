@@ -363,7 +363,8 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
         cut_tabs: cut off glue tabs (``_tabs``): their fold line becomes outline, the edge
             a seam zips where the tab would have been glued.
         flat_faces: hold the faces between the drawn lines flat, as card (a polyhedron's
-            net): every interior mesh edge on no drawn line becomes a crease at 0 degrees
+            net): every interior mesh edge on no drawn line (or on a facet line) becomes a
+            crease at 0 degrees
             (assignment V, one line each, named "flat face edge k"), the way unfold holds
             a polygon's diagonals; the drawn creases keep their lines first.
     """
@@ -627,7 +628,10 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
         line=np.array([line_pos[int(li)] for li in cl], np.int64),
         line_names=tuple(_name(lines[li], li) for li in crease_lines))
     if flat_faces:
-        creases = _hold_faces_flat(creases, flat_a, flat_b, flat_s, len(rest))
+        # facet lines (Origami Simulator's yellow: "tries to stay flat") are held too
+        facet = role_arr[np.where(flat_s >= 0, flat_s, -1)] == "facet"
+        creases = _hold_faces_flat(creases, flat_a, flat_b, np.where(facet, -1, flat_s),
+                                   len(rest))
     # boundary edges, directed with the paper on the left (triangles are CCW)
     dk = _edge_keys(flat_a, flat_b, len(rest))
     _, inv, cnt = np.unique(dk, return_inverse=True, return_counts=True)
@@ -758,7 +762,7 @@ def _point_segments_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> flo
 def _hold_faces_flat(creases: Creases, a, b, side_edge, n) -> Creases:
     """``creases`` plus a 0-degree crease on every interior mesh edge that lies on no
     drawn line (a, b: (3M,) the triangle sides' vertices; side_edge: their noded edge,
-    -1 for none)."""
+    -1 for none or a facet line)."""
     key = _edge_keys(a, b, n)
     _, first, inv, cnt = np.unique(key, return_index=True, return_inverse=True,
                                    return_counts=True)
