@@ -289,14 +289,8 @@ def _hold_faces_flat(tri: np.ndarray, creases: Creases) -> Creases:
     sides = np.sort(np.stack([tri.ravel(), tri[:, [1, 2, 0]].ravel()], 1), axis=1)
     inner, count = np.unique(sides, axis=0, return_counts=True)
     have = {tuple(e) for e in creases.edges.tolist()}
-    e = np.array([x for x in inner[count == 2].tolist() if tuple(x) not in have],
-                 np.int64).reshape(-1, 2)
-    k, nl = len(e), len(creases.line_names)
-    return Creases(np.concatenate([creases.edges, e]),
-                   np.concatenate([creases.assignment, np.full(k, "V")]),
-                   np.concatenate([creases.angle, np.zeros(k)]),
-                   np.concatenate([creases.line, nl + np.arange(k)]),
-                   (*creases.line_names, *(f"flat face edge {i}" for i in range(k))))
+    return creases.with_held_flat(
+        [x for x in inner[count == 2].tolist() if tuple(x) not in have])
 
 
 def write_fold(path: str | Path, pattern: Pattern, positions: np.ndarray | None = None) -> Path:

@@ -54,6 +54,17 @@ class Creases:
     def __len__(self) -> int:
         return int(self.edges.shape[0])
 
+    def with_held_flat(self, edges) -> Creases:
+        """These creases plus one held at 0 degrees (assignment V, a line each, named
+        "flat face edge k") on each of ``edges`` (K, 2): a face kept flat, as card."""
+        e = np.asarray(edges, np.int64).reshape(-1, 2)
+        k, nl = len(e), len(self.line_names)
+        return Creases(np.concatenate([self.edges, e]),
+                       np.concatenate([self.assignment, np.full(k, "V")]),
+                       np.concatenate([self.angle, np.zeros(k)]),
+                       np.concatenate([self.line, nl + np.arange(k)]),
+                       (*self.line_names, *(f"flat face edge {i}" for i in range(k))))
+
 
 @dataclass(frozen=True, eq=False)
 class Seam:

@@ -767,13 +767,8 @@ def _hold_faces_flat(creases: Creases, a, b, side_edge, n) -> Creases:
     _, first, inv, cnt = np.unique(key, return_index=True, return_inverse=True,
                                    return_counts=True)
     inner_free = (cnt == 2) & (side_edge[first] < 0)
-    e = np.sort(np.stack([a[first][inner_free], b[first][inner_free]], 1), axis=1)
-    k, nl = len(e), len(creases.line_names)
-    return Creases(np.concatenate([creases.edges, e]),
-                   np.concatenate([creases.assignment, np.full(k, "V")]),
-                   np.concatenate([creases.angle, np.zeros(k)]),
-                   np.concatenate([creases.line, nl + np.arange(k)]),
-                   (*creases.line_names, *(f"flat face edge {i}" for i in range(k))))
+    return creases.with_held_flat(
+        np.sort(np.stack([a[first][inner_free], b[first][inner_free]], 1), axis=1))
 
 
 def _crease_angle(line: Line) -> float:
