@@ -79,6 +79,7 @@ class Simulator:
             self.touched[sheet.piece[moved]] = True
         self.total_iterations = 0
         self.frames = 0
+        self._grab_limits = None  # (grabbed vertices, their pairs' rest distances)
         self.solve_time = 0.0
 
     @property
@@ -152,14 +153,25 @@ class Simulator:
         """(G, 3) where the grabbed vertices are actually held: the requested targets,
         pulled together where two grabs of one piece are asked to be farther apart than
         their rest distance (paper cannot stretch, so it goes taut between them)."""
+        from scipy.spatial.distance import pdist
+
         g, t = self.control.grabbed, self.control.targets
         if len(g) < 2:
+            return t.copy()
+        eps = 1e-12 * self.sheet.size
+        # the common case, every pair within its rest distance, in one pass over the pairs
+        # (the pairs' rest distances kept for the grab set: the 100k edge drag's 318
+        # grabbed vertices took 8 ms a frame in (G, G, 3) temporaries, of its 100)
+        if self._grab_limits is None or not np.array_equal(self._grab_limits[0], g):
+            piece = self.sheet.piece[g].astype(np.float64)[:, None]
+            self._grab_limits = (g.copy(), np.where(pdist(piece) == 0,
+                                                    pdist(self.sheet.rest[g]), np.inf))
+        if not (pdist(t) - self._grab_limits[1] > eps).any():
             return t.copy()
         rest = self.sheet.rest[g]
         limit = np.linalg.norm(rest[:, None] - rest[None], axis=2)
         limit[self.sheet.piece[g][:, None] != self.sheet.piece[g][None]] = np.inf
         p = t.copy()
-        eps = 1e-12 * self.sheet.size
         for _ in range(200):
             d = p[:, None] - p[None]
             dist = np.linalg.norm(d, axis=2)
