@@ -153,7 +153,7 @@ class Simulator:
         """(G, 3) where the grabbed vertices are actually held: the requested targets,
         pulled together where two grabs of one piece are asked to be farther apart than
         their rest distance (paper cannot stretch, so it goes taut between them)."""
-        from scipy.spatial.distance import pdist
+        from scipy.spatial.distance import pdist, squareform
 
         g, t = self.control.grabbed, self.control.targets
         if len(g) < 2:
@@ -168,9 +168,7 @@ class Simulator:
                                                     pdist(self.sheet.rest[g]), np.inf))
         if not (pdist(t) - self._grab_limits[1] > eps).any():
             return t.copy()
-        rest = self.sheet.rest[g]
-        limit = np.linalg.norm(rest[:, None] - rest[None], axis=2)
-        limit[self.sheet.piece[g][:, None] != self.sheet.piece[g][None]] = np.inf
+        limit = squareform(self._grab_limits[1])
         p = t.copy()
         for _ in range(200):
             d = p[:, None] - p[None]

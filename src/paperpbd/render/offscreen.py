@@ -199,11 +199,13 @@ class CornerNormals:
         self._tri_a, self._tri_b = s // 3, t // 3
         self.triangles = tri
 
-    def __call__(self, positions: np.ndarray) -> np.ndarray:
+    def __call__(self, positions: np.ndarray, fn: np.ndarray | None = None) -> np.ndarray:
+        """``fn``: the area-weighted face normals at ``positions``, where the caller has
+        them."""
         from scipy.sparse import coo_matrix
         from scipy.sparse.csgraph import connected_components
 
-        fn = face_normals(self.triangles, positions)  # area-weighted
+        fn = face_normals(self.triangles, positions) if fn is None else fn
         size = np.linalg.norm(fn, axis=1)
         unit = fn / np.where(size > 0, size, 1.0)[:, None]
         smooth = (unit[self._tri_a] * unit[self._tri_b]).sum(1) \
@@ -308,9 +310,10 @@ class SheetView:
         corners = self.triangles.ravel()
         own = np.arange(corners.size, dtype=np.int64).reshape(-1, 3)
         faces = np.hstack([np.full((len(own), 1), 3, np.int64), own])
-        self.mesh = pv.PolyData(self._corner_points(positions), faces.ravel())
+        fn = face_normals(self.triangles, positions)
+        self.mesh = pv.PolyData(self._corner_points(positions, fn), faces.ravel())
         self.mesh.active_texture_coordinates = np.asarray(uv, dtype=np.float64)[corners]
-        self.mesh.point_data["Normals"] = self._normals(positions)
+        self.mesh.point_data["Normals"] = self._normals(positions, fn)
         self.mesh.point_data.active_normals_name = "Normals"
         shading = dict(ambient=0.35, diffuse=0.65, specular=0.05)
         self.strain_on = bool(view.strain) and self.rest is not None
@@ -355,11 +358,11 @@ class SheetView:
         self.handle_actor = plotter.add_mesh(self.handles, color=HANDLE_COLOUR, ambient=0.3)
         self.handle_actor.SetVisibility(False)
 
-    def _corner_points(self, positions: np.ndarray) -> np.ndarray:
-        """(3 M, 3): each triangle's corners, the layers of flat folds drawn apart."""
+    def _corner_points(self, positions: np.ndarray, fn: np.ndarray) -> np.ndarray:
+        """(3 M, 3): each triangle's corners, the layers of flat folds drawn apart (fn: the
+        area-weighted face normals)."""
         points = positions[self.triangles.ravel()]
         if self._layers is not None:
-            fn = face_normals(self.triangles, positions)
             norm = np.linalg.norm(fn, axis=1, keepdims=True)
             offset = self._layers(fn / np.where(norm > 0, norm, 1.0), LAYER_GAP * self.size)
             if offset is not None:
@@ -373,8 +376,9 @@ class SheetView:
     def update(self, positions: np.ndarray, grabbed=()) -> None:
         """Move the sheet to ``positions`` (N, 3) and draw handles on the ``grabbed`` vertices."""
         positions = np.asarray(positions, dtype=np.float64)
-        self.mesh.points[:] = self._corner_points(positions)
-        self.mesh.point_data["Normals"][:] = self._normals(positions)
+        fn = face_normals(self.triangles, positions)
+        self.mesh.points[:] = self._corner_points(positions, fn)
+        self.mesh.point_data["Normals"][:] = self._normals(positions, fn)
         self.mesh.GetPointData().GetNormals().Modified()
         if self.strain_on:
             self.mesh.cell_data["log10 strain"][:] = self._log_strain(positions)

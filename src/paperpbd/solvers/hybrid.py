@@ -191,7 +191,7 @@ class HybridSolver(Solver):
         if not self.frame.started and self._still(state, control):
             self.frame = self._ended  # nothing moved: this frame goes on with the last
         done = self._step(state, control, iterations, tolerance)
-        if not self._long_call:
+        if not self._long_call and self.pd.has_folds:  # no strain pass on a drag's frames
             self.pd.end_frame(max_strain(state.positions, self.sheet.edges,
                                          self.sheet.edge_rest_length))
         self._last_used_gn = self.frame.used_gn

@@ -252,10 +252,15 @@ class ProjectiveDynamics(Solver):
         self._gradient_rows = [(kind, np.where(np.isinf(kind.weight), w, self.fold_scale * w))
                                for kind, w in self._gradient_base]
 
+    @property
+    def has_folds(self) -> bool:
+        """Gradient rows of finite weight (folds) whose PD weight ``end_frame`` scales."""
+        return any(np.isfinite(kind.weight).any() for kind, _ in self._gradient_base)
+
     def end_frame(self, strain: float) -> None:
         """A frame ended at max edge strain ``strain``: the folds' PD weight follows it
         (NOT_PAPER); their Gram is remade at the next step."""
-        if not any(np.isfinite(kind.weight).any() for kind, _ in self._gradient_base):
+        if not self.has_folds:
             return
         scale = self.fold_scale
         if strain > NOT_PAPER:
