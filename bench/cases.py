@@ -107,14 +107,15 @@ def jittered_rectangle(width: float, height: float, nx: int, ny: int,
                                f"seed={seed})")
 
 
-def _strip(size: str, irregular: bool) -> SheetModel:
+def _strip(size: str, irregular: bool, seed: int = JITTER_SEED) -> SheetModel:
     nx, ny = DRAG_GRIDS[size]
-    return SheetModel(jittered_rectangle(1.0, 0.25, nx, ny) if irregular
+    return SheetModel(jittered_rectangle(1.0, 0.25, nx, ny, seed=seed) if irregular
                       else rectangle(1.0, 0.25, nx, ny))
 
 
 def drag(size: str, frames: int = DRAG_FRAMES, run_frames: int | None = None,
-         irregular: bool = False, points: bool = False, isometric: bool = False) -> Problem:
+         irregular: bool = False, points: bool = False, isometric: bool = False,
+         seed: int = JITTER_SEED) -> Problem:
     """A 1 x 0.25 strip held at its x = 0 end; the x = 1 end (all its vertices, kept
     parallel to y) is carried over a half circle in the xz plane, from (1, 0) over
     (0.6, 0.4) to (0.2, 0), in ``frames`` frames, each warm-started from the last;
@@ -122,8 +123,9 @@ def drag(size: str, frames: int = DRAG_FRAMES, run_frames: int | None = None,
     ``irregular``: the jittered Delaunay strip.  ``points``: only the vertex nearest
     the middle of each short end is grabbed (the one at x = 1 carried).  ``isometric``:
     the sheet is ISOMETRIC_PAPER, ISOMETRIC_STRIP_METRES long, bent by the isometric
-    energy (its material weight) in place of the bend links."""
-    sheet = _strip(size, irregular)
+    energy (its material weight) in place of the bend links.  ``seed``: the jittered
+    strip's."""
+    sheet = _strip(size, irregular, seed)
     r = sheet.rest
     if points:
         held = [sheet.pattern.nearest_vertex([0.0, 0.125])[0]]

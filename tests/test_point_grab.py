@@ -173,3 +173,24 @@ def test_a_flat_sheet_arches_only_when_its_grabs_are_pushed_together():
     pushed.step()
     arch = 2 * 0.99 / np.pi * np.sqrt(0.01 / 0.99)
     assert 0.5 * arch < pushed.positions[:, 2].max() < 2.0 * arch
+
+
+def test_a_stalled_point_drag_frame_is_not_handed_to_a_patch_that_folds_the_sheet():
+    """On sheets above GN_MAX_VERTICES a stalled PD frame went to Gauss-Newton on a
+    patch about the strained edges, the rest held.  A held patch is rigid: it can lose
+    its strain only by bending, and the paper's bend links let it fold next to the
+    point grab, a fold the next frames' prediction carried on.  The 1k point drag on
+    three jittered meshes with GN_MAX_VERTICES lowered to 100 (so that the 10k rules
+    apply), 40 frames to 1e-3: with the patches the worst angle between neighbouring
+    faces was 82, 66 and 58 degrees in 1599, 911 and 1090 PD steps (measured
+    2026-12-22); without, 31, 33 and 19 degrees in 363, 285 and 343."""
+    for seed in (0, 1, 2):
+        p = cases.drag("1k", run_frames=40, irregular=True, points=True, seed=seed)
+        m = PaperpbdMethod("auto")
+        m.prepare(p, 1000, 1e-3)
+        solver = m.sim.solver
+        solver.GN_MAX_VERTICES = 100
+        worst_strain, worst_angle = _worst_frames(m, p)
+        assert worst_strain <= 1e-3
+        assert worst_angle < 45.0, seed
+        assert solver.patch_steps == 0 and solver.pd_steps < 600

@@ -8,9 +8,10 @@ progress, the frame continues with the ``newton`` solver's Gauss-Newton iteratio
 isometric start -- on sheets of at most GN_MAX_VERTICES vertices.  On larger sheets,
 where a factorisation of the whole sheet costs too much for a frame, a stalled PD
 phase hands over to Gauss-Newton on a patch about the strained edges when the error
-is local (next to point grabs, after a release), and a long call (a ``solve``) to
-Gauss-Newton on the whole sheet when it is not -- for as long as Gauss-Newton makes
-faster progress per second than PD did (a buckling, crumpling sheet: it does not).
+is local and the sheet's bending resists a fold (the isometric energy), and a long
+call (a ``solve``) to Gauss-Newton on the whole sheet when it is not -- for as long as
+Gauss-Newton makes faster progress per second than PD did (a buckling, crumpling
+sheet: it does not).  Without either, PD runs the frame to its budget.
 """
 
 from __future__ import annotations
@@ -69,6 +70,22 @@ GN_SOLVE_MAX_VERTICES = 20000
 #: at 2.0e-3 for 40 frames; two rounds on patches of 3.2k and 3.0k vertices gave 3e-4
 #: in 1.2 s).  Three rings were too few: the patch's held border, strained 5e-4
 #: by PD, left no isometric solution inside (1.4e-3 after four rounds).
+#:
+#: Only where the bending resists a fold at second order in its angle (the isometric
+#: energy): a patch with a held border is rigid, so Gauss-Newton takes its strain out
+#: by bending it, and the paper's bend links resist a fold only at fourth order -- next
+#: to a point grab the patches folded the sheet by 5-13 degrees between neighbouring
+#: faces a round, which the next frames' prediction carried on (45 degrees by the 8th
+#: frame), and PD then stalled frame after frame.  The benchmark's 10k point drag (auto,
+#: 1000 iterations to 1e-3 a frame, 120 frames) on jittered meshes of seeds 20261215,
+#: 0, 1, 2: median frame 17.5, 317, 250, 236 ms with patches (seed 2 ending at 104
+#: degrees), 17.0, 17.5, 18.0, 18.3 ms without (whole-sheet Gauss-Newton in these
+#: 1000-iteration frames instead); its edge-held twin on the jittered strip 34, 111,
+#: 51 ms (one frame at 1.2e-3), and 12.8, 11.4, 11.4 ms.  With the isometric energy the
+#: patches stay (bench point-drag-isometric, seeds 20261215 and 2: 13.4 and 8.9 ms,
+#: worst 17 and 10 degrees; without them 47 and 54 ms, 99 and 117 degrees).  A released
+#: 10k strip (tests/test_stability_slow.py) gets under 1e-3 at its 5th frame with PD
+#: alone.
 PATCH_STRAIN_FRACTION = 0.25
 PATCH_RINGS = 12
 PATCH_MAX_VERTICES = 5000
@@ -134,6 +151,7 @@ class HybridSolver(Solver):
         self.pd = ProjectiveDynamics(model)
         self.gn = GaussNewtonSolver(model)
         self.patch_gn = GaussNewtonSolver(model)  # its own workspace: other grab sets
+        self.patches = any(kind.energy_only for kind in model.rows)  # see PATCH_RINGS
         self.patch_steps = 0
         self._patch_version = 0
         self._adjacency = None
@@ -282,7 +300,9 @@ class HybridSolver(Solver):
         done, strain = self._pd_phase(x, control, budget, tolerance, strain)
         if done < budget and f.stalled and self.model.n_vertices > self.GN_MAX_VERTICES:
             # a sheet too large for Gauss-Newton frames: on a patch, if the error is local
-            n = self._patch_steps(state, control, budget - done, tolerance)
+            # and the bending resists a fold; else the whole sheet, where it may run
+            n = self._patch_steps(state, control, budget - done, tolerance) if self.patches \
+                else WHOLE_SHEET if self._gn_allowed() else 0
             done += max(n, 0)
             if n == 0:  # it is not: PD goes on, up to PD_MAX steps in a long call
                 f.pd, f.patch_failed = True, True
