@@ -271,8 +271,22 @@ times up to 2x longer; ratios within the run hold).  The report and its JSON:
 {provenance(COMMAND + " --only bench")}""")
 
 
+def meshes() -> None:
+    """docs/benchmarks.md: the jittered 10k drags on four meshes (bench/meshes.py)."""
+    import time
+
+    from bench import meshes as run
+
+    t = time.perf_counter()
+    with contextlib.redirect_stdout(io.StringIO()):
+        text = run.main([])
+    replace_block(DOCS / "benchmarks.md", "meshes", f"""{text}
+
+{time.perf_counter() - t:.0f} s wall.  {provenance(COMMAND + " --only meshes")}""")
+
+
 PARTS = {"shaping": shaping, "strain": strain, "pictures": pictures, "speed": speed,
-         "bench": bench}
+         "bench": bench, "meshes": meshes}
 
 
 def main(argv=None) -> int:

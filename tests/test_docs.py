@@ -71,7 +71,7 @@ def test_generated_blocks_are_well_formed():
         assert begins == ends, path.name
         names += begins
     assert sorted(names) == sorted(["shaping-scenes", "shaping-timings", "strain-map",
-                                    "pictures", "playback-speed", "quick-run"])
+                                    "pictures", "playback-speed", "quick-run", "meshes"])
     assert len(set(names)) == len(names)
 
 

@@ -1,0 +1,83 @@
+"""The 10k drags on several jittered meshes: is a benchmark row one mesh's luck?
+
+The benchmark's jittered strips are one Delaunay mesh (cases.JITTER_SEED).  Here each
+jittered drag (the point drag, its isometric twin, the edge drag on the jittered strip)
+runs on that mesh and on meshes of other seeds, with ``auto`` at the targets' budget
+(1000 iterations to 1e-3 a frame), all its frames: the median, p90 and slowest frame,
+the worst frame's strain, the steps, and the largest angle between neighbouring faces
+over the frames (a fold where paper should bend).
+
+    python bench/meshes.py [--size 10k] [--seeds 20261215,0,1,2] [--frames 120]
+
+Prints a markdown table (bench/docs.py puts it in docs/benchmarks.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from bench import cases, runner  # noqa: E402
+from bench.methods import PaperpbdMethod  # noqa: E402
+
+CASES = ("point-drag", "point-drag-isometric", "drag-irregular")
+SEEDS = (cases.JITTER_SEED, 0, 1, 2)
+BUDGET, TOLERANCE = 1000, 1e-3
+
+
+def run(case: str, size: str, seed: int, frames: int) -> dict:
+    """One drag with ``auto``: its frames' times, strains and angles."""
+    p = cases.drag(size, cases.DRAG_FRAMES, frames, irregular=True,
+                   points=case.startswith("point"), isometric=case.endswith("isometric"),
+                   seed=seed)
+    m = PaperpbdMethod("auto")
+    m.prepare(p, BUDGET, TOLERANCE)
+    times, strains, angles = [], [], []
+    for f in range(1, p.frames + 1):
+        m.set_targets(p.targets(f))
+        t0 = time.perf_counter()
+        m.frame()
+        times.append(time.perf_counter() - t0)
+        strains.append(runner.strain_of(p, m.positions()))
+        angles.append(runner.max_dihedral_deg(p, m.positions()))
+    solver = m.sim.solver
+    return {"case": case, "seed": seed, "n_vertices": p.sheet.n_vertices,
+            **runner.frame_stats(times, strains), "total_s": float(sum(times)),
+            "pd_steps": solver.pd_steps, "gn_steps": solver.gn_steps + solver.patch_steps,
+            "worst_angle_deg": float(max(angles))}
+
+
+def table(rows: list[dict]) -> str:
+    def ms(s):
+        return f"{1e3 * s:.1f} ms" if s < 1 else f"{s:.2f} s"
+    out = ["| case | mesh seed (vertices) | frame p50 / p90 / max | all frames | worst max "
+           "strain, frames over 1e-3 | PD / Gauss-Newton steps | worst angle between faces |",
+           "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['case']} | {r['seed']} ({r['n_vertices']}) | {ms(r['median_frame_s'])}"
+                   f" / {ms(r['p90_frame_s'])} / {ms(r['max_frame_s'])} | {ms(r['total_s'])} | "
+                   f"{r['max_strain']:.1e}, {r['frames_over']} | {r['pd_steps']} / "
+                   f"{r['gn_steps']} | {r['worst_angle_deg']:.0f} deg |")
+    return "\n".join(out)
+
+
+def main(argv=None) -> str:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", default="10k", choices=sorted(cases.DRAG_GRIDS))
+    ap.add_argument("--seeds", default=",".join(str(s) for s in SEEDS))
+    ap.add_argument("--frames", type=int, default=cases.DRAG_FRAMES)
+    ap.add_argument("--cases", default=",".join(CASES))
+    a = ap.parse_args(argv)
+    run("point-drag", "1k", 1, 3)  # kernels compiled, caches warm
+    rows = [run(case, a.size, int(seed), a.frames)
+            for case in a.cases.split(",") for seed in a.seeds.split(",")]
+    text = table(rows)
+    print(text)
+    return text
+
+
+if __name__ == "__main__":
+    main()
