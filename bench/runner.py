@@ -33,12 +33,14 @@ SETTINGS = {
     # sizes, drag budgets per method (how many of each method's list), caps in seconds
     # quick: the first third of the drag (40 of 120 frames, same per-frame motion)
     # tolerance_cap: solver seconds for a drag run to a tolerance (one slow frame, where
-    # the flat strip first buckles, takes seconds at 100k)
+    # the flat strip first buckles, takes seconds at 100k; the quick run's 40 frames of
+    # the 10k point drag to 1e-3 take 5-6 s, with a few whole-sheet Gauss-Newton frames
+    # of 1-2 s where PD stalls: at 4 s it ran 24 of them and named no median)
     # peer_cases: the cases the peers (jacobi, scipy-lsq, pypbd) run; the paperpbd
     # methods run every case
     # tolerance_methods: the methods whose tolerance runs are run (None: all)
     "quick": {"sizes": ["1k", "10k"], "n_budgets": 2, "drag_cap": 0.75, "relax_cap": 0.75,
-              "tolerance_cap": 4.0, "tolerance_methods": ["auto"],
+              "tolerance_cap": 8.0, "tolerance_methods": ["auto"],
               "drag_cases": ["drag", "point-drag", "point-drag-isometric"],
               "relax_cases": ["relax", "relax-irregular"],
               "peer_cases": ["drag", "relax"],

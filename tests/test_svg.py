@@ -241,6 +241,10 @@ def test_curves_are_flattened_to_the_tolerance(tmp_path):
     ('<rect id="r1" x="0" y="0" width="10" height="10" stroke="#000" fill="none"/>'
      '<rect id="r2" x="5" y="5" width="10" height="10" stroke="#000" fill="none"/>',
      r'overlapping pieces: outline <rect id="r1"> crosses outline <rect id="r2">'),
+    # one open stroke, three points on a line: Triangle raised "Input must have at least
+    # three vertices" or returned nothing, as a traceback
+    ('<path d="M0,0 L5,5" stroke="#000"/>', r"the drawing's lines enclose no area"),
+    ('<path d="M0,0 L5,5 L10,10 Z" stroke="#000"/>', r"the drawing's lines enclose no area"),
 ])
 def test_bad_drawings_one_line(tmp_path, body, match):
     path = tmp_path / "bad.svg"

@@ -327,16 +327,23 @@ def _tri_edges(tri: np.ndarray):
     return a, b
 
 
-def _triangulate(vertices, segments, markers, opts, holes=None) -> dict:
+def _triangulate(vertices, segments, markers, opts, source: str, holes=None) -> dict:
     import triangle
 
     data = {"vertices": vertices, "segments": segments,
             "segment_markers": markers.reshape(-1, 1).astype(np.int32)}
     if holes is not None and len(holes):
         data["holes"] = np.asarray(holes, np.float64)
-    out = triangle.triangulate(data, opts)
+    # lines that span no area (one open stroke, points on one line): Triangle raises or
+    # returns nothing, and either says only that it had too little to work with
+    empty = f"{source}: the drawing's lines enclose no area; nothing to mesh (the " \
+        "paper's outline must be a closed cut line around it)"
+    try:
+        out = triangle.triangulate(data, opts)
+    except ValueError as e:
+        raise PatternError(f"{empty}: {e}") from None
     if "triangles" not in out or len(out["triangles"]) == 0:
-        raise PatternError("the triangulation is empty (is the drawing degenerate?)")
+        raise PatternError(empty)
     return out
 
 
@@ -415,7 +422,7 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
     outline = ekind == "outline"
 
     # pass 1: which regions are paper
-    t1 = _triangulate(nodes, edges, np.arange(len(edges)) + 2, "pcnQ")
+    t1 = _triangulate(nodes, edges, np.arange(len(edges)) + 2, "pcnQ", source)
     tri1, nb1 = t1["triangles"].astype(np.int64), t1["neighbors"].astype(np.int64)
     v1 = t1["vertices"]
     if len(v1) != nn:  # Triangle split a segment: noding missed a crossing
@@ -576,7 +583,7 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
     for face in tab_faces:
         sel = np.flatnonzero(face)
         holes.append(incentre[sel[np.argmax(inradius[sel])]])
-    t2 = _triangulate(verts, seg2, mark2 + 2, f"pq{min_angle:g}a{area:.17g}Q", holes)
+    t2 = _triangulate(verts, seg2, mark2 + 2, f"pq{min_angle:g}a{area:.17g}Q", source, holes)
     v2, tri2 = t2["vertices"], t2["triangles"].astype(np.int64)
     s2 = t2["segments"].astype(np.int64)
     sm2 = t2["segment_markers"].ravel().astype(np.int64) - 2
