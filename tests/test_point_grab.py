@@ -179,11 +179,13 @@ def test_a_stalled_point_drag_frame_is_not_handed_to_a_patch_that_folds_the_shee
     """On sheets above GN_MAX_VERTICES a stalled PD frame went to Gauss-Newton on a
     patch about the strained edges, the rest held.  A held patch is rigid: it can lose
     its strain only by bending, and the paper's bend links let it fold next to the
-    point grab, a fold the next frames' prediction carried on.  The 1k point drag on
-    three jittered meshes with GN_MAX_VERTICES lowered to 100 (so that the 10k rules
-    apply), 40 frames to 1e-3: with the patches the worst angle between neighbouring
-    faces was 82, 66 and 58 degrees in 1599, 911 and 1090 PD steps (measured
-    2026-12-22); without, 31, 33 and 19 degrees in 363, 285 and 343."""
+    point grab, a fold the next frames' prediction carried on; whole-sheet Gauss-Newton
+    folds it there too.  The 1k point drag on three jittered meshes with
+    GN_MAX_VERTICES lowered to 100 (so that the 10k rules apply), 40 frames to 1e-3:
+    with the patches the worst angle between neighbouring faces was 82, 66 and 58
+    degrees in 1599, 911 and 1090 PD steps (measured 2026-12-22); with whole-sheet
+    Gauss-Newton on a stall 31, 33 and 19 degrees in 363, 285 and 343; with PD to its
+    PD_MAX steps 14, 24 and 14 degrees in 476, 631 and 491."""
     for seed in (0, 1, 2):
         p = cases.drag("1k", run_frames=40, irregular=True, points=True, seed=seed)
         m = PaperpbdMethod("auto")
@@ -192,5 +194,5 @@ def test_a_stalled_point_drag_frame_is_not_handed_to_a_patch_that_folds_the_shee
         solver.GN_MAX_VERTICES = 100
         worst_strain, worst_angle = _worst_frames(m, p)
         assert worst_strain <= 1e-3
-        assert worst_angle < 45.0, seed
-        assert solver.patch_steps == 0 and solver.pd_steps < 600
+        assert worst_angle < 30.0, seed
+        assert solver.patch_steps == solver.gn_steps == 0 and solver.pd_steps < 800

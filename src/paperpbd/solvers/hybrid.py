@@ -35,7 +35,17 @@ SWITCH_STRAIN = 1e-4
 #: ... or when PD_CHECK PD steps reduce the best max strain by less than this factor
 STALL_RATIO = 0.97
 PD_CHECK = 20
-#: at most this many PD steps per frame before Gauss-Newton takes over
+#: at most this many PD steps per frame before Gauss-Newton takes over.  A frame of a
+#: sheet above GN_MAX_VERTICES with point grabs and the paper's bend links (not a solve
+#: to below SWITCH_STRAIN) is not judged stalled before: where PD stalls there,
+#: whole-sheet Gauss-Newton folds the sheet next to the grab as a patch did (PATCH_RINGS;
+#: 47 degrees at 1.7 edges from it by the 20th frame).  The 10k point drag (bench
+#: meshes.py: 1000 iterations to 1e-3 a frame, 120 frames, meshes of seeds 20261215, 0,
+#: 1, 2), Gauss-Newton on a stall against PD to PD_MAX: median frame 17.1-18.3 against
+#: 18.0-25.2 ms, slowest 1.47-1.68 against 0.70-0.80 s, all frames 7.9-8.3 against
+#: 3.5-5.2 s, worst angle between faces 62-81 against 39-45 degrees.  With whole edges
+#: held (its jittered edge drag) Gauss-Newton on a stall stays: there PD sits near the
+#: tolerance for good (to PD_MAX: median 23-35 against 11-13 ms)
 PD_MAX = 400
 #: on sheets where Gauss-Newton runs, a frame whose mean edge strain starts below
 #: GN_FIRST_MEAN_STRAIN skips the PD phase: a small, local error (a grabbed vertex
@@ -161,7 +171,7 @@ class HybridSolver(Solver):
         self.stall_ratio = STALL_RATIO
         self.gn_steps = 0
         self.frame = FramePhase()
-        self._long_call = False
+        self._long_call = self._pd_to_pd_max = False
         # whether Gauss-Newton finished the frame before the last and the last (None:
         # no frame solved since the grab): PD and Gauss-Newton weight bending
         # differently, so the jump between their equilibria is no motion to carry on
@@ -288,6 +298,9 @@ class HybridSolver(Solver):
         tight = 0.0 < tolerance < self.switch_strain  # only Gauss-Newton gets there
         self._long_call = int(iterations) > PD_MAX or tight
         self.pd.refresh(control)
+        # a frame next to point grabs, where Gauss-Newton folds the paper (PD_MAX)
+        self._pd_to_pd_max = not tight and not self.patches and pd.point_grabs.size > 0 \
+            and self.model.n_vertices > self.GN_MAX_VERTICES
         if pd.nothing_free:
             return 0
         budget = int(iterations)
@@ -409,7 +422,7 @@ class HybridSolver(Solver):
                 self._measure_pd(f)
             elif f.patch_failed:
                 pass  # PD goes on: Gauss-Newton only on a small sheet or after PD_MAX
-            elif f.pd_count % PD_CHECK == 0:
+            elif f.pd_count % PD_CHECK == 0 and not self._pd_to_pd_max:
                 # max strain oscillates under Anderson mixing: judge progress by the best
                 if f.pd_best > self.stall_ratio * f.pd_last:
                     f.pd, f.stalled = False, True

@@ -168,23 +168,28 @@ class ProjectiveDynamics(Solver):
         self.fold_scale = 1.0  # the folds' PD weight factor (NOT_PAPER)
         self._d_g = None
         self._prev_end = self._end = None
+        self.point_grabs = np.zeros(0, np.int64)  # the grab set's (rebuild)
 
     def _boundary_edge_mask(self) -> np.ndarray:
         """(E,) bool: the mesh edges on the sheet's boundary (one triangle only)."""
         return self.sheet.edge_triangles[:, 1] < 0
 
-    def _grab_weight(self, grabbed: np.ndarray) -> np.ndarray:
-        """(E,) PD weight factor of each edge for this grab set: 1 + POINT_GRAB_WEIGHT
-        * h / d, d the rest distance from the edge's midpoint to the nearest point grab
-        (a grabbed vertex with no grabbed neighbour), h the mean edge length."""
+    def _point_grabs(self, grabbed: np.ndarray) -> np.ndarray:
+        """The grabbed vertices with no grabbed neighbour: points that pull the sheet."""
         e = self.sheet.edges
-        factor = np.ones(self.sheet.n_edges)
         held = np.zeros(self.model.n_vertices, bool)
         held[grabbed] = True
         touching = np.zeros(self.model.n_vertices, bool)
         both = held[e[:, 0]] & held[e[:, 1]]
         touching[e[both].ravel()] = True
-        points = np.flatnonzero(held & ~touching)
+        return np.flatnonzero(held & ~touching)
+
+    def _grab_weight(self, points: np.ndarray) -> np.ndarray:
+        """(E,) PD weight factor of each edge for this grab set: 1 + POINT_GRAB_WEIGHT
+        * h / d, d the rest distance from the edge's midpoint to the nearest point grab
+        (``points``), h the mean edge length."""
+        e = self.sheet.edges
+        factor = np.ones(self.sheet.n_edges)
         if points.size == 0:
             return factor
         rest = self.sheet.rest
@@ -203,7 +208,8 @@ class ProjectiveDynamics(Solver):
         self.row = -np.ones(n, np.int64)
         self.row[free] = np.arange(int(free.sum()))
         self.link_weight = self._base_weight.copy()
-        self.link_weight[: self.sheet.n_edges] *= self._grab_weight(self._grabbed)
+        self.point_grabs = self._point_grabs(self._grabbed)
+        self.link_weight[: self.sheet.n_edges] *= self._grab_weight(self.point_grabs)
         e = self.sheet.edges
         i, j = e[:, 0], e[:, 1]
         one = self.link_weight[: len(e)]
