@@ -11,7 +11,9 @@ phase hands over to Gauss-Newton on a patch about the strained edges when the er
 is local and the sheet's bending resists a fold (the isometric energy), and a long
 call (a ``solve``) to Gauss-Newton on the whole sheet when it is not -- for as long as
 Gauss-Newton makes faster progress per second than PD did (a buckling, crumpling
-sheet: it does not).  Without either, PD runs the frame to its budget.
+sheet: it does not).  Without either, PD runs the frame to its budget.  Next to
+point grabs on the paper's bend links a frame's PD is judged stalled only after PD_MAX
+steps: there Gauss-Newton, on a patch or the whole sheet, folds the sheet.
 """
 
 from __future__ import annotations
@@ -90,8 +92,9 @@ GN_SOLVE_MAX_VERTICES = 20000
 #: 1000 iterations to 1e-3 a frame, 120 frames) on jittered meshes of seeds 20261215,
 #: 0, 1, 2: median frame 17.5, 317, 250, 236 ms with patches (seed 2 ending at 104
 #: degrees), 17.0, 17.5, 18.0, 18.3 ms without (whole-sheet Gauss-Newton in these
-#: 1000-iteration frames instead); its edge-held twin on the jittered strip 34, 111,
-#: 51 ms (one frame at 1.2e-3), and 12.8, 11.4, 11.4 ms.  With the isometric energy the
+#: 1000-iteration frames instead, since replaced there by PD to PD_MAX); its edge-held
+#: twin on the jittered strip 34, 111, 51 ms (one frame at 1.2e-3), and 12.8, 11.4,
+#: 11.4 ms.  With the isometric energy the
 #: patches stay (bench point-drag-isometric, seeds 20261215 and 2: 13.4 and 8.9 ms,
 #: worst 17 and 10 degrees; without them 47 and 54 ms, 99 and 117 degrees).  A released
 #: 10k strip (tests/test_stability_slow.py) gets under 1e-3 at its 5th frame with PD
