@@ -94,11 +94,10 @@ GN_SOLVE_MAX_VERTICES = 20000
 #: degrees), 17.0, 17.5, 18.0, 18.3 ms without (whole-sheet Gauss-Newton in these
 #: 1000-iteration frames instead, since replaced there by PD to PD_MAX); its edge-held
 #: twin on the jittered strip 34, 111, 51 ms (one frame at 1.2e-3), and 12.8, 11.4,
-#: 11.4 ms.  With the isometric energy the
-#: patches stay (bench point-drag-isometric, seeds 20261215 and 2: 13.4 and 8.9 ms,
-#: worst 17 and 10 degrees; without them 47 and 54 ms, 99 and 117 degrees).  A released
-#: 10k strip (tests/test_stability_slow.py) gets under 1e-3 at its 5th frame with PD
-#: alone.
+#: 11.4 ms.  With the isometric energy the patches stay (bench point-drag-isometric,
+#: seeds 20261215 and 2: 13.4 and 8.9 ms, worst 17 and 10 degrees; without them 47 and
+#: 54 ms, 99 and 117 degrees).  A released 10k strip (tests/test_stability_slow.py) gets
+#: under 1e-3 at its 5th frame with PD alone.
 PATCH_STRAIN_FRACTION = 0.25
 PATCH_RINGS = 12
 PATCH_MAX_VERTICES = 5000
