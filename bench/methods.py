@@ -20,8 +20,6 @@ runs one frame (timed by the runner), and ``positions()`` returns the (N, 3) res
 
 from __future__ import annotations
 
-import inspect
-
 import numpy as np
 import scipy.sparse as sp
 
@@ -68,12 +66,13 @@ class Method:
 
 
 def simulator_defaults() -> tuple[int, float]:
-    """The Simulator's own per-frame iterations and tolerance (what a scene without
-    solver settings runs), read from its signature so the bench follows them."""
-    from paperpbd.simulator import Simulator
+    """The Simulator's own per-frame iterations and tolerance where its frames are
+    Gauss-Newton's (what a scene without solver settings runs on a small sheet; on a
+    large one, where auto's frames are PD's, it runs 1000 to 1e-3, the other tolerance
+    run), read from the simulator so the bench follows them."""
+    from paperpbd import simulator
 
-    params = inspect.signature(Simulator).parameters
-    return int(params["iterations"].default), float(params["tolerance"].default)
+    return simulator.FRAME_ITERATIONS, simulator.FRAME_TOLERANCE
 
 
 class PaperpbdMethod(Method):

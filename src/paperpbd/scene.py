@@ -334,8 +334,8 @@ class Scene:
     pattern: Pattern
     sheet: SheetModel
     method: str
-    iterations: int
-    tolerance: float
+    iterations: int | None  # None: the Simulator's default
+    tolerance: float | None
     bend_stiffness: float
     steps: list[tuple[str, Any]]
     raw: dict
@@ -394,8 +394,11 @@ def parse_scene(raw: Any, source: str = "<scene>", scene_dir: Path | str = ".") 
     sol = c.keys(raw.get("solver", {}), "solver",
                  optional=("method", "iterations", "tolerance", "buckle"))
     method = c.string(sol.get("method", "auto"), "solver.method", list(METHOD_NAMES))
-    iterations = c.integer(sol.get("iterations", 30), "solver.iterations", 1)
-    tolerance = c.number(sol.get("tolerance", 1e-4), "solver.tolerance", 0)
+    # None: the Simulator's default for the method and size (simulator.FRAME_ITERATIONS)
+    iterations = None if sol.get("iterations") is None else \
+        c.integer(sol["iterations"], "solver.iterations", 1)
+    tolerance = None if sol.get("tolerance") is None else \
+        c.number(sol["tolerance"], "solver.tolerance", 0)
     buckle = c.string(sol.get("buckle", "arch"), "solver.buckle", list(BUCKLE_STARTS))
     if "description" in raw:
         c.string(raw["description"], "description")
