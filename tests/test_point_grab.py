@@ -196,3 +196,40 @@ def test_a_stalled_point_drag_frame_is_not_handed_to_a_patch_that_folds_the_shee
         assert worst_strain <= 1e-3
         assert worst_angle < 30.0, seed
         assert solver.patch_steps == solver.gn_steps == 0 and solver.pd_steps < 800
+
+
+def test_a_point_drag_at_the_simulators_defaults_keeps_every_frame_paper(tmp_path):
+    """Where the frames are PD's (auto's hybrid on an uncreased sheet above 1000
+    vertices) a frame's default is up to 1000 iterations to 1e-3: the benchmark's 1k
+    point drag (1105 vertices), 40 frames, every one under 1e-3.  At the old default,
+    30 iterations to 1e-4, its worst frame was 1.7e-3 (docs/benchmarks.md's quick run).
+    Small sheets (newton's frames) and creased ones keep 30 to 1e-4."""
+    from paperpbd import simulator
+
+    p = cases.drag("1k", run_frames=40, irregular=True, points=True)
+    sim = Simulator(p.sheet, bend_stiffness=p.bend_stiffness, positions=p.start)
+    assert sim.method == "hybrid"
+    assert (sim.iterations, sim.tolerance) == (simulator.PD_FRAME_ITERATIONS,
+                                               simulator.PD_FRAME_TOLERANCE)
+    sim.grab(p.grabbed)
+    worst = 0.0
+    for f in range(1, p.frames + 1):
+        t = p.targets(f)
+        for k in p.moving:
+            sim.set_target(int(p.grabbed[k]), t[k])
+        sim.step()
+        worst = max(worst, sim.max_strain())
+    assert worst <= 1e-3
+    small = Simulator(SheetModel(rectangle(1.0, 0.25, 20, 5)))
+    assert small.method == "newton"
+    assert (small.iterations, small.tolerance) == (simulator.FRAME_ITERATIONS,
+                                                   simulator.FRAME_TOLERANCE)
+    from paperpbd.scene import parse_scene
+    from tests.test_rigid_fold import MAP_FOLD_SVG
+
+    (tmp_path / "map.svg").write_text(MAP_FOLD_SVG)
+    creased = parse_scene({"pattern": {"file": "map.svg", "spacing": 4.0}, "steps": []},
+                          "s.json", tmp_path).simulator()
+    assert creased.method == "hybrid" and creased.sheet.n_vertices > 1000
+    assert (creased.iterations, creased.tolerance) == (simulator.FRAME_ITERATIONS,
+                                                       simulator.FRAME_TOLERANCE)
