@@ -534,6 +534,8 @@ class SceneRun:
                # is taut (what the residual above is, when it is not the solver's)
                "taut_grabs": sim.infeasible_grabs().tolist(),
                "iterations": sim.total_iterations, "frames": sim.frames,
+               # the frame budget in use (the Simulator's default depends on the method)
+               "frame_iterations": sim.iterations, "frame_tolerance": sim.tolerance,
                "max_frame_strain": max(self.frame_max_strain, default=0.0),
                "wall_time": self.wall_time, "solves": self.solves,
                "shapings": getattr(self, "shapings", []),
