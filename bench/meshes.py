@@ -15,8 +15,8 @@ Prints a markdown table (bench/docs.py puts it in docs/benchmarks.md).
 from __future__ import annotations
 
 import argparse
+import math
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -34,19 +34,13 @@ def run(case: str, size: str, seed: int, frames: int) -> dict:
                    points=case.startswith("point"), isometric=case.endswith("isometric"),
                    seed=seed)
     m = PaperpbdMethod("auto")
-    m.prepare(p, BUDGET, TOLERANCE)
-    times, strains, angles = [], [], []
-    for f in range(1, p.frames + 1):
-        m.set_targets(p.targets(f))
-        t0 = time.perf_counter()
-        m.frame()
-        times.append(time.perf_counter() - t0)
-        strains.append(runner.strain_of(p, m.positions()))
-        angles.append(runner.max_dihedral_deg(p, m.positions()))
+    angles = []
+    r = runner.run_drag(m, p, BUDGET, math.inf, TOLERANCE,
+                        on_frame=lambda x: angles.append(runner.max_dihedral_deg(p, x)))
     solver = m.sim.solver
-    return {"case": case, "seed": seed, "n_vertices": p.sheet.n_vertices,
-            **runner.frame_stats(times, strains), "total_s": float(sum(times)),
-            "pd_steps": solver.pd_steps, "gn_steps": solver.gn_steps + solver.patch_steps,
+    return {**r, "seed": seed, "n_vertices": p.sheet.n_vertices,
+            "total_s": float(sum(r["frame_s"])), "pd_steps": solver.pd_steps,
+            "gn_steps": solver.gn_steps + solver.patch_steps,
             "worst_angle_deg": float(max(angles))}
 
 

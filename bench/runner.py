@@ -80,9 +80,10 @@ def frame_stats(times: list[float], strains: list[float]) -> dict:
 
 
 def run_drag(method: Method, problem: cases.Problem, budget: int, cap: float,
-             tolerance: float = 0.0) -> dict:
+             tolerance: float = 0.0, on_frame=None) -> dict:
     """Run the problem's frames, each ``budget`` iterations (stopping early below
-    ``tolerance`` where > 0), until the frames end or ``cap`` seconds of frame time."""
+    ``tolerance`` where > 0), until the frames end or ``cap`` seconds of frame time;
+    ``on_frame(positions)`` after each frame, outside the timing."""
     method.prepare(problem, budget, tolerance)
     times, strains = [], []
     for f in range(1, problem.frames + 1):
@@ -91,6 +92,8 @@ def run_drag(method: Method, problem: cases.Problem, budget: int, cap: float,
         method.frame()
         times.append(time.perf_counter() - t0)
         strains.append(strain_of(problem, method.positions()))
+        if on_frame is not None:
+            on_frame(method.positions())
         if not math.isfinite(strains[-1]) or sum(times) > cap:
             break
     label = f"{budget} @ {tolerance:g}" if tolerance > 0 else budget
