@@ -69,10 +69,10 @@ def simulator_defaults() -> tuple[int, float]:
     """The Simulator's own per-frame iterations and tolerance where its frames are
     Gauss-Newton's (what a scene without solver settings runs on a small sheet; on a
     large one, where auto's frames are PD's, it runs 1000 to 1e-3, the other tolerance
-    run), read from the simulator so the bench follows them."""
-    from paperpbd import simulator
+    run), read from the solvers so the bench follows them."""
+    from paperpbd.solvers import base
 
-    return simulator.FRAME_ITERATIONS, simulator.FRAME_TOLERANCE
+    return base.FRAME_ITERATIONS, base.FRAME_TOLERANCE
 
 
 class PaperpbdMethod(Method):

@@ -204,13 +204,13 @@ def test_a_point_drag_at_the_simulators_defaults_keeps_every_frame_paper(tmp_pat
     point drag (1105 vertices), 40 frames, every one under 1e-3.  At the old default,
     30 iterations to 1e-4, its worst frame was 1.7e-3 (docs/benchmarks.md's quick run).
     Small sheets (newton's frames) and creased ones keep 30 to 1e-4."""
-    from paperpbd import simulator
+    from paperpbd.solvers import base, hybrid
 
     p = cases.drag("1k", run_frames=40, irregular=True, points=True)
     sim = Simulator(p.sheet, bend_stiffness=p.bend_stiffness, positions=p.start)
     assert sim.method == "hybrid"
-    assert (sim.iterations, sim.tolerance) == (simulator.PD_FRAME_ITERATIONS,
-                                               simulator.PD_FRAME_TOLERANCE)
+    assert (sim.iterations, sim.tolerance) == (hybrid.PD_FRAME_ITERATIONS,
+                                               hybrid.PD_FRAME_TOLERANCE)
     sim.grab(p.grabbed)
     worst = 0.0
     for f in range(1, p.frames + 1):
@@ -222,8 +222,8 @@ def test_a_point_drag_at_the_simulators_defaults_keeps_every_frame_paper(tmp_pat
     assert worst <= 1e-3
     small = Simulator(SheetModel(rectangle(1.0, 0.25, 20, 5)))
     assert small.method == "newton"
-    assert (small.iterations, small.tolerance) == (simulator.FRAME_ITERATIONS,
-                                                   simulator.FRAME_TOLERANCE)
+    assert (small.iterations, small.tolerance) == (base.FRAME_ITERATIONS,
+                                                   base.FRAME_TOLERANCE)
     from paperpbd.scene import parse_scene
     from tests.test_rigid_fold import MAP_FOLD_SVG
 
@@ -231,5 +231,5 @@ def test_a_point_drag_at_the_simulators_defaults_keeps_every_frame_paper(tmp_pat
     creased = parse_scene({"pattern": {"file": "map.svg", "spacing": 4.0}, "steps": []},
                           "s.json", tmp_path).simulator()
     assert creased.method == "hybrid" and creased.sheet.n_vertices > 1000
-    assert (creased.iterations, creased.tolerance) == (simulator.FRAME_ITERATIONS,
-                                                       simulator.FRAME_TOLERANCE)
+    assert (creased.iterations, creased.tolerance) == (base.FRAME_ITERATIONS,
+                                                       base.FRAME_TOLERANCE)

@@ -394,7 +394,7 @@ def parse_scene(raw: Any, source: str = "<scene>", scene_dir: Path | str = ".") 
     sol = c.keys(raw.get("solver", {}), "solver",
                  optional=("method", "iterations", "tolerance", "buckle"))
     method = c.string(sol.get("method", "auto"), "solver.method", list(METHOD_NAMES))
-    # None: the Simulator's default for the method and size (simulator.FRAME_ITERATIONS)
+    # None: the Simulator's default, its solver's frame_budget (method and size)
     iterations = None if sol.get("iterations") is None else \
         c.integer(sol["iterations"], "solver.iterations", 1)
     tolerance = None if sol.get("tolerance") is None else \

@@ -26,25 +26,6 @@ BUCKLE_STARTS = ("arch", "bump")
 #: at most this shortening: beyond, a sine is no elastica (its height would exceed the chord)
 ARCH_MAX_SHORTENING = 0.5
 
-#: a frame's default budget: FRAME_ITERATIONS iterations, stopping below FRAME_TOLERANCE
-#: -- Gauss-Newton's frames (newton, auto's choice up to HybridSolver.GN_MAX_VERTICES
-#: vertices) converge fast, and the figure scenes settle lowest with them
-FRAME_ITERATIONS, FRAME_TOLERANCE = 30, 1e-4
-#: ... and where a frame is PD's (hybrid above GN_MAX_VERTICES, auto's choice there),
-#: up to PD_FRAME_ITERATIONS to the interactive target PD_FRAME_TOLERANCE, every frame
-#: paper.  PD reaches 1e-4 in no budget a frame can afford, so at 30 iterations to 1e-4
-#: every frame ran its 30 steps and some ended above 1e-3.  The quick benchmark's 10k
-#: drags (python bench/docs.py --only bench at bd9351f, first 40 frames), 30 to 1e-4
-#: against 1000 to 1e-3: the edge drag 25.3 against 4.0 ms median (2 frames over 1e-3
-#: against none), the point drag 60.6 against 22.3 ms (2 against none), its isometric
-#: twin 89.8 against 12.4 ms (1 against none); the slowest frame, where the strip first
-#: buckles, 77-153 against 370-790 ms.  The bundled paper_loop.json (2991 vertices):
-#: 2.51 against 2.55 s, 13 frames over 1e-3 (worst 1.12e-3) against none, final angle
-#: between faces 26 against 17 degrees.  Not on a creased sheet: a fold's targets may
-#: have no folded state (a crease pattern at one fraction), and such frames ran their
-#: 1000 iterations (hypar.svg: another branch, no saddle; the map-fold vertex at 1146
-#: vertices 1.5 s a frame)
-PD_FRAME_ITERATIONS, PD_FRAME_TOLERANCE = 1000, 1e-3
 #: a grabbed point that jumps farther than this fraction of the sheet size in one frame
 #: carries its piece rigidly first (the solver then only has to bend it, not drag it)
 JUMP_FRACTION = 0.25
@@ -63,10 +44,10 @@ class Simulator:
         method: solver name: ``auto`` (newton on small sheets, hybrid on large ones;
             solvers.resolve_method), ``gs``, ``hybrid`` or ``newton``.
         bend_stiffness: weight k of the bend links (energy 0.5 k C^2; stretch is hard).
-        iterations: per-frame iteration budget of ``step`` (None: FRAME_ITERATIONS, or
-            PD_FRAME_ITERATIONS where the frames are PD's).
+        iterations: per-frame iteration budget of ``step`` (None: the solver's
+            ``frame_budget``, which depends on the method and the sheet).
         tolerance: a frame stops early once max edge strain is below this (0: never;
-            None: FRAME_TOLERANCE, or PD_FRAME_TOLERANCE where the frames are PD's).
+            None: the solver's ``frame_budget``).
         buckle: how a sheet exactly flat at a frame's start buckles when its grabs are
             pulled together: ``arch`` gives it the Euler arch of the shortening
             (``_euler_arch``), ``bump`` only the tiny bump every flat sheet gets (local
@@ -89,13 +70,9 @@ class Simulator:
                 self.control.row_target["crease"] = np.zeros(len(kind))
             if kind.name == "glue":
                 self.control.row_scale["glue"] = np.zeros(len(kind))
-        pd_frames = self.solver.name == "hybrid" \
-            and sheet.n_vertices > self.solver.GN_MAX_VERTICES \
-            and not any(kind.name == "crease" for kind in self.model.rows)
-        self.iterations = int((PD_FRAME_ITERATIONS if pd_frames else FRAME_ITERATIONS)
-                              if iterations is None else iterations)
-        self.tolerance = float((PD_FRAME_TOLERANCE if pd_frames else FRAME_TOLERANCE)
-                               if tolerance is None else tolerance)
+        default_iterations, default_tolerance = self.solver.frame_budget()
+        self.iterations = int(default_iterations if iterations is None else iterations)
+        self.tolerance = float(default_tolerance if tolerance is None else tolerance)
         x = sheet.flat_positions() if positions is None else np.array(positions, np.float64)
         self.state = State(np.ascontiguousarray(x))
         # pieces something acted on (grab, shaping, fold, glue); the others stay exactly

@@ -8,6 +8,12 @@ from paperpbd.constraints.links import max_strain
 from paperpbd.model import Model
 from paperpbd.state import Control, State
 
+#: a frame's default budget (``Solver.frame_budget``): FRAME_ITERATIONS iterations,
+#: stopping below FRAME_TOLERANCE -- Gauss-Newton's frames (newton, auto's choice up to
+#: HybridSolver.GN_MAX_VERTICES vertices) converge fast, and the figure scenes settle
+#: lowest with them; the hybrid solver's PD frames have their own (hybrid.py)
+FRAME_ITERATIONS, FRAME_TOLERANCE = 30, 1e-4
+
 
 class Solver:
     """Moves free vertices to lower the paper energy; grabbed vertices sit at their targets.
@@ -52,6 +58,11 @@ class Solver:
         True; or return False and leave them alone (the Simulator then uses its
         generic warm start, ``follow_grabbed_moves``)."""
         return False
+
+    def frame_budget(self) -> tuple[int, float]:
+        """(iterations, tolerance) of a frame where the caller sets none: what this
+        solver's frames need to end paper on this model."""
+        return FRAME_ITERATIONS, FRAME_TOLERANCE
 
     def begin_frame(self) -> None:
         """Called once before the iterations of a frame."""
