@@ -284,7 +284,9 @@ def targets(results: dict, ours: str = "auto") -> list[str]:
         if r["method"] != ours or r["size"] != "10k":
             continue
         case = r.get("case", "relax")
-        for level, limit in ((1e-3, 0.5), (1e-5, 2.0)):
+        # the jittered square has no isometric arch to reach 1e-5 on: its triangles have
+        # no straight lines of edges to bend along (tests/test_converge.py)
+        for level, limit in ((1e-3, 0.5), (1e-5, 2.0))[:1 if case == "relax-irregular" else 2]:
             t = r[f"time_to_{level:g}"]
             text = _ms(t) if t is not None else (f"never; lowest {_e(r['best_strain'])} in "
                                                   f"{_ms(r['total_s'])}")

@@ -29,7 +29,7 @@ from paperpbd.core.geometry import edge_strain
 from paperpbd.model import Model
 from paperpbd.solvers.base import Solver, residual
 from paperpbd.solvers.newton import GaussNewtonSolver
-from paperpbd.solvers.pd import ProjectiveDynamics
+from paperpbd.solvers.pd import ProjectiveDynamics, is_solve
 from paperpbd.state import Control, State
 
 #: the frame goes over to Gauss-Newton below this max strain
@@ -189,7 +189,7 @@ class HybridSolver(Solver):
         self.stall_ratio = STALL_RATIO
         self.gn_steps = 0
         self.frame = FramePhase()
-        self._long_call = self._pd_to_pd_max = False
+        self._long_call = self._solve_call = self._pd_to_pd_max = False
         # whether Gauss-Newton finished the frame before the last and the last (None:
         # no frame solved since the grab): PD and Gauss-Newton weight bending
         # differently, so the jump between their equilibria is no motion to carry on
@@ -323,6 +323,7 @@ class HybridSolver(Solver):
         pd, f, x = self.pd, self.frame, state.positions
         tight = 0.0 < tolerance < self.switch_strain  # only Gauss-Newton gets there
         self._long_call = int(iterations) > PD_MAX or tight
+        self._solve_call = is_solve(iterations, tolerance)
         self.pd.refresh(control)
         # a frame next to point grabs, where Gauss-Newton folds the paper (PD_MAX)
         self._pd_to_pd_max = not tight and not self.patches and pd.point_grabs.size > 0 \
@@ -432,7 +433,7 @@ class HybridSolver(Solver):
                 f.pd = False
                 self._measure_pd(f)
                 break
-            pd.anderson_step(x, control)
+            pd.anderson_step(x, control, restart=not self._solve_call)
             done += 1
             f.pd_count += 1
             strain = residual(self, x, control, pd.local.strain)  # the local step measured it

@@ -121,6 +121,18 @@ GRAM_FRAMES = 4
 PLAIN_BACKTRACKS = 8
 #: past steps Anderson acceleration mixes (Peng et al. use 5)
 ANDERSON_DEPTH = 5
+#: a rejected Anderson candidate restarts the history in a frame (Peng et al.), not in
+#: a solve: a call asking more iterations than a frame's budget (SOLVE_ITERATIONS; the
+#: hybrid solver's PD frames run at most 1000, hybrid.PD_FRAME_ITERATIONS) or a
+#: tolerance below SOLVE_TOLERANCE (only Gauss-Newton reaches it, after PD's phase).
+#: On the jittered square compressed by 20% (bench relax-irregular, 10k) 79% of the
+#: candidates were rejected, so that the history never grew past one step: PD to 1e-3
+#: took 1419 steps, 3.3 s; kept, 254 steps, 0.55 s, with 30 rejections.  In frames
+#: the restart stays: the 10k point drag on four meshes (bench/meshes.py, 120 frames)
+#: had median frames of 18.0-24.7 ms with it and 18.7-26.9 ms without, and no case
+#: was faster without (the jittered edge drag 11.5-13.2 against 11.9-17.4 ms)
+SOLVE_ITERATIONS = 1000
+SOLVE_TOLERANCE = 1e-4
 #: weight of the proximal term of the global step, relative to the mean degree
 PROXIMAL = 1e-8
 #: predict() extrapolates only frames in which no link turned more than this (rad)
@@ -362,8 +374,10 @@ class ProjectiveDynamics(Solver):
         x[self.free_index] = self._lu.solve(self.local_step(x, control).rhs)
         self.steps += 1
 
-    def anderson_step(self, x: np.ndarray, control: Control) -> None:
+    def anderson_step(self, x: np.ndarray, control: Control, restart: bool = True) -> None:
         """One Anderson-accelerated PD step on x, in place; the PD energy does not rise.
+        ``restart``: a rejected candidate empties the history (in frames, not in solves:
+        SOLVE_ITERATIONS).
 
         The mixing runs in numba on flattened (N, 3) arrays (grabbed rows are fixed
         points of G, so they mix to themselves); at 10k vertices numpy's temporaries
@@ -387,12 +401,13 @@ class ProjectiveDynamics(Solver):
                 x[:] = cand
                 self.local = local
                 return
-            # rejected: restart the history from the plain step.  Keeping it lets the
-            # relax case at 10k reach 1e-5 in 3.9 s instead of 9.5 s, but slowed the
-            # 100k relax to 1e-3 from 3.4 to 7.0 s and one buckling drag frame at 100k
-            # to 22 s; clearing after 3 rejections in a row stalled the 10k relax at
-            # 1.3e-5 (full benchmark runs, docs/benchmarks.md)
-            self._anderson_state[:2] = 0
+            # rejected: in a frame, restart the history from the plain step.  (Kept in
+            # every call, an earlier PD slowed the 100k relax to 1e-3 from 3.4 to 7.0 s
+            # and one buckling drag frame at 100k to 22 s; clearing after 3 rejections
+            # in a row stalled the 10k relax at 1.3e-5: full benchmark runs,
+            # docs/benchmarks.md.)
+            if restart:
+                self._anderson_state[:2] = 0
         local = self.local_step(g, control)
         if not local.energy <= e_x:
             # the gradient terms overshoot where M does not dominate their Hessian
@@ -421,11 +436,12 @@ class ProjectiveDynamics(Solver):
             return 0
         done = 0
         self.local = None
+        restart = not is_solve(iterations, tolerance)
         while done < int(iterations):
             strain = self.local.strain if self.local is not None else np.inf
             if tolerance > 0 and strain < tolerance:
                 break
-            self.anderson_step(x, control)
+            self.anderson_step(x, control, restart)
             done += 1
         self.mark_end(x)
         return done
@@ -506,6 +522,11 @@ class ProjectiveDynamics(Solver):
     def forget_motion(self) -> None:
         """The next frame gets no prediction (its start is no continuation)."""
         self._prev_end = self._end = None
+
+
+def is_solve(iterations: int, tolerance: float) -> bool:
+    """A call that asks more than a frame does (SOLVE_ITERATIONS, SOLVE_TOLERANCE)."""
+    return int(iterations) > SOLVE_ITERATIONS or 0.0 < tolerance < SOLVE_TOLERANCE
 
 
 def _linear_rows_matrix(kind, weight: np.ndarray, n: int) -> sp.coo_matrix:
