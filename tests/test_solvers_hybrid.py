@@ -550,3 +550,28 @@ def test_pd_holds_short_edges_tighter():
         sim.solve(tolerance=1e-9, max_iterations=400)
         strains.append(sim.max_strain())
     assert strains[0] < 0.6 * strains[1], strains
+
+
+def test_a_solve_keeps_pds_anderson_history_through_a_rejected_step(monkeypatch):
+    """In a solve a rejected Anderson candidate leaves the history alone (a frame still
+    restarts it): on the jittered Delaunay square pushed together by 20% (bench
+    relax-irregular, 1089 vertices) most candidates are rejected, and restarted after
+    each the history never grew past one step.  PD's solve to 1e-3: 440 steps, against
+    896 with the restart (at 10k vertices 254 against 1419)."""
+    from bench import cases
+
+    from paperpbd.solvers import pd as pd_module
+
+    assert pd_module.is_solve(1001, 1e-3) and pd_module.is_solve(30, 1e-6)
+    assert not pd_module.is_solve(1000, 1e-3) and not pd_module.is_solve(30, 1e-4)
+    steps = []
+    for restart in (False, True):
+        if restart:
+            monkeypatch.setattr(pd_module, "is_solve", lambda iterations, tolerance: False)
+        p = cases.relax("1k", irregular=True)
+        sim = Simulator(p.sheet, method="pd", bend_stiffness=p.bend_stiffness,
+                        positions=p.start)
+        sim.grab(p.grabbed)
+        steps.append(sim.solve(1e-3, 5000))
+        assert sim.max_strain() < 1e-3
+    assert steps[0] < 0.7 * steps[1], steps
