@@ -189,7 +189,7 @@ class HybridSolver(Solver):
         self.stall_ratio = STALL_RATIO
         self.gn_steps = 0
         self.frame = FramePhase()
-        self._long_call = self._solve_call = self._pd_to_pd_max = False
+        self._long_call = self._pd_finishes = self._pd_to_pd_max = False
         # whether Gauss-Newton finished the frame before the last and the last (None:
         # no frame solved since the grab): PD and Gauss-Newton weight bending
         # differently, so the jump between their equilibria is no motion to carry on
@@ -323,7 +323,11 @@ class HybridSolver(Solver):
         pd, f, x = self.pd, self.frame, state.positions
         tight = 0.0 < tolerance < self.switch_strain  # only Gauss-Newton gets there
         self._long_call = int(iterations) > PD_MAX or tight
-        self._solve_call = is_solve(iterations, tolerance)
+        # PD keeps its Anderson history through a rejected step (pd.SOLVE_ITERATIONS)
+        # where it finishes a solve itself; not where it leads Gauss-Newton in, whose
+        # hand-over waits for PD's stall (bench relax, 10k, the chunk from 1.5e-4 to
+        # 1e-5: 8.3e-6 against 7.6e-5 with the history kept)
+        self._pd_finishes = is_solve(iterations, tolerance) and not (tight and self._gn_allowed())
         self.pd.refresh(control)
         # a frame next to point grabs, where Gauss-Newton folds the paper (PD_MAX)
         self._pd_to_pd_max = not tight and not self.patches and pd.point_grabs.size > 0 \
@@ -433,7 +437,7 @@ class HybridSolver(Solver):
                 f.pd = False
                 self._measure_pd(f)
                 break
-            pd.anderson_step(x, control, restart=not self._solve_call)
+            pd.anderson_step(x, control, restart=not self._pd_finishes)
             done += 1
             f.pd_count += 1
             strain = residual(self, x, control, pd.local.strain)  # the local step measured it

@@ -124,7 +124,8 @@ ANDERSON_DEPTH = 5
 #: a rejected Anderson candidate restarts the history in a frame (Peng et al.), not in
 #: a solve: a call asking more iterations than a frame's budget (SOLVE_ITERATIONS; the
 #: hybrid solver's PD frames run at most 1000, hybrid.PD_FRAME_ITERATIONS) or a
-#: tolerance below SOLVE_TOLERANCE (only Gauss-Newton reaches it, after PD's phase).
+#: tolerance below SOLVE_TOLERANCE -- in the hybrid solver, a solve PD finishes itself
+#: (not one below SOLVE_TOLERANCE where Gauss-Newton may take over: hybrid.py).
 #: On the jittered square compressed by 20% (bench relax-irregular, 10k) 79% of the
 #: candidates were rejected, so that the history never grew past one step: PD to 1e-3
 #: took 1419 steps, 3.3 s; kept, 254 steps, 0.55 s, with 30 rejections.  In frames
