@@ -130,8 +130,10 @@ ANDERSON_DEPTH = 5
 #: candidates were rejected, so that the history never grew past one step: PD to 1e-3
 #: took 1419 steps, 3.3 s; kept, 254 steps, 0.55 s, with 30 rejections.  In frames
 #: the restart stays: the 10k point drag on four meshes (bench/meshes.py, 120 frames)
-#: had median frames of 18.0-24.7 ms with it and 18.7-26.9 ms without, and no case
-#: was faster without (the jittered edge drag 11.5-13.2 against 11.9-17.4 ms)
+#: had median frames of 18.0-24.7 ms with it and 18.7-26.9 ms without, the jittered
+#: edge drag 11.5-13.2 against 11.9-17.4 ms; only the regular edge drag was faster
+#: without (the quick run's 40 frames: 3.7 against 1.9 ms; its point drag 14.7
+#: against 23.8 ms)
 SOLVE_ITERATIONS = 1000
 SOLVE_TOLERANCE = 1e-4
 #: weight of the proximal term of the global step, relative to the mean degree
