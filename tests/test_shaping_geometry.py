@@ -263,3 +263,51 @@ def test_two_darts_close_one_after_the_other():
     assert len(g) == 4
     modes = [s["mode"] for s in run.shapings]
     assert modes == ["placed", "continued"]
+
+
+def test_every_dart_of_the_disk_closes_its_own_gap():
+    """A dart's far end lies on the line of the apex's boundary neighbour; with the
+    pattern file's coordinates rounded to 6 decimals the fifth dart's B came out at
+    -1e-6 rad from the ray the angles start on, a full turn, so its cone took the
+    24-degree gap for the sheet: the cone map was strained 0.83 (the other darts
+    1e-2), and fig14_darts.json's paper variant folded the sheet 179 degrees."""
+    import json
+    from pathlib import Path
+
+    from paperpbd.scene import parse_scene
+    from paperpbd.shaping.cone import cone_map
+
+    path = Path(__file__).resolve().parents[1] / "assets" / "scenes" / "fig14_darts.json"
+    raw = json.loads(path.read_text())
+    scene = parse_scene(raw, source=str(path), scene_dir=path.parent)
+    sheet, pattern = scene.sheet, scene.pattern
+    darts = [s["cone"] for s in raw["steps"] if "cone" in s]
+    assert len(darts) == 5
+    for dart in darts:
+        a, b, apex = (pattern.nearest_vertex(dart[k]["near"])[0] for k in ("a", "b", "apex"))
+        gap = np.linalg.norm(sheet.rest[a] - sheet.rest[b])
+        for variant in ("exact", "paper"):
+            x, info = cone_map(sheet, a, b, apex, 0.875 * gap, variant)
+            assert np.degrees(info["angle"]) == pytest.approx(336.0, abs=0.1), dart
+            assert metrics.edge_strain(sheet, x).max() < 0.1, (dart, variant)
+
+
+def test_the_darts_close_in_the_papers_variant():
+    """fig14_darts.json with the paper's cone step (five darts closed in turn): every
+    frame stays under 1e-3 and the solve converges (measured 2026-12-22: worst frame
+    2.3e-4, final 8.6e-7, largest angle between faces 63 degrees; before the dart fix
+    above 5.6e-2, 2.4e-3 and 179.5)."""
+    import json
+    from pathlib import Path
+
+    from bench.shaping_table import _set_variant
+
+    from paperpbd.scene import parse_scene, run_scene
+
+    path = Path(__file__).resolve().parents[1] / "assets" / "scenes" / "fig14_darts.json"
+    raw, shaped = _set_variant(json.loads(path.read_text()), "paper")
+    assert shaped
+    run = run_scene(parse_scene(raw, source=str(path), scene_dir=path.parent))
+    assert max(run.frame_max_strain) < 1e-3
+    assert run.sim.max_strain() < 1e-6
+    assert np.degrees(np.nanmax(metrics.dihedral_angles(run.sim.sheet, run.sim.positions))) < 90

@@ -220,6 +220,16 @@ def apex_point(sheet: SheetModel, apex) -> tuple[np.ndarray, int | None]:
     return q, None
 
 
+#: the angular slack (rad) of a vertex on the ray the angles about a cone's apex start
+#: from.  A dart's far end lies on the same line as the apex's boundary neighbour; with
+#: coordinates rounded in the pattern file (6 decimals in assets/patterns/
+#: dart_disk.obj) its angle came out -1e-6 rad, a full turn, and the cone closed the
+#: 24-degree dart's gap instead of the sheet's 336 degrees (strain 0.83 in the map;
+#: fig14_darts.json's fifth dart folded the sheet 179 degrees in its paper variant).
+#: Rounding to 1e-6 at 0.1 from the apex turns a direction by 1e-5 rad
+RAY_ANGLE_TOLERANCE = 1e-4
+
+
 def _gap_start(rel: np.ndarray, dist: np.ndarray, size: float) -> np.ndarray:
     """(2,) the direction that starts the sheet's angular range seen from an apex
     point: the end of the widest empty angle between directions to the vertices (the
@@ -251,7 +261,9 @@ def _polar(sheet: SheetModel, apex, a: int, b: int):
 
     def ccw(vec):
         ang = np.arctan2(start[0] * vec[..., 1] - start[1] * vec[..., 0], vec @ start)
-        ang = np.where(ang < -1e-12, ang + 2 * np.pi, np.maximum(ang, 0.0))
+        # a vertex on the start ray, to within RAY_ANGLE_TOLERANCE, is at angle 0, not
+        # a full turn (RAY_ANGLE_TOLERANCE's note)
+        ang = np.where(ang < -RAY_ANGLE_TOLERANCE, ang + 2 * np.pi, np.maximum(ang, 0.0))
         return ang
 
     raw = ccw(rel)
