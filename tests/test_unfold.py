@@ -265,3 +265,30 @@ def test_a_bad_marks_file_is_a_one_line_error(tmp_path):
     side.write_text("{not json")
     with pytest.raises(PatternError, match="cannot read marks file"):
         load_pattern(tmp_path / "net.obj")
+
+
+def test_a_model_file_with_rounded_coordinates_keeps_its_quads_flat(tmp_path):
+    """Model files round their coordinates: a cube 3.7 cm across, turned, written with
+    6 decimals (in metres) as an OBJ exporter does, had no planar quad (their diagonals
+    folded by up to 0.003 degrees), so each quad's diagonal became a mountain or valley
+    crease of the net.  Within FLAT_DEGREES a polygon is planar."""
+    from scipy.spatial.transform import Rotation
+
+    points, faces, _, _ = cube()
+    turn = Rotation.random(random_state=1).as_matrix()
+    moved = (points - points.mean(0)) @ turn.T * (0.037 / np.ptp(points[:, 0])) + 0.1
+    lines = [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in moved]
+    lines += ["f " + " ".join(str(v + 1) for v in f) for f in faces]
+    (tmp_path / "cube.obj").write_text("\n".join(lines) + "\n")
+    pts, polys = read_model(tmp_path / "cube.obj")
+    tilt = []
+    for f in polys:  # the file's quads are not planar to the last digit
+        n = [np.cross(pts[f[k]] - pts[f[0]], pts[f[k + 1]] - pts[f[0]]) for k in (1, 2)]
+        tilt.append(math.degrees(math.acos(min(1.0, n[0] @ n[1] / np.linalg.norm(n[0])
+                                                / np.linalg.norm(n[1])))))
+    assert max(tilt) > 1e-4
+    net = unfold_mesh(pts, polys)
+    assert len(net.flat_edges) == 6
+    folded = net.pattern.creases.angle != 0
+    assert folded.sum() == len(faces) - 1
+    np.testing.assert_allclose(np.abs(net.pattern.creases.angle[folded]), 90.0, atol=1e-2)

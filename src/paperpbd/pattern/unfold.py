@@ -42,6 +42,13 @@ from paperpbd.pattern.pattern import Pattern
 OVERLAP_TOLERANCE = 1e-9
 #: gap between packed pieces, relative to the mean edge length
 PIECE_GAP = 0.5
+#: a polygon whose fan triangles' normals all lie within this angle (degrees) is planar,
+#: and a tree fold between faces that meet at less than this is flat (angle 0): model
+#: files round their coordinates, and a cube 3.7 cm across written with 6 decimals (an
+#: OBJ exporter's default, in metres) had its quads' diagonals fold by up to 0.003
+#: degrees, so no quad was planar: each was unfolded as two triangles whose diagonal
+#: was a mountain or valley crease.  Paper does not hold a fold this small
+FLAT_DEGREES = 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,7 +170,7 @@ def _triangulate(points, polys, source):
         if (cos < -1 + 1e-9).any():  # a fan triangle turned over: the polygon is not convex
             raise PatternError(f"{source}: face {f} is not convex (its fan triangulation "
                                "folds over itself); triangulate it first")
-        planar = bool((cos > 1 - 1e-12).all())
+        planar = bool((cos > np.cos(np.radians(FLAT_DEGREES))).all())
         tri.extend(fan)
         owner.extend([f] * len(fan))
         flat.append(planar)
@@ -411,7 +418,7 @@ class _Layout:
             names.append(f"model edge {min(u, v)}-{max(u, v)}")
         hinges_model = np.array(hinges_model, np.int64).reshape(-1, 4)
         angle = np.degrees(fold_angle(self.points, hinges_model))
-        angle[np.abs(angle) < 1e-9] = 0.0  # coplanar faces: flat, not a rounding-noise fold
+        angle[np.abs(angle) < FLAT_DEGREES] = 0.0  # coplanar faces: flat, not a rounding-noise fold
         assignment = np.where(angle < 0, "M", "V")
         creases = Creases(np.array(edges_net, np.int64).reshape(-1, 2), assignment, angle,
                           np.arange(len(angle)), tuple(names))
