@@ -311,3 +311,21 @@ def test_the_darts_close_in_the_papers_variant():
     assert max(run.frame_max_strain) < 1e-3
     assert run.sim.max_strain() < 1e-6
     assert np.degrees(np.nanmax(metrics.dihedral_angles(run.sim.sheet, run.sim.positions))) < 90
+
+
+@pytest.mark.parametrize("turn", [0.3, 1.1])
+def test_a_roll_of_a_pattern_with_rounded_coordinates_stays_exact(turn):
+    """A 20 x 5 cm strip turned in the plane and written with 6 decimals (in metres, as
+    pattern files round): the vertices of the edge the roll runs along sit off its line
+    by their rounding.  With a tolerance of 1e-9 of the size they counted as off the
+    sheet, 203 of 451 vertices as cut off from the roll, and the exact roll was
+    strained 5e-2 (8.7 at 1.1 rad)."""
+    base = rectangle(0.2, 0.05, 40, 10)
+    c, s = np.cos(turn), np.sin(turn)
+    rest = np.round(base.rest @ np.array([[c, s], [-s, c]]) + [0.11, 0.07], 6)
+    sheet = SheetModel(Pattern.from_arrays(rest, base.triangles))
+    a = int(np.argmin(np.linalg.norm(base.rest - [0.0, 0.0], axis=1)))
+    b = int(np.argmin(np.linalg.norm(base.rest - [0.2, 0.0], axis=1)))
+    assert not nonrotating(sheet, a, b).any()
+    shape, _ = roll_map(sheet, a, b, 0.1, "exact")
+    assert metrics.edge_strain(sheet, shape).max() < 1e-5

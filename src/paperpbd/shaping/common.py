@@ -23,8 +23,13 @@ from paperpbd.sheet import SheetModel
 #: a state whose distance to the rigidly placed flat pattern stays below this fraction
 #: of the sheet size counts as flat (the solver's buckling bump is 1e-4)
 FLAT_TOLERANCE = 1e-3
-#: points closer than this fraction of the sheet size to a line count as on it
-GEOMETRY_TOLERANCE = 1e-9
+#: points closer than this fraction of the sheet size to a line count as on it.  Pattern
+#: files round their coordinates: a 20 x 5 cm strip turned by 0.3 rad and written with
+#: 6 decimals (in metres) has its edge vertices up to 5e-6 of its size off their lines.
+#: At 1e-9 the vertices of the edge a roll runs along were each off the sheet by their
+#: rounding, 203 of its 451 vertices counted as cut off from the roll (``nonrotating``)
+#: and the exact roll came out strained 5e-2 (8.7 turned by 1.1 rad); now 0 and 3e-7
+GEOMETRY_TOLERANCE = 1e-5
 
 VARIANTS = ("exact", "paper")
 SIDES = ("out", "in")

@@ -68,7 +68,9 @@ def segments_cross_boundary(p, q, p_vertex, q_vertex, rest, corners, tol, out):
     """
     n_seg = p.shape[0]
     n_corner = corners.shape[0]
-    ang_tol = 1e-9
+    # directions along a boundary edge to within 1e-3 rad count as along it: rounded
+    # coordinates turn a 5 mm edge by 2e-4 rad (common.GEOMETRY_TOLERANCE)
+    ang_tol = 1e-3
     for s in range(n_seg):
         px = p[s, 0]
         py = p[s, 1]
