@@ -300,13 +300,14 @@ def test_the_darts_close_in_the_papers_variant():
     import json
     from pathlib import Path
 
-    from bench.shaping_table import _set_variant
-
     from paperpbd.scene import parse_scene, run_scene
 
     path = Path(__file__).resolve().parents[1] / "assets" / "scenes" / "fig14_darts.json"
-    raw, shaped = _set_variant(json.loads(path.read_text()), "paper")
-    assert shaped
+    raw = json.loads(path.read_text())
+    cones = [step["cone"] for step in raw["steps"] if "cone" in step]
+    assert len(cones) == 5
+    for dart in cones:
+        dart["variant"] = "paper"
     run = run_scene(parse_scene(raw, source=str(path), scene_dir=path.parent))
     assert max(run.frame_max_strain) < 1e-3
     assert run.sim.max_strain() < 1e-6
