@@ -288,7 +288,8 @@ def targets(results: dict, ours: str = "auto") -> list[str]:
         # edges to bend along, and its strain crawls at about 5e-5 (newton from the
         # start: 5.75e-5 after 80 steps, 5.40e-5 after 2120, 114 s at 10k; 5.65e-5 after
         # 2520 at 1k; tests/test_converge.py)
-        for level, limit in ((1e-3, 0.5), (1e-5, 2.0))[:1 if case == "relax-irregular" else 2]:
+        levels = ((1e-3, 0.5),) if case == "relax-irregular" else ((1e-3, 0.5), (1e-5, 2.0))
+        for level, limit in levels:
             t = r[f"time_to_{level:g}"]
             text = _ms(t) if t is not None else (f"never; lowest {_e(r['best_strain'])} in "
                                                   f"{_ms(r['total_s'])}")
