@@ -204,13 +204,13 @@ def test_a_point_drag_at_the_simulators_defaults_keeps_every_frame_paper(tmp_pat
     point drag (1105 vertices), 40 frames, every one under 1e-3.  At the old default,
     30 iterations to 1e-4, its worst frame was 1.7e-3 (docs/benchmarks.md's quick run).
     Small sheets (newton's frames) and creased ones keep 30 to 1e-4."""
-    from paperpbd.solvers import base, hybrid
+    from paperpbd.solvers import base, pd
 
     p = cases.drag("1k", run_frames=40, irregular=True, points=True)
     sim = Simulator(p.sheet, bend_stiffness=p.bend_stiffness, positions=p.start)
     assert sim.method == "hybrid"
-    assert (sim.iterations, sim.tolerance) == (hybrid.PD_FRAME_ITERATIONS,
-                                               hybrid.PD_FRAME_TOLERANCE)
+    assert (sim.iterations, sim.tolerance) == (pd.PD_FRAME_ITERATIONS,
+                                               pd.PD_FRAME_TOLERANCE)
     sim.grab(p.grabbed)
     worst = 0.0
     for f in range(1, p.frames + 1):

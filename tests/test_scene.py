@@ -259,16 +259,16 @@ def test_a_solve_whose_seam_cannot_close_names_the_open_point(tmp_path):
 def test_the_metrics_name_the_frame_budget_in_use(tmp_path):
     """A scene without solver settings runs the Simulator's default frame budget, which
     depends on the method and size (the solver's frame_budget: base.FRAME_ITERATIONS,
-    hybrid.PD_FRAME_ITERATIONS);
+    pd.PD_FRAME_ITERATIONS);
     the metrics say which it was, and a scene's own settings override it."""
-    from paperpbd.solvers import base, hybrid
+    from paperpbd.solvers import base, pd
 
     steps = [{"grab": [{"near": [0, 0.125]}, {"near": [1, 0.125]}]},
              {"drag": {"vertex": {"near": [1, 0.125]}, "to": [0.9, 0.125, 0.1],
                        "frames": 2}}]
     for nx, ny, settings, budget in (
             (20, 5, {}, (base.FRAME_ITERATIONS, base.FRAME_TOLERANCE)),
-            (50, 20, {}, (hybrid.PD_FRAME_ITERATIONS, hybrid.PD_FRAME_TOLERANCE)),
+            (50, 20, {}, (pd.PD_FRAME_ITERATIONS, pd.PD_FRAME_TOLERANCE)),
             (50, 20, {"iterations": 7, "tolerance": 1e-2}, (7, 1e-2))):
         raw = {"pattern": {"generator": "rectangle", "width": 1.0, "height": 0.25,
                            "nx": nx, "ny": ny}, "solver": settings, "steps": steps}

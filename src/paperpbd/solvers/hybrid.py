@@ -29,7 +29,12 @@ from paperpbd.core.geometry import edge_strain
 from paperpbd.model import Model
 from paperpbd.solvers.base import Solver, residual
 from paperpbd.solvers.newton import GaussNewtonSolver
-from paperpbd.solvers.pd import ProjectiveDynamics, is_solve
+from paperpbd.solvers.pd import (
+    PD_FRAME_ITERATIONS,
+    PD_FRAME_TOLERANCE,
+    ProjectiveDynamics,
+    is_solve,
+)
 from paperpbd.state import Control, State
 
 #: the frame goes over to Gauss-Newton below this max strain
@@ -49,22 +54,6 @@ PD_CHECK = 20
 #: held (its jittered edge drag) Gauss-Newton on a stall stays: there PD sits near the
 #: tolerance for good (to PD_MAX: median 23-35 against 11-13 ms)
 PD_MAX = 400
-#: the default budget of a frame that is PD's (``frame_budget``: a sheet above
-#: GN_MAX_VERTICES with no folds): up to PD_FRAME_ITERATIONS steps to the interactive
-#: target PD_FRAME_TOLERANCE, every frame paper.  PD reaches base.FRAME_TOLERANCE (1e-4)
-#: in no budget a frame can afford, so at 30 iterations to 1e-4 every frame ran its 30
-#: steps and some ended above 1e-3.  The quick benchmark's 10k drags (python
-#: bench/docs.py --only bench at bd9351f, first 40 frames), 30 to 1e-4 against 1000 to
-#: 1e-3: the edge drag 25.3 against 4.0 ms median (2 frames over 1e-3 against none), the
-#: point drag 60.6 against 22.3 ms (2 against none), its isometric twin 89.8 against
-#: 12.4 ms (1 against none); the slowest frame, where the strip first buckles, 77-153
-#: against 370-790 ms.  The bundled paper_loop.json (2991 vertices): 2.51 against
-#: 2.55 s, 13 frames over 1e-3 (worst 1.12e-3) against none, final angle between faces
-#: 26 against 17 degrees.  Not on a sheet with folds (non-linear rows, the creases): a
-#: fold's targets may have no folded state (a crease pattern at one fraction), and such
-#: frames ran their 1000 iterations (hypar.svg: another branch, no saddle; the map-fold
-#: vertex at 1146 vertices 1.5 s a frame)
-PD_FRAME_ITERATIONS, PD_FRAME_TOLERANCE = 1000, 1e-3
 #: on sheets where Gauss-Newton runs, a frame whose mean edge strain starts below
 #: GN_FIRST_MEAN_STRAIN skips the PD phase: a small, local error (a grabbed vertex
 #: moved a little) is removed in a few Gauss-Newton steps, while PD would spend the
@@ -207,7 +196,7 @@ class HybridSolver(Solver):
         self._last_used_gn = self._prev_used_gn = None
 
     def frame_budget(self) -> tuple[int, float]:
-        """PD's budget (PD_FRAME_ITERATIONS) where the frames are PD's: above
+        """PD's budget (pd.PD_FRAME_ITERATIONS) where the frames are PD's: above
         GN_MAX_VERTICES, with no folds; else Gauss-Newton's (the base class's)."""
         if self.model.n_vertices > self.GN_MAX_VERTICES \
                 and all(kind.linear for kind in self.model.rows):
@@ -323,7 +312,7 @@ class HybridSolver(Solver):
         pd, f, x = self.pd, self.frame, state.positions
         tight = 0.0 < tolerance < self.switch_strain  # only Gauss-Newton gets there
         self._long_call = int(iterations) > PD_MAX or tight
-        # PD keeps its Anderson history through a rejected step (pd.SOLVE_ITERATIONS)
+        # PD keeps its Anderson history through a rejected step (pd.is_solve)
         # where it finishes a solve itself; not where it leads Gauss-Newton in, whose
         # hand-over waits for PD's stall (bench relax, 10k, the chunk from 1.5e-4 to
         # 1e-5: 8.3e-6 against 7.6e-5 with the history kept)

@@ -121,11 +121,27 @@ GRAM_FRAMES = 4
 PLAIN_BACKTRACKS = 8
 #: past steps Anderson acceleration mixes (Peng et al. use 5)
 ANDERSON_DEPTH = 5
+#: the default budget of a frame that is PD's (hybrid's ``frame_budget``: a sheet above
+#: its GN_MAX_VERTICES with no folds): up to PD_FRAME_ITERATIONS steps to the
+#: interactive target PD_FRAME_TOLERANCE, every frame paper.  PD reaches
+#: base.FRAME_TOLERANCE (1e-4) in no budget a frame can afford, so at 30 iterations to
+#: 1e-4 every frame ran its 30 steps and some ended above 1e-3.  The quick benchmark's
+#: 10k drags (python bench/docs.py --only bench at bd9351f, first 40 frames), 30 to 1e-4
+#: against 1000 to 1e-3: the edge drag 25.3 against 4.0 ms median (2 frames over 1e-3
+#: against none), the point drag 60.6 against 22.3 ms (2 against none), its isometric
+#: twin 89.8 against 12.4 ms (1 against none); the slowest frame, where the strip first
+#: buckles, 77-153 against 370-790 ms.  The bundled paper_loop.json (2991 vertices):
+#: 2.51 against 2.55 s, 13 frames over 1e-3 (worst 1.12e-3) against none, final angle
+#: between faces 26 against 17 degrees.  Not on a sheet with folds (non-linear rows, the
+#: creases): a fold's targets may have no folded state (a crease pattern at one
+#: fraction), and such frames ran their 1000 iterations (hypar.svg: another branch, no
+#: saddle; the map-fold vertex at 1146 vertices 1.5 s a frame)
+PD_FRAME_ITERATIONS, PD_FRAME_TOLERANCE = 1000, 1e-3
 #: a rejected Anderson candidate restarts the history in a frame (Peng et al.), not in
-#: a solve: a call asking more iterations than a frame's budget (SOLVE_ITERATIONS; the
-#: hybrid solver's PD frames run at most 1000, hybrid.PD_FRAME_ITERATIONS) or a
-#: tolerance below SOLVE_TOLERANCE -- in the hybrid solver, a solve PD finishes itself
-#: (not one below SOLVE_TOLERANCE where Gauss-Newton may take over: hybrid.py).
+#: a solve (``is_solve``): a call asking more iterations than a frame's budget
+#: (PD_FRAME_ITERATIONS) or a tolerance below SOLVE_TOLERANCE -- in the hybrid solver,
+#: a solve PD finishes itself (not one below SOLVE_TOLERANCE where Gauss-Newton may
+#: take over: hybrid.py).
 #: On the jittered square compressed by 20% (bench relax-irregular, 10k) 79% of the
 #: candidates were rejected, so that the history never grew past one step: PD to 1e-3
 #: took 1419 steps, 3.3 s; kept, 254 steps, 0.55 s, with 30 rejections.  In frames
@@ -134,7 +150,6 @@ ANDERSON_DEPTH = 5
 #: edge drag 11.5-13.2 against 11.9-17.4 ms; only the regular edge drag was faster
 #: without (the quick run's 40 frames: 3.7 against 1.9 ms; its point drag 14.7
 #: against 23.8 ms)
-SOLVE_ITERATIONS = 1000
 SOLVE_TOLERANCE = 1e-4
 #: weight of the proximal term of the global step, relative to the mean degree
 PROXIMAL = 1e-8
@@ -380,7 +395,7 @@ class ProjectiveDynamics(Solver):
     def anderson_step(self, x: np.ndarray, control: Control, restart: bool = True) -> None:
         """One Anderson-accelerated PD step on x, in place; the PD energy does not rise.
         ``restart``: a rejected candidate empties the history (in frames, not in solves:
-        SOLVE_ITERATIONS).
+        ``is_solve``).
 
         The mixing runs in numba on flattened (N, 3) arrays (grabbed rows are fixed
         points of G, so they mix to themselves); at 10k vertices numpy's temporaries
@@ -528,8 +543,8 @@ class ProjectiveDynamics(Solver):
 
 
 def is_solve(iterations: int, tolerance: float) -> bool:
-    """A call that asks more than a frame does (SOLVE_ITERATIONS, SOLVE_TOLERANCE)."""
-    return int(iterations) > SOLVE_ITERATIONS or 0.0 < tolerance < SOLVE_TOLERANCE
+    """A call that asks more than a frame does (PD_FRAME_ITERATIONS, SOLVE_TOLERANCE)."""
+    return int(iterations) > PD_FRAME_ITERATIONS or 0.0 < tolerance < SOLVE_TOLERANCE
 
 
 def _linear_rows_matrix(kind, weight: np.ndarray, n: int) -> sp.coo_matrix:
