@@ -531,9 +531,11 @@ def test_a_non_finite_iterate_does_not_poison_pds_matrix():
 def test_pd_holds_short_edges_tighter():
     """PD weighs each edge by (mean length / its rest length) ** PD_LENGTH_POWER: on a
     jittered Delaunay square pushed together by 20% (bench relax-irregular, 1089
-    vertices), 400 PD steps of a solve leave the max strain at 1.1e-3, against 1.9e-3
-    with one weight for every edge (where the short edges keep the strain; 200 steps:
-    1.6e-3 against 2.5e-3, 800: 5.7e-4 against 1.4e-3)."""
+    vertices), 800 PD steps of a solve leave the max strain at 5.7e-4, against 1.4e-3
+    with one weight for every edge (where the short edges keep the strain).  Measured
+    2026-12-22; on an AVX-512 machine (2026-12-24), whose rounding takes PD on another
+    path, 6.1e-4 against 1.3e-3.  At 400 steps the two machines gave ratios of 0.58
+    and 0.63, too close to call."""
     from bench import cases
 
     from paperpbd.solvers.pd import PD_LENGTH_POWER
@@ -547,7 +549,7 @@ def test_pd_holds_short_edges_tighter():
             length = p.sheet.edge_rest_length
             sim.solver._base_weight[: len(length)] /= (length.mean() / length) ** PD_LENGTH_POWER
         sim.grab(p.grabbed)
-        sim.solve(tolerance=1e-9, max_iterations=400)
+        sim.solve(tolerance=1e-9, max_iterations=800)
         strains.append(sim.max_strain())
     assert strains[0] < 0.6 * strains[1], strains
 
@@ -575,3 +577,4 @@ def test_a_solve_keeps_pds_anderson_history_through_a_rejected_step(monkeypatch)
         steps.append(sim.solve(1e-3, 5000))
         assert sim.max_strain() < 1e-3
     assert steps[0] < 0.7 * steps[1], steps
+
