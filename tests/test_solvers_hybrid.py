@@ -578,3 +578,30 @@ def test_a_solve_keeps_pds_anderson_history_through_a_rejected_step(monkeypatch)
         assert sim.max_strain() < 1e-3
     assert steps[0] < 0.7 * steps[1], steps
 
+
+@pytest.mark.parametrize("solve_limit, converges", [(None, True), (1000, False)])
+def test_a_solve_gets_gauss_newton_on_sheets_too_large_for_it_in_frames(
+        monkeypatch, solve_limit, converges):
+    """A solve (pd.is_solve) hands a stalled PD over to whole-sheet Gauss-Newton on sheets
+    of up to GN_SOLVE_MAX_VERTICES vertices, above the limit of a long frame
+    (GN_LONG_CALL_MAX_VERTICES), whose 1000 iterations stay PD's.  The limits are set
+    under this 1.7k-vertex strip's size, as 20k and 50k are over 20k- and 50k-vertex
+    sheets'; with the solve's limit under it too, PD alone stays above 1e-6 (a 30.5k
+    strip: strain 5.0e-4 after 10,000 steps, against 7.6e-7 with Gauss-Newton)."""
+    from paperpbd.solvers import hybrid
+    from tests.test_converge import jittered_strip
+
+    monkeypatch.setattr(hybrid, "GN_LONG_CALL_MAX_VERTICES", 1000)
+    if solve_limit is not None:
+        monkeypatch.setattr(hybrid, "GN_SOLVE_MAX_VERTICES", solve_limit)
+    p = jittered_strip(80, 20, seed=3)
+    sheet = SheetModel(p)
+    assert sheet.n_vertices > 1000
+    a, b = p.nearest_vertex([0, 0.125])[0], p.nearest_vertex([1, 0.125])[0]
+    sim = Simulator(sheet)  # auto: hybrid, PD's frames (1000 iterations to 1e-3)
+    sim.grab([a, b])
+    sim.drag(b, [0.6, 0.125, 0.3], frames=10)
+    assert sim.solver.gn_steps == 0  # the frames stayed PD's
+    sim.solve(1e-6, 3000)
+    assert (sim.solver.gn_steps > 0) == converges
+    assert (sim.max_strain() < 1e-6) == converges

@@ -71,13 +71,26 @@ GN_FIRST_MEAN_STRAIN = 1e-2
 #: vertices (the benchmark's 1k drag) a step costs 17 ms against 0.2 ms for PD,
 #: and PD with predict() keeps every frame at 30 steps under 1.5e-3 (median 2e-5).
 GN_MAX_VERTICES = 1000
-#: ... except in a solve (a call asking more than PD_MAX iterations, or a tolerance
+#: ... except in a long call (one asking more than PD_MAX iterations, or a tolerance
 #: below SWITCH_STRAIN, which only Gauss-Newton reaches in its time), where PD
 #: hands over to Gauss-Newton once it stops making progress on sheets of up to this
 #: many vertices: a few factorisations cost less than thousands of stalled PD steps
 #: (a Delaunay 90-degree sector of 1330 vertices closed into a cone: PD alone stalled
 #: at strain 1.2e-3 after 3000 steps, 1.0 s; Gauss-Newton reached 6e-7 in 5 steps)
-GN_SOLVE_MAX_VERTICES = 20000
+GN_LONG_CALL_MAX_VERTICES = 20000
+#: ... and in a solve (pd.is_solve: more iterations than a frame's PD_FRAME_ITERATIONS,
+#: or a tolerance below its SOLVE_TOLERANCE) on sheets of up to this many vertices.
+#: Jittered Delaunay strips (bench.cases.jittered_rectangle, seed 1), two points held
+#: at the short ends, `solve(1e-6)` with Simulator defaults, PD alone (the limit at
+#: 20k) against Gauss-Newton allowed: after a 30-frame drag of one end to (0.6, 0.125,
+#: 0.3), 20.5k vertices 10,000 steps, 38 s, strain 1.25e-4, against 10 steps, 3.1 s,
+#: 7.8e-7; 30.5k 10,000 steps, 78 s, 5.0e-4, against 28 steps, 14 s, 9.9e-7; 50.7k
+#: 164 s, 1.1e-3, against 70 Gauss-Newton steps, 79 s, 2.4e-7 (988 MB); after a jump
+#: of one end to (0.9, 0.125, 0.1), 20.5k 94 s, 4.8e-5, against 15 s, 3.4e-7.  Not in
+#: frames (GN_LONG_CALL_MAX_VERTICES), whose 1000 iterations are long calls: the 50.7k
+#: drag's frames with Gauss-Newton ended crumpled (99th percentile of the angles
+#: between faces 25 degrees, against 7.9 with PD)
+GN_SOLVE_MAX_VERTICES = 60000
 #: on sheets too large for Gauss-Newton, a PD phase that stalls above the tolerance
 #: hands over to Gauss-Newton on a patch: the vertices of every edge strained more than
 #: PATCH_STRAIN_FRACTION of the max strain (and more than the tolerance), grown by
@@ -125,6 +138,12 @@ GN_CHUNK = 3
 #: handed back, ended at strain 2.1e-2; Gauss-Newton converged in 340 steps), nor
 #: with a stiff isometric energy, whose weight PD caps likewise (ENERGY_ROW_WEIGHT)
 GN_CHUNKS_JUDGED = 2
+#: Gauss-Newton's progress is the drop from the phase's start to its best error so far,
+#: as PD's is (its window's best), not to its last: its steps lower the energy while
+#: the max strain jumps up and down by 2-5x from step to step.  Judged by its last
+#: error, the jump of a 20.5k strip (GN_SOLVE_MAX_VERTICES) was handed back to PD 8
+#: times, whose steps move the sheet to PD's own bending, and the solve ran out its
+#: 10,000 steps at 6.5e-6 (95 s); by the best it converged, 3.4e-7 in 15-24 s
 
 
 @dataclass
@@ -178,7 +197,7 @@ class HybridSolver(Solver):
         self.stall_ratio = STALL_RATIO
         self.gn_steps = 0
         self.frame = FramePhase()
-        self._long_call = self._pd_finishes = self._pd_to_pd_max = False
+        self._long_call = self._solve = self._pd_finishes = self._pd_to_pd_max = False
         # whether Gauss-Newton finished the frame before the last and the last (None:
         # no frame solved since the grab): PD and Gauss-Newton weight bending
         # differently, so the jump between their equilibria is no motion to carry on
@@ -205,7 +224,8 @@ class HybridSolver(Solver):
 
     def _gn_allowed(self) -> bool:
         n = self.model.n_vertices
-        return n <= self.GN_MAX_VERTICES or (self._long_call and n <= GN_SOLVE_MAX_VERTICES)
+        return n <= self.GN_MAX_VERTICES or (self._long_call and n <= GN_LONG_CALL_MAX_VERTICES) \
+            or (self._solve and n <= GN_SOLVE_MAX_VERTICES)
 
     def _run_gn(self, state: State, control: Control, iterations: int,
                 tolerance: float) -> int:
@@ -312,11 +332,12 @@ class HybridSolver(Solver):
         pd, f, x = self.pd, self.frame, state.positions
         tight = 0.0 < tolerance < self.switch_strain  # only Gauss-Newton gets there
         self._long_call = int(iterations) > PD_MAX or tight
+        self._solve = is_solve(iterations, tolerance)
         # PD keeps its Anderson history through a rejected step (pd.is_solve)
         # where it finishes a solve itself; not where it leads Gauss-Newton in, whose
         # hand-over waits for PD's stall (bench relax, 10k, the chunk from 1.5e-4 to
         # 1e-5: 8.3e-6 against 7.6e-5 with the history kept)
-        self._pd_finishes = is_solve(iterations, tolerance) and not (tight and self._gn_allowed())
+        self._pd_finishes = self._solve and not (tight and self._gn_allowed())
         self.pd.refresh(control)
         # a frame next to point grabs, where Gauss-Newton folds the paper (PD_MAX)
         self._pd_to_pd_max = not tight and not self.patches and pd.point_grabs.size > 0 \
@@ -358,6 +379,7 @@ class HybridSolver(Solver):
         while done < budget:
             chunks = 0
             t0, error = time.perf_counter(), residual(self, x, control)
+            best = error
             while done < budget:
                 chunk = min(GN_CHUNK, budget - done)
                 n = self._run_gn(state, control, chunk, tolerance)
@@ -367,10 +389,11 @@ class HybridSolver(Solver):
                     return done
                 # the rate since the phase began, judged from the second chunk: from a
                 # stretched start Gauss-Newton's first steps lower the energy, not yet
-                # the max strain
+                # the max strain.  By the best error (GN_CHUNKS_JUDGED)
                 after = residual(self, x, control)
-                rate = np.log(error / after) / (time.perf_counter() - t0) \
-                    if after < error else 0.0
+                best = min(best, after)
+                rate = np.log(error / best) / (time.perf_counter() - t0) \
+                    if best < error else 0.0
                 if chunks >= GN_CHUNKS_JUDGED and not rate >= f.pd_rate:
                     break
             else:
