@@ -126,9 +126,12 @@ def _random_drag_run(seed, method="newton", recovers_below=1e-3):
 def test_random_drags_keep_the_invariants():
     """A generic random triangulation has few isometric motions (about one per boundary
     vertex), so some random targets lock it: finite, pinned and recovering always, and
-    inextensible under load in all but a few of the runs."""
+    inextensible under load in all but a few of the runs (seeds 0 and 7 lock; seed 9's
+    grabs are taut around a reflex corner of its outline, held at the path around it,
+    0.444, which only a fold at the corner reaches: 1.0e-3.  Held at the straight line
+    between them, 0.414, as before core/geodesic.py, it relaxed to 3.9e-7)."""
     loaded = np.array([_random_drag_run(seed) for seed in SEEDS])
-    assert (loaded < 1e-3).sum() >= len(SEEDS) - 2, loaded
+    assert (loaded < 1e-3).sum() >= len(SEEDS) - 3, loaded
 
 
 def test_random_drags_keep_the_invariants_in_pd_with_prediction(monkeypatch):

@@ -83,7 +83,10 @@ class Simulator:
             self.touched[sheet.piece[moved]] = True
         self.total_iterations = 0
         self.frames = 0
-        self._grab_limits = None  # (grabbed vertices, their pairs' rest distances)
+        # (grabbed vertices, their pairs' rest distances, the paths on the paper between
+        # them where found: nan where not yet)
+        self._grab_limits = None
+        self._rest_paths = None  # a RestPaths of the sheet, made when first needed
         self.solve_time = 0.0
 
     @property
@@ -156,7 +159,9 @@ class Simulator:
     def held_targets(self) -> np.ndarray:
         """(G, 3) where the grabbed vertices are actually held: the requested targets,
         pulled together where two grabs of one piece are asked to be farther apart than
-        their rest distance (paper cannot stretch, so it goes taut between them)."""
+        the shortest path on the paper between them (paper cannot stretch, so it goes
+        taut between them).  That path is the straight line at rest, or, where a cut or
+        a notch is in its way, the way around it (core/geodesic.py)."""
         from scipy.spatial.distance import pdist, squareform
 
         g, t = self.control.grabbed, self.control.targets
@@ -168,11 +173,15 @@ class Simulator:
         # grabbed vertices took 8 ms a frame in (G, G, 3) temporaries, of its 100)
         if self._grab_limits is None or not np.array_equal(self._grab_limits[0], g):
             piece = self.sheet.piece[g].astype(np.float64)[:, None]
-            self._grab_limits = (g.copy(), np.where(pdist(piece) == 0,
-                                                    pdist(self.sheet.rest[g]), np.inf))
-        if not (pdist(t) - self._grab_limits[1] > eps).any():
+            straight = np.where(pdist(piece) == 0, pdist(self.sheet.rest[g]), np.inf)
+            self._grab_limits = (g.copy(), straight, np.full(len(straight), np.nan))
+        over = pdist(t) - self._grab_limits[1] > eps
+        if not over.any():
             return t.copy()
-        limit = squareform(self._grab_limits[1])
+        limits = self._around(over)
+        if not (pdist(t) - limits > eps).any():
+            return t.copy()
+        limit = squareform(limits)
         p = t.copy()
         for _ in range(200):
             d = p[:, None] - p[None]
@@ -186,6 +195,23 @@ class Simulator:
             count = np.maximum((excess > 0).sum(1), 1)
             p -= 0.5 * pull.sum(1) / count[:, None]
         return p
+
+    def _around(self, over: np.ndarray) -> np.ndarray:
+        """The grab pairs' limits (condensed, as pdist's): the straight rest distance,
+        and for the pairs ``over`` it the shortest path on the paper (found once per
+        grab set)."""
+        g, straight, around = self._grab_limits
+        todo = over & np.isnan(around)
+        if todo.any():
+            if self._rest_paths is None:
+                from paperpbd.core.geodesic import RestPaths
+
+                self._rest_paths = RestPaths(self.sheet.rest, self.sheet.triangles,
+                                             self.sheet.piece)
+            i, j = np.triu_indices(len(g), 1)
+            for k in np.flatnonzero(todo):
+                around[k] = self._rest_paths.distance(int(g[i[k]]), int(g[j[k]]))
+        return np.where(np.isnan(around), straight, around)
 
     def infeasible_grabs(self, tolerance: float = 1e-9) -> np.ndarray:
         """Grabbed vertices whose requested target cannot be reached (taut sheet)."""
