@@ -85,7 +85,7 @@ GN_LONG_CALL_MAX_VERTICES = 20000
 #: 20k) against Gauss-Newton allowed: after a 30-frame drag of one end to (0.6, 0.125,
 #: 0.3), 20.5k vertices 10,000 steps, 38 s, strain 1.25e-4, against 10 steps, 3.1 s,
 #: 7.8e-7; 30.5k 10,000 steps, 78 s, 5.0e-4, against 28 steps, 14 s, 9.9e-7; 50.7k
-#: 186 s, 1.65e-4, against 301 steps (14 Gauss-Newton), 28 s, 3.3e-7 (1.1 GB); after a
+#: 186 s, 1.65e-4, against 301 steps (20 Gauss-Newton), 28 s, 3.3e-7 (1.1 GB); after a
 #: jump of one end to (0.9, 0.125, 0.1), 20.5k 94 s, 4.8e-5, against 15 s, 3.4e-7.  Not
 #: in frames (GN_LONG_CALL_MAX_VERTICES), whose 1000 iterations are long calls: the
 #: 50.7k drag's frames with Gauss-Newton ended crumpled (99th percentile of the angles
