@@ -605,3 +605,29 @@ def test_a_solve_gets_gauss_newton_on_sheets_too_large_for_it_in_frames(
     sim.solve(1e-6, 3000)
     assert (sim.solver.gn_steps > 0) == converges
     assert (sim.max_strain() < 1e-6) == converges
+
+
+def test_gauss_newtons_turns_double_after_each_hand_back(monkeypatch):
+    """Each time Gauss-Newton hands the frame back to PD, its next turn is judged after
+    twice as many chunks: from PD's state its first steps raise the max strain (PD's
+    minimum bends the sheet otherwise), and judged after two chunks every turn, the
+    jump of a 30.5k strip was handed back 8 times and its solve ran out its 10,000
+    steps at 5.9e-6 (doubling: 2.6e-7 in 251)."""
+    from paperpbd.solvers.hybrid import GN_CHUNK, GN_CHUNKS_JUDGED, FramePhase
+
+    solver, x = _compressed_square_in_a_solve()
+    solver.switch_strain = 1.0  # PD's turns end at their length, as below 1e-4 they do
+    solver.frame = FramePhase(pd=False, started=True, pd_rate=np.inf, window=(0.0, 1.0))
+    turns, pd_phase = [], solver._pd_phase
+
+    def pd_turn(*args):
+        turns.append(solver.gn_steps)
+        out = pd_phase(*args)
+        solver.frame.pd_rate = np.inf  # PD always the faster: every turn is judged out
+        return out
+
+    monkeypatch.setattr(solver, "_pd_phase", pd_turn)
+    solver._gn_phase(State(x), solver.test_control, 400, 0.0)
+    lengths = np.diff([0, *turns])
+    first = GN_CHUNKS_JUDGED * GN_CHUNK
+    assert lengths[:3].tolist() == [first, 2 * first, 4 * first]

@@ -143,7 +143,15 @@ GN_CHUNKS_JUDGED = 2
 #: the max strain jumps up and down by 2-5x from step to step.  Judged by its last
 #: error, the jump of a 20.5k strip (GN_SOLVE_MAX_VERTICES) was handed back to PD 8
 #: times, whose steps move the sheet to PD's own bending, and the solve ran out its
-#: 10,000 steps at 6.5e-6 (95 s); by the best it converged, 3.4e-7 in 15-24 s
+#: 10,000 steps at 6.5e-6 (95 s); by the best it converged, 3.4e-7 in 15-24 s.  And
+#: after each hand-back Gauss-Newton's next turn is judged after twice as many chunks
+#: (as PD's turns double, PD_CHECK): from PD's state its first steps raise the max
+#: strain (PD's minimum bends the sheet otherwise), by 2-10x, and PD's next turn,
+#: taking that out, looked fast.  The 30.5k strip's jump (bench/large_solve.py) was
+#: handed back 8 times, 10,000 steps, 102 s, 5.9e-6; doubling, once, 251 steps, 31 s,
+#: 2.6e-7 (45 Gauss-Newton steps in its second turn).  The jittered 10k square's
+#: solve(1e-5) (bench relax-irregular, floor near 5e-5) stops flat sooner: 999 steps,
+#: 23 s, 5.7e-4, against 654 steps, 63 s, 4.2e-4
 
 
 @dataclass
@@ -370,7 +378,8 @@ class HybridSolver(Solver):
         """Gauss-Newton on the whole sheet.  On a sheet above GN_MAX_VERTICES, after a PD
         phase, it runs GN_CHUNK steps at a time and hands the frame back to PD once its
         progress per second falls below PD's last (GN_CHUNK, GN_CHUNKS_JUDGED); PD gives
-        it back when it stalls again, after twice as many steps as the time before."""
+        it back when it stalls again, after twice as many steps as the time before, and
+        Gauss-Newton's next turn is judged after twice as many chunks."""
         f, x = self.frame, state.positions
         if f.pd_rate is None or self.model.n_vertices <= self.GN_MAX_VERTICES \
                 or self.pd.capped_rows:
@@ -394,7 +403,7 @@ class HybridSolver(Solver):
                 best = min(best, after)
                 rate = np.log(error / best) / (time.perf_counter() - t0) \
                     if best < error else 0.0
-                if chunks >= GN_CHUNKS_JUDGED and not rate >= f.pd_rate:
+                if chunks >= GN_CHUNKS_JUDGED * 2 ** f.handbacks and not rate >= f.pd_rate:
                     break
             else:
                 return done
