@@ -1,7 +1,8 @@
 """Regenerate every measured table and picture in docs/ (so that none goes stale).
 
     python bench/docs.py                  # everything (a few minutes on 2 shared cores)
-    python bench/docs.py --only pictures  # one part: shaping, strain, pictures, speed, bench
+    python bench/docs.py --only pictures  # one part: shaping, strain, pictures, speed, bench,
+                                          # meshes, large
 
 Each generated part of a markdown file sits between ``<!-- docs.py:begin NAME -->`` and
 ``<!-- docs.py:end NAME -->`` and is rewritten whole, ending with a line that names
@@ -285,8 +286,22 @@ def meshes() -> None:
 {time.perf_counter() - t:.0f} s wall.  {provenance(COMMAND + " --only meshes")}""")
 
 
+def large() -> None:
+    """docs/benchmarks.md: solves on 20k and 30k sheets (bench/large_solve.py)."""
+    import time
+
+    from bench import large_solve as run
+
+    t = time.perf_counter()
+    with contextlib.redirect_stdout(io.StringIO()):
+        text = run.main([])
+    replace_block(DOCS / "benchmarks.md", "large-solve", f"""{text}
+
+{time.perf_counter() - t:.0f} s wall.  {provenance(COMMAND + " --only large")}""")
+
+
 PARTS = {"shaping": shaping, "strain": strain, "pictures": pictures, "speed": speed,
-         "bench": bench, "meshes": meshes}
+         "bench": bench, "meshes": meshes, "large": large}
 
 
 def main(argv=None) -> int:
