@@ -71,7 +71,8 @@ def test_generated_blocks_are_well_formed():
         assert begins == ends, path.name
         names += begins
     assert sorted(names) == sorted(["shaping-scenes", "shaping-timings", "strain-map",
-                                    "pictures", "playback-speed", "quick-run", "meshes"])
+                                    "pictures", "playback-speed", "quick-run", "meshes",
+                                    "large-solve"])
     assert len(set(names)) == len(names)
 
 
