@@ -7,13 +7,15 @@ holds it; else it bends only at reflex corners of the outline (a slit's tip, a n
 inner corner), so it is the shortest path through the graph of straight lines the
 paper holds between the two points and those corners (the visibility graph, Lozano-
 Perez and Wesley 1979).  Whether the paper holds a line is found by walking it from
-triangle to triangle.
+triangle to triangle (``_visible``).
 
-Plain numpy and scipy; 2-D rest positions.
+numpy and scipy, the line walk in numba (a kirigami pattern's 121 reflex corners:
+7260 walks for the graph between them); 2-D rest positions.
 """
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
@@ -112,60 +114,70 @@ class RestPaths:
 
     def visible(self, a: int, b: int) -> bool:
         """Whether the straight line from vertex a to vertex b stays on the paper
-        (touching the outline is on it).  A walk along the line from triangle to
-        triangle: through an edge into its neighbour, and where the line meets a vertex,
-        on into the triangle about it that holds the line's direction; it leaves the
-        paper through an edge with no neighbour, or at a vertex none of whose triangles
-        holds the direction (the mouth of a slit, a notch's corner)."""
-        x, tri = self.rest, self.triangles
-        pa, d = x[a], x[b] - x[a]
-        if not d.any():
-            return a == b  # two vertices at one place: the lips of a cut
-        t, s0, vertex = -1, 0.0, a
-        for _ in range(4 * len(tri) + 8):
-            if vertex >= 0:  # on a vertex: on into the triangle that holds d
-                if vertex == b:
-                    return True
-                t = self._holding(vertex, d)
-                if t < 0:
-                    return False
-                vertex = -1
-            s1, k, r = np.inf, -1, 0.0
-            for j in range(3):
-                u, w = x[tri[t, j]], x[tri[t, (j + 1) % 3]]
-                e = w - u
-                den = d[0] * e[1] - d[1] * e[0]
-                if abs(den) <= 1e-14 * np.linalg.norm(d) * np.linalg.norm(e):
-                    continue  # along the edge: its end is met through the other edges
-                q = u - pa
-                s = (q[0] * e[1] - q[1] * e[0]) / den
-                rr = (q[0] * d[1] - q[1] * d[0]) / den
-                if s > s0 + 1e-12 and -1e-9 <= rr <= 1 + 1e-9 and s < s1:
-                    s1, k, r = s, j, rr
-            if k < 0 or s1 >= 1.0 - 1e-12:
-                return True  # b lies in this triangle
-            s0 = s1
-            if r <= 1e-9 or r >= 1.0 - 1e-9:  # through a corner: on from that vertex
-                vertex = int(tri[t, k] if r <= 1e-9 else tri[t, (k + 1) % 3])
-                continue
-            t = int(self._across[t, k])
+        (touching the outline is on it): ``_visible``."""
+        return bool(_visible(self.rest, self.triangles, self._across, self._vt_ptr,
+                             self._vt, int(a), int(b)))
+
+
+@nb.njit(cache=True)
+def _visible(x, tri, across, vt_ptr, vt, a, b):
+    """A walk along the line from vertex a to vertex b, triangle to triangle: through an
+    edge into its neighbour, and where the line meets a vertex, on into the triangle
+    about it that holds the line's direction.  It leaves the paper through an edge
+    with no neighbour (``across`` -1), or at a vertex none of whose triangles holds the
+    direction (the mouth of a slit, a notch's corner).  The line's parameter s runs
+    from 0 at a to 1 at b."""
+    dx, dy = x[b, 0] - x[a, 0], x[b, 1] - x[a, 1]
+    dn = np.hypot(dx, dy)
+    if dn == 0.0:
+        return a == b  # two vertices at one place: the lips of a cut
+    t, s0, vertex = -1, 0.0, a
+    for _ in range(4 * len(tri) + 8):
+        if vertex >= 0:  # on a vertex: on into the triangle that holds the direction
+            if vertex == b:
+                return True
+            t = -1
+            for q in range(vt_ptr[vertex], vt_ptr[vertex + 1]):
+                c = vt[q]
+                k = 0
+                while tri[c, k] != vertex:
+                    k += 1
+                u, w = tri[c, (k + 1) % 3], tri[c, (k + 2) % 3]
+                e1x, e1y = x[u, 0] - x[vertex, 0], x[u, 1] - x[vertex, 1]
+                e2x, e2y = x[w, 0] - x[vertex, 0], x[w, 1] - x[vertex, 1]
+                n1, n2 = np.hypot(e1x, e1y), np.hypot(e2x, e2y)
+                # the corner's edges included: a line along the outline is on the paper
+                if (e1x * dy - e1y * dx) / (n1 * dn) >= -1e-12 \
+                        and (dx * e2y - dy * e2x) / (n2 * dn) >= -1e-12:
+                    t = c
+                    break
+            if t < 0:
+                return False
+            vertex = -1
+        s1, k, r = np.inf, -1, 0.0
+        for j in range(3):
+            u, w = tri[t, j], tri[t, (j + 1) % 3]
+            ex, ey = x[w, 0] - x[u, 0], x[w, 1] - x[u, 1]
+            den = dx * ey - dy * ex
+            if abs(den) <= 1e-14 * dn * np.hypot(ex, ey):
+                continue  # along the edge: its end is met through the other edges
+            qx, qy = x[u, 0] - x[a, 0], x[u, 1] - x[a, 1]
+            s = (qx * ey - qy * ex) / den
+            rr = (qx * dy - qy * dx) / den
+            if s > s0 + 1e-12 and -1e-9 <= rr <= 1.0 + 1e-9 and s < s1:
+                s1, k, r = s, j, rr
+        if k < 0 or s1 >= 1.0 - 1e-12:
+            return True  # b lies in this triangle
+        s0 = s1
+        if r <= 1e-9:  # through a corner: on from that vertex
+            vertex = tri[t, k]
+        elif r >= 1.0 - 1e-9:
+            vertex = tri[t, (k + 1) % 3]
+        else:
+            t = across[t, k]
             if t < 0:
                 return False  # out through a cut or the outline
-        return False
-
-    def _holding(self, v: int, d: np.ndarray) -> int:
-        """A triangle about vertex v whose corner at v holds the direction d (its edges
-        included), or -1."""
-        x, tri = self.rest, self.triangles
-        dn = d / np.linalg.norm(d)
-        for t in self._triangles_of(v):
-            k = int(np.flatnonzero(tri[t] == v)[0])
-            e1 = x[tri[t, (k + 1) % 3]] - x[v]
-            e2 = x[tri[t, (k + 2) % 3]] - x[v]
-            e1, e2 = e1 / np.linalg.norm(e1), e2 / np.linalg.norm(e2)
-            if e1[0] * dn[1] - e1[1] * dn[0] >= -1e-12 and dn[0] * e2[1] - dn[1] * e2[0] >= -1e-12:
-                return int(t)
-        return -1
+    return False
 
 
 def _angle(e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
