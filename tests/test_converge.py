@@ -198,3 +198,26 @@ def test_point_grab_drags_of_paper_with_isometric_bending_converge(seed):
     sim = fuzzed_drag_and_solve(seed, paper)
     assert sim.infeasible_grabs().size == 0
     assert sim.max_strain() < 1e-6
+
+
+@pytest.mark.slow
+def test_a_25k_vertex_pattern_file_solves_to_its_tolerance():
+    """Above the 20k vertices of a frame's Gauss-Newton a solve still converges
+    (hybrid.GN_SOLVE_MAX_VERTICES): the bundled 200 x 50 mm strip SVG meshed at 0.85 mm
+    (25,040 vertices), both short ends' middles grabbed, one carried up and in over 20
+    frames, then `solve(1e-6)`, every setting the default.  Measured 2026-12-24: 22 s,
+    converged in 50 iterations; before, 71 s and the iteration cap at 1.3e-4."""
+    from pathlib import Path
+
+    from paperpbd.scene import parse_scene, run_scene
+
+    svg = Path(__file__).resolve().parents[1] / "assets" / "patterns" / "paper_strip.svg"
+    raw = {"pattern": {"file": str(svg), "spacing": 0.85},
+           "steps": [{"grab": [{"near": [0, 25]}, {"near": [200, 25]}]},
+                     {"drag": {"vertex": {"near": [200, 25]}, "to": [120, 25, 60],
+                               "frames": 20}},
+                     {"solve": {"tolerance": 1e-6}}]}
+    run = run_scene(parse_scene(raw, source="<test>", scene_dir=svg.parent))
+    assert run.sim.sheet.n_vertices > 20000
+    assert run.solves[-1]["converged"], run.solves[-1]
+    assert run.sim.max_strain() < 1e-6
