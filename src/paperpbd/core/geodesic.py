@@ -39,7 +39,7 @@ class RestPaths:
     """
 
     def __init__(self, rest: np.ndarray, triangles: np.ndarray, piece: np.ndarray):
-        self.rest = np.asarray(rest, dtype=np.float64)[:, :2]
+        self.rest = np.ascontiguousarray(np.asarray(rest, dtype=np.float64)[:, :2])
         tri = np.asarray(triangles, dtype=np.int64).copy()
         p = self.rest[tri]
         e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
