@@ -19,6 +19,8 @@ import numba as nb
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
+from paperpbd.core.topology import edge_table
+
 #: a vertex of the outline whose triangles' angles sum to more than pi by this much
 #: (radians) is a reflex corner.  Not 0: a straight side of a pattern file, its
 #: coordinates rounded to 6 decimals, bends by up to 2e-4 rad at each vertex (1e-6
@@ -52,27 +54,20 @@ class RestPaths:
         self._vt_ptr = np.searchsorted(tri.ravel()[order], np.arange(nv + 1))
         self._vt = order // 3  # the triangles about each vertex
         # the triangle across each triangle's edge k (tri[t, k] -> tri[t, k + 1]), -1
-        # at a cut or the outline
-        a, b = tri, np.roll(tri, -1, axis=1)
-        key = (np.minimum(a, b) * nv + np.maximum(a, b)).ravel()
-        order = np.argsort(key, kind="stable")
-        same = key[order][1:] == key[order][:-1]
-        across = -np.ones(3 * n, np.int64)
-        first, second = order[:-1][same], order[1:][same]
-        across[first], across[second] = second // 3, first // 3
-        self._across = across.reshape(n, 3)
-        # reflex corners: on the outline (an edge with no neighbour), angles over pi
+        # at a cut or the outline; half-edges come in those blocks (directed_edges)
+        table = edge_table(tri)
+        sides = table.edge_triangles[table.inverse]
+        across = np.where(sides[:, 0] == table.owner, sides[:, 1], sides[:, 0])
+        self._across = np.ascontiguousarray(across.reshape(3, n).T)
+        # reflex corners: on the outline, their triangles' angles over pi
         outline = np.zeros(nv, bool)
-        outline[a.ravel()[across < 0]] = True
+        outline[table.boundary_edges().ravel()] = True
         u, v, w = (p[:, k] for k in range(3))
         angles = np.column_stack([_angle(v - u, w - u), _angle(w - v, u - v),
                                   _angle(u - w, v - w)])
         total = np.bincount(tri.ravel(), angles.ravel(), minlength=nv)
         self.reflex = np.flatnonzero(outline & (total > np.pi + REFLEX_TOLERANCE))
         self._reflex_graph = {}  # piece -> (its reflex corners, their visibility lengths)
-
-    def _triangles_of(self, v: int) -> np.ndarray:
-        return self._vt[self._vt_ptr[v]: self._vt_ptr[v + 1]]
 
     def distance(self, a: int, b: int) -> float:
         """Length of the shortest path on the paper from vertex a to vertex b (inf where
@@ -83,19 +78,18 @@ class RestPaths:
             return np.inf
         corners, between = self._corners(int(self.piece[a]))
         if corners.size == 0 or self.visible(a, b):  # a convex piece holds every line
-            return float(np.linalg.norm(self.rest[b] - self.rest[a]))
+            return self._length(a, b)
         m = len(corners)
         graph = np.zeros((m + 2, m + 2))
         graph[2:, 2:] = between
         for i, end in enumerate((a, b)):
             for j, c in enumerate(corners):
                 if c == end or self.visible(end, c):
-                    graph[i, 2 + j] = graph[2 + j, i] = \
-                        max(float(np.linalg.norm(self.rest[c] - self.rest[end])), 1e-300)
+                    graph[i, 2 + j] = graph[2 + j, i] = self._length(end, c, edge=True)
         around = float(dijkstra(graph, indices=0)[1])
         # no way round through the corners: the line is held off only by corners under
         # REFLEX_TOLERANCE, and is the path
-        return around if np.isfinite(around) else float(np.linalg.norm(self.rest[b] - self.rest[a]))
+        return around if np.isfinite(around) else self._length(a, b)
 
     def _corners(self, piece: int) -> tuple[np.ndarray, np.ndarray]:
         """The piece's reflex corners and the lengths of the lines between them that
@@ -107,10 +101,16 @@ class RestPaths:
             for i in range(m):
                 for j in range(i + 1, m):
                     if self.visible(corners[i], corners[j]):
-                        between[i, j] = between[j, i] = max(float(np.linalg.norm(
-                            self.rest[corners[j]] - self.rest[corners[i]])), 1e-300)
+                        between[i, j] = between[j, i] = \
+                            self._length(corners[i], corners[j], edge=True)
             self._reflex_graph[piece] = (corners, between)
         return self._reflex_graph[piece]
+
+    def _length(self, a: int, b: int, edge: bool = False) -> float:
+        """The straight rest distance from a to b; as a graph ``edge``, at least 1e-300
+        (csgraph reads a 0 in a dense graph as no edge: a cut's two lips)."""
+        d = float(np.linalg.norm(self.rest[b] - self.rest[a]))
+        return max(d, 1e-300) if edge else d
 
     def visible(self, a: int, b: int) -> bool:
         """Whether the straight line from vertex a to vertex b stays on the paper
