@@ -272,32 +272,29 @@ times up to 2x longer; ratios within the run hold).  The report and its JSON:
 {provenance(COMMAND + " --only bench")}""")
 
 
-def meshes() -> None:
-    """docs/benchmarks.md: the jittered 10k drags on four meshes (bench/meshes.py)."""
+def _table_part(module, block: str, part: str) -> None:
+    """docs/benchmarks.md's ``block``: the table ``bench/<module>.py`` prints at its
+    defaults, its wall time and the provenance of ``--only part``."""
+    import importlib
     import time
 
-    from bench import meshes as run
-
+    run = importlib.import_module(f"bench.{module}")
     t = time.perf_counter()
     with contextlib.redirect_stdout(io.StringIO()):
         text = run.main([])
-    replace_block(DOCS / "benchmarks.md", "meshes", f"""{text}
+    replace_block(DOCS / "benchmarks.md", block, f"""{text}
 
-{time.perf_counter() - t:.0f} s wall.  {provenance(COMMAND + " --only meshes")}""")
+{time.perf_counter() - t:.0f} s wall.  {provenance(COMMAND + " --only " + part)}""")
+
+
+def meshes() -> None:
+    """docs/benchmarks.md: the jittered 10k drags on four meshes (bench/meshes.py)."""
+    _table_part("meshes", "meshes", "meshes")
 
 
 def large() -> None:
     """docs/benchmarks.md: solves on 20k and 30k sheets (bench/large_solve.py)."""
-    import time
-
-    from bench import large_solve as run
-
-    t = time.perf_counter()
-    with contextlib.redirect_stdout(io.StringIO()):
-        text = run.main([])
-    replace_block(DOCS / "benchmarks.md", "large-solve", f"""{text}
-
-{time.perf_counter() - t:.0f} s wall.  {provenance(COMMAND + " --only large")}""")
+    _table_part("large_solve", "large-solve", "large")
 
 
 PARTS = {"shaping": shaping, "strain": strain, "pictures": pictures, "speed": speed,
