@@ -49,10 +49,10 @@ def run(size: str, start: str) -> dict:
     else:
         sim.set_target(b, np.array(to))
     t1 = time.perf_counter()
-    gn0 = sim.solver.gn_steps if hasattr(sim.solver, "gn_steps") else 0
+    gn0 = getattr(sim.solver, "gn_steps", 0)  # hybrid's count (a newton solver has none)
     n = sim.solve(1e-6)
     t2 = time.perf_counter()
-    gn = (sim.solver.gn_steps if hasattr(sim.solver, "gn_steps") else 0) - gn0
+    gn = getattr(sim.solver, "gn_steps", 0) - gn0
     return {"size": size, "start": start, "n_vertices": sheet.n_vertices,
             "start_s": t1 - t0, "iterations": n, "gn_steps": gn, "solve_s": t2 - t1,
             "max_strain": sim.max_strain(), "method": sim.method,
