@@ -89,3 +89,22 @@ def test_grabs_across_a_slit_may_go_farther_apart_than_their_straight_line():
     held = sim.held_targets()
     assert sorted(sim.infeasible_grabs().tolist()) == sorted([a, b])
     assert np.linalg.norm(held[1] - held[0]) == pytest.approx(2 * np.hypot(0.05, 0.8), rel=1e-9)
+
+
+def test_the_two_lips_of_a_slit_are_as_far_apart_as_the_way_round_its_tip():
+    """A slit's lips have a vertex each at one place; the straight line that reaches
+    the other lip's is not on the paper.  It was taken for one: from the left finger's
+    tip to the right lip's vertex 0.30, the straight line, and back 1.30, round the tip."""
+    p = slit_square()
+    sheet = pp.SheetModel(p)
+    g = paths(sheet)
+    copies = np.flatnonzero(np.all(np.isclose(sheet.rest, [0.5, 0.3]), axis=1))
+    assert len(copies) == 2
+    side = [sheet.rest[sheet.neighbors[sheet.neighbors_ptr[v]:sheet.neighbors_ptr[v + 1]], 0]
+            .mean() for v in copies]
+    left, right = copies[np.argsort(side)]
+    assert g.distance(left, right) == pytest.approx(2 * 0.5, rel=1e-12)
+    tip = p.nearest_vertex([0.45, 0.0])[0]
+    assert g.distance(tip, left) == pytest.approx(np.hypot(0.05, 0.3), rel=1e-12)
+    for ends in ((tip, right), (right, tip)):
+        assert g.distance(*ends) == pytest.approx(np.hypot(0.05, 0.8) + 0.5, rel=1e-12)

@@ -126,7 +126,8 @@ def _visible(x, tri, across, vt_ptr, vt, a, b):
     about it that holds the line's direction.  It leaves the paper through an edge
     with no neighbour (``across`` -1), or at a vertex none of whose triangles holds the
     direction (the mouth of a slit, a notch's corner).  The line's parameter s runs
-    from 0 at a to 1 at b."""
+    from 0 at a to 1 at b.  It must end at b itself: a cut's two lips have a vertex
+    each at one place, and the line that reaches the other lip's has not reached b."""
     dx, dy = x[b, 0] - x[a, 0], x[b, 1] - x[a, 1]
     dn = np.hypot(dx, dy)
     if dn == 0.0:
@@ -136,6 +137,8 @@ def _visible(x, tri, across, vt_ptr, vt, a, b):
         if vertex >= 0:  # on a vertex: on into the triangle that holds the direction
             if vertex == b:
                 return True
+            if s0 >= 1.0 - 1e-12:
+                return False  # at b's place, on the other lip of a cut
             t = -1
             for q in range(vt_ptr[vertex], vt_ptr[vertex + 1]):
                 c = vt[q]
@@ -166,8 +169,12 @@ def _visible(x, tri, across, vt_ptr, vt, a, b):
             rr = (qx * dy - qy * dx) / den
             if s > s0 + 1e-12 and -1e-9 <= rr <= 1.0 + 1e-9 and s < s1:
                 s1, k, r = s, j, rr
-        if k < 0 or s1 >= 1.0 - 1e-12:
-            return True  # b lies in this triangle
+        if k < 0 or s1 >= 1.0 - 1e-12:  # b's place is in this triangle: b's own
+            for j in range(3):  # corner, unless it is the other lip's copy of b
+                c = tri[t, j]
+                if c != b and x[c, 0] == x[b, 0] and x[c, 1] == x[b, 1]:
+                    return False
+            return True
         s0 = s1
         if r <= 1e-9:  # through a corner: on from that vertex
             vertex = tri[t, k]
