@@ -168,3 +168,57 @@ def test_node_keys_from_the_caller_give_the_same_analysis():
     given.factor(a.data)
     b = np.arange(a.shape[0], dtype=float)
     assert np.array_equal(found.solve(b), given.solve(b))
+
+
+def _square_node_graph(cells):
+    """(ptr, idx, keys, n) of a jittered square's vertex graph (its edges, diagonal
+    included): the node graph of a 1-block pattern."""
+    from paperpbd.solvers import cholesky as ch
+
+    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 1.0, cells, cells))
+    n = sheet.n_vertices
+    i, j = sheet.edges[:, 0], sheet.edges[:, 1]
+    keys = np.unique(np.concatenate([i * n + j, j * n + i, np.arange(n) * (n + 1)]))
+    ptr, idx = ch._csr(keys // n, keys % n, n)
+    return ptr, idx, keys, n
+
+
+def test_a_large_sheet_is_ordered_by_nested_dissection_where_it_costs_less():
+    """From DISSECTION_FROM nodes on the order is the cheaper of minimum degree and
+    nested dissection (on a 10k square, dissection: 30% fewer operations on newton's
+    node graph, bench/orderings.py); below, and with no pymetis, minimum degree."""
+    from paperpbd.solvers import cholesky as ch
+
+    ptr, idx, keys, n = _square_node_graph(100)
+    assert n >= ch.DISSECTION_FROM
+    mmd, nd = ch._min_degree_order(ptr, idx, n), ch.dissection_order(ptr, idx, n)
+    assert np.array_equal(np.sort(nd), np.arange(n))
+    kept = ch._fill_order(ptr, idx, keys, n)
+    assert ch.operations(nd, keys, n) < 0.9 * ch.operations(mmd, keys, n)
+    assert np.array_equal(kept, nd)
+    ptr_s, idx_s, keys_s, n_s = _square_node_graph(30)
+    assert np.array_equal(ch._fill_order(ptr_s, idx_s, keys_s, n_s),
+                          ch._min_degree_order(ptr_s, idx_s, n_s))
+
+
+def test_with_no_pymetis_the_order_is_minimum_degree(monkeypatch):
+    from paperpbd.solvers import cholesky as ch
+
+    ptr, idx, keys, n = _square_node_graph(100)
+    monkeypatch.setattr(ch, "pymetis", None)
+    assert np.array_equal(ch._fill_order(ptr, idx, keys, n), ch._min_degree_order(ptr, idx, n))
+
+
+def test_a_dissection_ordered_factorisation_solves():
+    """A matrix large enough for nested dissection factors and solves as SuperLU does."""
+    from paperpbd.solvers import cholesky as ch
+
+    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 1.0, 90, 90))
+    assert sheet.n_vertices >= ch.DISSECTION_FROM
+    a = mesh_matrix(sheet)
+    a.sort_indices()
+    chol = SparseCholesky(a.indptr, a.indices, a.shape[0], block=3)
+    chol.factor(a.data)
+    b = np.random.default_rng(0).standard_normal(a.shape[0])
+    expected = spsolve(a.tocsc(), b)
+    assert np.abs(chol.solve(b) - expected).max() <= 1e-8 * np.abs(expected).max()

@@ -12,7 +12,8 @@ and SuperLU (scipy's) has no Cholesky, no dense kernels and no reuse of its anal
 ``block`` is the number of unknowns per node (3 for a vertex's x, y, z): the order
 and the supernodes are made on the node graph, which is block^2 times smaller.  The
 order is SuperLU's minimum degree on that graph (scipy exposes no ordering on its
-own).  Amalgamation follows CHOLMOD's default relaxation rule.
+own), or METIS's nested dissection (pymetis) where that needs fewer operations
+(``_fill_order``).  Amalgamation follows CHOLMOD's default relaxation rule.
 """
 
 from __future__ import annotations
@@ -25,6 +26,11 @@ from numba.extending import get_cython_function_address
 from scipy.sparse import csc_matrix
 from scipy.sparse.linalg import splu
 from threadpoolctl import ThreadpoolController
+
+try:
+    import pymetis
+except ImportError:  # a platform with no wheel: minimum degree alone
+    pymetis = None
 
 # LAPACK / BLAS from scipy, as external symbols: numba caches a kernel that calls a
 # named symbol (a ctypes pointer would be a "dynamic global" and stop the cache)
@@ -44,6 +50,15 @@ _dgemm = types.ExternalFunction("paperpbd_dgemm", types.void(*[_vp] * 13))
 RELAX_ALWAYS = 4
 RELAX_RULES = ((16, 0.8), (48, 0.1))
 RELAX_ANY_SIZE = 0.05
+#: from this many nodes on, nested dissection is tried beside minimum degree and the
+#: order whose factorisation costs fewer operations is kept.  Operations (the sum of
+#: the squared column counts of L) of nested dissection against minimum degree on
+#: Gauss-Newton's node graphs (edges and bend links) of jittered Delaunay sheets
+#: (``python bench/orderings.py``): 1 x 0.25 strips of 1k, 2k, 4k, 6k, 10k vertices
+#: +38%, +32%, +22%, +5%, 0%, of 20k, 30k, 50k -12%, -22%, -25%; the shaped cones
+#: of 1.3k and 9.9k +11% and -16%, the squares of 1.1k and 10.2k +5% and -30%.  The
+#: comparison costs an order and a symbolic pass more (0.06 s at 10k, 0.4 s at 50k)
+DISSECTION_FROM = 8000
 
 
 _blas = None
@@ -81,7 +96,7 @@ class SparseCholesky:
         keys = _node_pairs(indptr, indices, row_of, block, nodes) if node_keys is None \
             else np.asarray(node_keys, np.int64)
         graph_ptr, graph_idx = _csr(keys // nodes, keys % nodes, nodes)
-        order = _min_degree_order(graph_ptr, graph_idx, nodes)
+        order = _fill_order(graph_ptr, graph_idx, keys, nodes)
         # the order postordered by its elimination tree (same fill, panels contiguous)
         inv = np.empty(nodes, np.int64)
         inv[order] = np.arange(nodes)
@@ -183,6 +198,36 @@ def _csr(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, np.nda
     key = np.sort(rows.astype(np.int64) * n + cols)
     ptr = np.concatenate([[0], np.cumsum(np.bincount(key // n, minlength=n))])
     return ptr.astype(np.int64), (key % n).astype(np.int64)
+
+
+def _fill_order(ptr: np.ndarray, idx: np.ndarray, keys: np.ndarray, n: int) -> np.ndarray:
+    """Old node at each new position: minimum degree, or from DISSECTION_FROM nodes on
+    nested dissection where its factorisation costs fewer operations."""
+    order = _min_degree_order(ptr, idx, n)
+    if n < DISSECTION_FROM or pymetis is None:
+        return order
+    return min((order, dissection_order(ptr, idx, n)), key=lambda o: operations(o, keys, n))
+
+
+def dissection_order(ptr: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
+    """Old node at each new position: METIS's multilevel nested dissection of the
+    graph (its CSR pattern, the diagonal dropped; METIS's fixed seed: one answer)."""
+    rows = np.repeat(np.arange(n), np.diff(ptr))
+    off = rows != idx
+    adj_ptr = np.concatenate([[0], np.cumsum(np.bincount(rows[off], minlength=n))])
+    perm, _ = pymetis.nested_dissection(adjacency=pymetis.CSRAdjacency(adj_ptr, idx[off]))
+    return np.asarray(perm, np.int64)
+
+
+def operations(order: np.ndarray, keys: np.ndarray, n: int) -> float:
+    """The sum of the squared column counts of L in ``order`` (old node at each new
+    position), for the node graph of the sorted keys I * n + J: what a factorisation
+    costs, up to the block's constant."""
+    inv = np.empty(n, np.int64)
+    inv[order] = np.arange(n)
+    ptr, idx = _csr(inv[keys // n], inv[keys % n], n)
+    lp, _ = _l_pattern(ptr, idx, _etree(ptr, idx))
+    return float((np.diff(lp).astype(np.float64) ** 2).sum())
 
 
 def _min_degree_order(ptr: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
