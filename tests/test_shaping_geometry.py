@@ -299,7 +299,8 @@ def test_the_darts_close_in_the_papers_variant():
     degrees; before the dart fix 5.6e-2, 2.4e-3 and 179.5).  Not under the solve's
     1e-6: each dart's cone map starts from the last one's solved state, and on an
     AVX-512 machine (2026-12-24: 3.4e-4, 2.6e-5, 81 degrees) the rounding of those
-    solves left two rim grabs 2.6e-3 farther apart than the paper between them."""
+    solves left two rim grabs 2.6e-3 farther apart than the paper between them (at
+    30f30bd, on the same machine: 3.5e-4, 9.6e-7, 80 degrees)."""
     import json
     from pathlib import Path
 
