@@ -631,3 +631,39 @@ def test_gauss_newtons_turns_double_after_each_hand_back(monkeypatch):
     lengths = np.diff([0, *turns])
     first = GN_CHUNKS_JUDGED * GN_CHUNK
     assert lengths[:3].tolist() == [first, 2 * first, 4 * first]
+
+
+def test_a_solves_hand_overs_do_not_depend_on_the_machines_speed(monkeypatch):
+    """PD and Gauss-Newton's rates are per second of the work's estimate, not of the
+    wall clock: a solve takes the same path however loaded the machine is (with the
+    wall clock a 30.5k strip's jump took 287 steps in one run and 529 in the next).
+    Here the wall clock runs at random speeds in the second run; the result is the same
+    to the bit."""
+    import time
+
+    from paperpbd.solvers import hybrid
+    from tests.test_converge import jittered_strip
+
+    monkeypatch.setattr(hybrid, "GN_LONG_CALL_MAX_VERTICES", 1000)
+    p = jittered_strip(80, 20, seed=3)
+    sheet = SheetModel(p)
+    a, b = p.nearest_vertex([0, 0.125])[0], p.nearest_vertex([1, 0.125])[0]
+
+    def run():
+        sim = Simulator(sheet)
+        sim.grab([a, b])
+        sim.set_target(b, [0.9, 0.125, 0.1])
+        sim.solve(1e-6, 3000)
+        return sim.positions.copy(), sim.solver.gn_steps, sim.solver.pd_steps
+
+    first, gn_steps, pd_steps = run()
+    assert gn_steps > 0 and pd_steps > 0  # both ran, so hand-overs were judged
+    rng, clock = np.random.default_rng(0), [0.0]
+
+    def erratic():
+        clock[0] += rng.exponential(1.0) ** 4  # from microseconds to minutes a call
+        return clock[0]
+
+    monkeypatch.setattr(time, "perf_counter", erratic)
+    second, *_ = run()
+    assert np.array_equal(first, second)

@@ -129,6 +129,10 @@ class SparseCholesky:
         self.stack_size = _stack_size(self.nrows, self.ncols, self.children_ptr,
                                       self.children)
         self.nnz = int(self.l_ptr[-1])
+        # sum over the unknowns' columns of their squared counts: panel s's k columns
+        # count m, m - 1, ..., m - k + 1
+        m, k = self.nrows.astype(np.float64), self.ncols.astype(np.float64)
+        self.operations = float((_squares(m) - _squares(m - k)).sum())
         self._lx = np.empty(self.nnz)
         self._front = np.empty(int((self.nrows ** 2).max()) if len(self.nrows) else 0)
         self._stack = np.empty(max(self.stack_size, 1))
@@ -160,6 +164,11 @@ class SparseCholesky:
         return out.reshape(b.shape)
 
     __call__ = solve
+
+
+def _squares(x: np.ndarray) -> np.ndarray:
+    """1^2 + 2^2 + ... + x^2."""
+    return x * (x + 1.0) * (2.0 * x + 1.0) / 6.0
 
 
 def block_csr(node_ptr: np.ndarray, node_cols: np.ndarray, block: int) \

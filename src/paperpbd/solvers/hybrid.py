@@ -10,7 +10,7 @@ where a factorisation of the whole sheet costs too much for a frame, a stalled P
 phase hands over to Gauss-Newton on a patch about the strained edges when the error
 is local and the sheet's bending resists a fold (the isometric energy), and a long
 call (a ``solve``) to Gauss-Newton on the whole sheet when it is not -- for as long as
-Gauss-Newton makes faster progress per second than PD did (a buckling, crumpling
+Gauss-Newton makes faster progress per second of work than PD did (a buckling, crumpling
 sheet: it does not).  Without either, PD runs the frame to its budget.  Next to
 point grabs on the paper's bend links a frame's PD is judged stalled only after PD_MAX
 steps: there Gauss-Newton, on a patch or the whole sheet, folds the sheet.
@@ -18,7 +18,6 @@ steps: there Gauss-Newton, on a patch or the whole sheet, folds the sheet.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -152,6 +151,19 @@ GN_CHUNKS_JUDGED = 2
 #: 2.6e-7 (45 Gauss-Newton steps in its second turn).  The jittered 10k square's
 #: solve(1e-5) (bench relax-irregular, floor near 5e-5) stops flat sooner: 999 steps,
 #: 23 s, 5.7e-4, against 654 steps, 63 s, 4.2e-4
+#:
+#: The rates are per second of an estimate of the work done (``_work``), not of the
+#: wall clock: with the wall clock the hand-overs moved with the machine's load, and
+#: one solve took other paths from run to run (the 30.5k jump of bench/large_solve.py:
+#: 287 steps in one run, 529 in the next).  The estimate's prices, measured on 2
+#: shared AMD EPYC cores (2026-12-24): a PD step PD_ENTRY_SECONDS per entry of PD's
+#: factor and per link (the 10k point drag: 224k + 60k entries, 1.16 ms); a
+#: factorisation GN_OPERATION_SECONDS per operation (the 10k cone: 1.5e9, 53-80 ms);
+#: a Gauss-Newton step's back-substitution and assembly GN_ENTRY_SECONDS per entry of
+#: its factor (5.9M: 10-14 ms).  A faster or slower machine scales them all alike
+PD_ENTRY_SECONDS = 4e-9
+GN_OPERATION_SECONDS = 4e-11
+GN_ENTRY_SECONDS = 2e-9
 
 
 @dataclass
@@ -166,8 +178,8 @@ class FramePhase:
     used_gn: bool = False  # Gauss-Newton ran in this frame
     stalled: bool = False  # PD stopped making progress (or ran PD_MAX steps)
     patch_failed: bool = False  # the error was not local enough for a patch
-    pd_rate: float | None = None  # PD's progress, ln(error drop) per second, last window
-    window: tuple[float, float] | None = None  # (time, best error) of that window's start
+    pd_rate: float | None = None  # PD's progress, ln(error drop) per second of work, last window
+    window: tuple[float, float] | None = None  # (work, best error) of that window's start
     window_best: float = np.inf  # best error of the window's PD steps (or its start)
     window_steps: int = 0  # PD steps in the window
     handbacks: int = 0  # times Gauss-Newton, slower than PD, handed the frame back
@@ -377,7 +389,7 @@ class HybridSolver(Solver):
     def _gn_phase(self, state: State, control: Control, budget: int, tolerance: float) -> int:
         """Gauss-Newton on the whole sheet.  On a sheet above GN_MAX_VERTICES, after a PD
         phase, it runs GN_CHUNK steps at a time and hands the frame back to PD once its
-        progress per second falls below PD's last (GN_CHUNK, GN_CHUNKS_JUDGED); PD gives
+        progress per second of work falls below PD's last (GN_CHUNK, GN_CHUNKS_JUDGED); PD gives
         it back when it stalls again, after twice as many steps as the time before, and
         Gauss-Newton's next turn is judged after twice as many chunks."""
         f, x = self.frame, state.positions
@@ -387,7 +399,7 @@ class HybridSolver(Solver):
         done = 0
         while done < budget:
             chunks = 0
-            t0, error = time.perf_counter(), residual(self, x, control)
+            t0, error = self._work(), residual(self, x, control)
             best = error
             while done < budget:
                 chunk = min(GN_CHUNK, budget - done)
@@ -401,8 +413,8 @@ class HybridSolver(Solver):
                 # the max strain.  By the best error (GN_CHUNKS_JUDGED)
                 after = residual(self, x, control)
                 best = min(best, after)
-                rate = np.log(error / best) / (time.perf_counter() - t0) \
-                    if best < error else 0.0
+                rate = np.log(error / best) / (self._work() - t0) \
+                    if best < error and self._work() > t0 else 0.0
                 if chunks >= GN_CHUNKS_JUDGED * 2 ** f.handbacks and not rate >= f.pd_rate:
                     break
             else:
@@ -423,21 +435,32 @@ class HybridSolver(Solver):
             # solve, handed back for good, ran PD for 5000 steps and ended at 1.1e-3)
         return done
 
-    @staticmethod
-    def _measure_pd(f: FramePhase) -> None:
-        """PD's progress since the window's start, ln(error drop) per second, and a new
-        window; a window of fewer than PD_CHECK steps (a hand-over between checks)
-        keeps the last rate."""
-        now, (t0, best0) = time.perf_counter(), f.window
+    def _work(self) -> float:
+        """The work done so far, in estimated seconds (PD_ENTRY_SECONDS,
+        GN_OPERATION_SECONDS, GN_ENTRY_SECONDS): the clock of the hand-overs."""
+        pd, gn = self.pd, self.gn
+        work = 0.0
+        if pd._factor is not None:
+            work += pd.steps * PD_ENTRY_SECONDS * (pd._factor.nnz + len(self.model.links))
+        ch = gn._cholesky
+        if ch is not None:
+            work += gn.factorisations * GN_OPERATION_SECONDS * ch.operations \
+                + self.gn_steps * GN_ENTRY_SECONDS * ch.nnz
+        return work
+
+    def _measure_pd(self, f: FramePhase) -> None:
+        """PD's progress since the window's start, ln(error drop) per second of work,
+        and a new window; a window of fewer than PD_CHECK steps (a hand-over between
+        checks) keeps the last rate."""
+        now, (t0, best0) = self._work(), f.window
         if f.pd_rate is None or f.window_steps >= PD_CHECK:
             f.pd_rate = float(np.log(best0 / f.window_best) / (now - t0)) \
                 if f.window_best < best0 and now > t0 else 0.0
         f.window, f.window_steps = (now, f.window_best), 0
 
-    @staticmethod
-    def _open_window(f: FramePhase, error: float) -> None:
+    def _open_window(self, f: FramePhase, error: float) -> None:
         """PD's next window starts now, at ``error``."""
-        f.window, f.window_best, f.window_steps = (time.perf_counter(), error), error, 0
+        f.window, f.window_best, f.window_steps = (self._work(), error), error, 0
 
     def _pd_phase(self, x: np.ndarray, control: Control, budget: int, tolerance: float,
                   strain: float) -> tuple[int, float]:

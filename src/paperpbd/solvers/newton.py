@@ -188,6 +188,8 @@ class GaussNewtonSolver(Solver):
         # L_e)^2, was tried for sliver meshes and made their drags worse (its conditioning)
         self.link_weight = np.where(links.is_bend, self.w_bend, self.w_stretch)
         self.damping = DAMPING_START
+        self.factorisations = 0  # numeric factorisations tried so far (for hybrid's clock)
+        self._cholesky = None  # the pattern's SparseCholesky (_build_pattern, _solve)
         self._polish_links = links.stretch_only()
         self._folds = any(not kind.linear for kind in model.rows)  # creases: SOFT_PENALTY
         self._edge_lam = np.zeros(self.sheet.n_edges)
@@ -401,6 +403,7 @@ class GaussNewtonSolver(Solver):
         if self._cholesky is None:
             self._cholesky = SparseCholesky(self._indptr, self._indices, self.n_dof, block=3,
                                             node_keys=self._node_keys)
+        self.factorisations += 1
         try:
             self._cholesky.factor(self._data)
             solve = self._cholesky.solve
