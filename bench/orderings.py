@@ -55,7 +55,7 @@ def row(case: str) -> str:
     ptr, idx = ch._csr(keys // n, keys % n, n)
     mmd = ch._min_degree_order(ptr, idx, n)
     nd = ch.dissection_order(ptr, idx, n)
-    ops = [ch.operations(o, keys, n) for o in (mmd, nd)]
+    ops = [ch.order_operations(o, keys, n) for o in (mmd, nd)]
     kept = ch._fill_order(ptr, idx, keys, n)
     name = "dissection" if np.array_equal(kept, nd) and not np.array_equal(kept, mmd) \
         else "minimum degree"

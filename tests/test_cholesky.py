@@ -194,7 +194,7 @@ def test_a_large_sheet_is_ordered_by_nested_dissection_where_it_costs_less():
     mmd, nd = ch._min_degree_order(ptr, idx, n), ch.dissection_order(ptr, idx, n)
     assert np.array_equal(np.sort(nd), np.arange(n))
     kept = ch._fill_order(ptr, idx, keys, n)
-    assert ch.operations(nd, keys, n) < 0.9 * ch.operations(mmd, keys, n)
+    assert ch.order_operations(nd, keys, n) < 0.9 * ch.order_operations(mmd, keys, n)
     assert np.array_equal(kept, nd)
     ptr_s, idx_s, keys_s, n_s = _square_node_graph(30)
     assert np.array_equal(ch._fill_order(ptr_s, idx_s, keys_s, n_s),

@@ -215,7 +215,7 @@ def _fill_order(ptr: np.ndarray, idx: np.ndarray, keys: np.ndarray, n: int) -> n
     order = _min_degree_order(ptr, idx, n)
     if n < DISSECTION_FROM or pymetis is None:
         return order
-    return min((order, dissection_order(ptr, idx, n)), key=lambda o: operations(o, keys, n))
+    return min((order, dissection_order(ptr, idx, n)), key=lambda o: order_operations(o, keys, n))
 
 
 def dissection_order(ptr: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
@@ -228,7 +228,7 @@ def dissection_order(ptr: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
     return np.asarray(perm, np.int64)
 
 
-def operations(order: np.ndarray, keys: np.ndarray, n: int) -> float:
+def order_operations(order: np.ndarray, keys: np.ndarray, n: int) -> float:
     """The sum of the squared column counts of L in ``order`` (old node at each new
     position), for the node graph of the sorted keys I * n + J: what a factorisation
     costs, up to the block's constant."""

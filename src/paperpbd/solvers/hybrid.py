@@ -438,15 +438,10 @@ class HybridSolver(Solver):
     def _work(self) -> float:
         """The work done so far, in estimated seconds (PD_ENTRY_SECONDS,
         GN_OPERATION_SECONDS, GN_ENTRY_SECONDS): the clock of the hand-overs."""
-        pd, gn = self.pd, self.gn
-        work = 0.0
-        if pd._factor is not None:
-            work += pd.steps * PD_ENTRY_SECONDS * (pd._factor.nnz + len(self.model.links))
-        ch = gn._cholesky
-        if ch is not None:
-            work += gn.factorisations * GN_OPERATION_SECONDS * ch.operations \
-                + self.gn_steps * GN_ENTRY_SECONDS * ch.nnz
-        return work
+        operations, entries = self.gn.factor_cost
+        return self.pd.steps * PD_ENTRY_SECONDS * self.pd.step_entries \
+            + self.gn.factorisations * GN_OPERATION_SECONDS * operations \
+            + self.gn_steps * GN_ENTRY_SECONDS * entries
 
     def _measure_pd(self, f: FramePhase) -> None:
         """PD's progress since the window's start, ln(error drop) per second of work,

@@ -206,6 +206,14 @@ class GaussNewtonSolver(Solver):
     def begin_frame(self) -> None:
         self._progress = None
 
+    @property
+    def factor_cost(self) -> tuple[float, int]:
+        """(operations, entries) of the pattern's factorisation, (0, 0) before its
+        analysis: what a factorisation and a back-substitution cost (hybrid's estimate
+        of the work done)."""
+        ch = self._cholesky
+        return (0.0, 0) if ch is None else (ch.operations, ch.nnz)
+
     def _build_pattern(self) -> None:
         """CSR pattern of J^T J over every kind, and each kind's (K, A, A, 3, 3) slots (the
         links' in their kernel's (L, 4, 3, 3) layout, ii, jj, ij, ji).

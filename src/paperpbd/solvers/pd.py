@@ -310,6 +310,12 @@ class ProjectiveDynamics(Solver):
             self.local = None
 
     @property
+    def step_entries(self) -> int:
+        """What a step touches: its factor's entries (0 before the factor is made) and
+        the links (hybrid's estimate of the work done)."""
+        return 0 if self._factor is None else self._factor.nnz + len(self.model.links)
+
+    @property
     def nothing_free(self) -> bool:
         """Every vertex is grabbed (or the grab set is not built yet): no PD step."""
         return self._matrix is None
