@@ -175,11 +175,12 @@ class Simulator:
             piece = self.sheet.piece[g].astype(np.float64)[:, None]
             straight = np.where(pdist(piece) == 0, pdist(self.sheet.rest[g]), np.inf)
             self._grab_limits = (g.copy(), straight, np.full(len(straight), np.nan))
-        over = pdist(t) - self._grab_limits[1] > eps
+        dist = pdist(t)
+        over = dist - self._grab_limits[1] > eps
         if not over.any():
             return t.copy()
         limits = self._around(over)
-        if not (pdist(t) - limits > eps).any():
+        if not (dist - limits > eps).any():
             return t.copy()
         limit = squareform(limits)
         p = t.copy()

@@ -158,9 +158,10 @@ GN_CHUNKS_JUDGED = 2
 #: 287 steps in one run, 529 in the next).  The estimate's prices, measured on 2
 #: shared AMD EPYC cores (2026-12-24): a PD step PD_ENTRY_SECONDS per entry of PD's
 #: factor and per link (the 10k point drag: 224k + 60k entries, 1.16 ms); a
-#: factorisation GN_OPERATION_SECONDS per operation (the 10k cone: 1.5e9, 53-80 ms);
-#: a Gauss-Newton step's back-substitution and assembly GN_ENTRY_SECONDS per entry of
-#: its factor (5.9M: 10-14 ms).  A faster or slower machine scales them all alike
+#: factorisation GN_OPERATION_SECONDS per operation (the 10k cone: 1.5e9, 53-80 ms),
+#: and its back-substitution and assembly GN_ENTRY_SECONDS per entry of its factor
+#: (5.9M: 10-14 ms).  Each is counted when it runs, at its own grab set's price.  A
+#: faster or slower machine scales them all alike
 PD_ENTRY_SECONDS = 4e-9
 GN_OPERATION_SECONDS = 4e-11
 GN_ENTRY_SECONDS = 2e-9
@@ -413,8 +414,8 @@ class HybridSolver(Solver):
                 # the max strain.  By the best error (GN_CHUNKS_JUDGED)
                 after = residual(self, x, control)
                 best = min(best, after)
-                rate = np.log(error / best) / (self._work() - t0) \
-                    if best < error and self._work() > t0 else 0.0
+                spent = self._work() - t0
+                rate = np.log(error / best) / spent if best < error and spent > 0 else 0.0
                 if chunks >= GN_CHUNKS_JUDGED * 2 ** f.handbacks and not rate >= f.pd_rate:
                     break
             else:
@@ -438,10 +439,9 @@ class HybridSolver(Solver):
     def _work(self) -> float:
         """The work done so far, in estimated seconds (PD_ENTRY_SECONDS,
         GN_OPERATION_SECONDS, GN_ENTRY_SECONDS): the clock of the hand-overs."""
-        operations, entries = self.gn.factor_cost
-        return self.pd.steps * PD_ENTRY_SECONDS * self.pd.step_entries \
-            + self.gn.factorisations * GN_OPERATION_SECONDS * operations \
-            + self.gn_steps * GN_ENTRY_SECONDS * entries
+        gn = self.gn
+        return PD_ENTRY_SECONDS * self.pd.work_entries \
+            + GN_OPERATION_SECONDS * gn.work_operations + GN_ENTRY_SECONDS * gn.work_entries
 
     def _measure_pd(self, f: FramePhase) -> None:
         """PD's progress since the window's start, ln(error drop) per second of work,

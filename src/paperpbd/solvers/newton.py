@@ -188,7 +188,9 @@ class GaussNewtonSolver(Solver):
         # L_e)^2, was tried for sliver meshes and made their drags worse (its conditioning)
         self.link_weight = np.where(links.is_bend, self.w_bend, self.w_stretch)
         self.damping = DAMPING_START
-        self.factorisations = 0  # numeric factorisations tried so far (for hybrid's clock)
+        # what the factorisations tried so far cost (hybrid's clock), each at its own
+        # pattern's price: their operations, and their factors' entries (a solve each)
+        self.work_operations, self.work_entries = 0.0, 0
         self._cholesky = None  # the pattern's SparseCholesky (_build_pattern, _solve)
         self._polish_links = links.stretch_only()
         self._folds = any(not kind.linear for kind in model.rows)  # creases: SOFT_PENALTY
@@ -205,14 +207,6 @@ class GaussNewtonSolver(Solver):
 
     def begin_frame(self) -> None:
         self._progress = None
-
-    @property
-    def factor_cost(self) -> tuple[float, int]:
-        """(operations, entries) of the pattern's factorisation, (0, 0) before its
-        analysis: what a factorisation and a back-substitution cost (hybrid's estimate
-        of the work done)."""
-        ch = self._cholesky
-        return (0.0, 0) if ch is None else (ch.operations, ch.nnz)
 
     def _build_pattern(self) -> None:
         """CSR pattern of J^T J over every kind, and each kind's (K, A, A, 3, 3) slots (the
@@ -411,7 +405,8 @@ class GaussNewtonSolver(Solver):
         if self._cholesky is None:
             self._cholesky = SparseCholesky(self._indptr, self._indices, self.n_dof, block=3,
                                             node_keys=self._node_keys)
-        self.factorisations += 1
+        self.work_operations += self._cholesky.operations
+        self.work_entries += self._cholesky.nnz
         try:
             self._cholesky.factor(self._data)
             solve = self._cholesky.solve

@@ -184,6 +184,7 @@ class ProjectiveDynamics(Solver):
         super().__init__(model)
         self.anderson_depth = ANDERSON_DEPTH
         self.steps = 0
+        self.work_entries = 0  # entries of the factor and links the steps touched (hybrid)
         links = model.links
         w = np.where(links.is_bend, PD_BEND_WEIGHT, 1.0)
         w[: links.n_edges][self._boundary_edge_mask()] = PD_BOUNDARY_WEIGHT
@@ -309,11 +310,10 @@ class ProjectiveDynamics(Solver):
             self._row_gram = None
             self.local = None
 
-    @property
-    def step_entries(self) -> int:
-        """What a step touches: its factor's entries (0 before the factor is made) and
-        the links (hybrid's estimate of the work done)."""
-        return 0 if self._factor is None else self._factor.nnz + len(self.model.links)
+    def _count_step(self) -> None:
+        """One more step, and what it touched: its factor's entries and the links."""
+        self.steps += 1
+        self.work_entries += self._factor.nnz + len(self.model.links)
 
     @property
     def nothing_free(self) -> bool:
@@ -396,7 +396,7 @@ class ProjectiveDynamics(Solver):
     def pd_step(self, x: np.ndarray, control: Control) -> None:
         """One plain local-global step on x (N, 3), in place."""
         x[self.free_index] = self._lu.solve(self.local_step(x, control).rhs)
-        self.steps += 1
+        self._count_step()
 
     def anderson_step(self, x: np.ndarray, control: Control, restart: bool = True) -> None:
         """One Anderson-accelerated PD step on x, in place; the PD energy does not rise.
@@ -416,7 +416,7 @@ class ProjectiveDynamics(Solver):
         e_x = self.local.energy
         g, cand = self._g, self._cand
         kernels.scatter_free_rows(x, self._lu.solve(self.local.rhs), self.free_index, g)
-        self.steps += 1
+        self._count_step()
         if kernels.anderson_mix(x.reshape(-1), g.reshape(-1), self._last, self._d_g,
                                 self._d_f, self._gram, self._anderson_state,
                                 cand.reshape(-1)):
