@@ -222,3 +222,49 @@ def test_a_dissection_ordered_factorisation_solves():
     b = np.random.default_rng(0).standard_normal(a.shape[0])
     expected = spsolve(a.tocsc(), b)
     assert np.abs(chol.solve(b) - expected).max() <= 1e-8 * np.abs(expected).max()
+
+
+def test_a_large_factorisation_splits_its_tree_between_two_threads_to_the_same_factor(
+        monkeypatch):
+    """From PARALLEL_FROM operations on, two sets of whole subtrees are factored side
+    by side and the panels above them after: the same arithmetic in the same order per
+    panel, so the factor is the one-thread factor to the bit; a bad pivot in either
+    set, or above them, is still refused."""
+    import numba as nb
+
+    from paperpbd.solvers import cholesky as ch
+
+    if nb.get_num_threads() < 2:
+        pytest.skip("one numba thread: no split")
+    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 1.0, 90, 90))
+    a = mesh_matrix(sheet)
+    a.sort_indices()
+    split = SparseCholesky(a.indptr, a.indices, a.shape[0], block=3)
+    assert split.operations >= ch.PARALLEL_FROM
+    parent = -np.ones(len(split.ncols), np.int64)
+    for p in range(len(split.ncols)):
+        parent[split.children[split.children_ptr[p]:split.children_ptr[p + 1]]] = p
+    g = split.group
+    has_parent = parent >= 0
+    # sets 0 and 1 are whole subtrees: a panel's parent is in its own set or above
+    assert np.all(np.isin(g[parent[has_parent]], [2]) | (g[parent[has_parent]] == g[has_parent]))
+    assert np.all(g[parent[has_parent & (g == 2)]] == 2)
+    m, k = split.nrows.astype(float), split.ncols.astype(float)
+    work = ch._squares(m) - ch._squares(m - k)
+    share = [work[g == t].sum() / work.sum() for t in range(3)]
+    assert min(share[:2]) > 0.3 and share[2] < 0.2
+    monkeypatch.setattr(ch, "PARALLEL_FROM", np.inf)
+    alone = SparseCholesky(a.indptr, a.indices, a.shape[0], block=3)
+    assert np.all(alone.group == 0)
+    split.factor(a.data)
+    alone.factor(a.data)
+    assert np.array_equal(split._lx, alone._lx)
+    b = np.random.default_rng(1).standard_normal(a.shape[0])
+    assert np.array_equal(split.solve(b), alone.solve(b))
+    for t in range(3):  # a negative pivot in a panel of each set
+        first_col = int(np.concatenate([[0], np.cumsum(split.ncols)])[np.flatnonzero(g == t)[0]])
+        bad = a.copy()
+        row = split.order[first_col]
+        bad[row, row] = -1.0
+        with pytest.raises(NotPositiveDefinite):
+            split.factor(bad.data)

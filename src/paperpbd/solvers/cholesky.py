@@ -14,9 +14,17 @@ and the supernodes are made on the node graph, which is block^2 times smaller.  
 order is SuperLU's minimum degree on that graph (scipy exposes no ordering on its
 own), or METIS's nested dissection (pymetis) where that needs fewer operations
 (``_fill_order``).  Amalgamation follows CHOLMOD's default relaxation rule.
+
+A large factorisation runs on two threads (``_split``): two sets of whole subtrees
+of the elimination tree side by side, each panel's BLAS on one thread, then the
+panels above them.  Each panel's arithmetic and its order are those of one thread,
+so the factor is the same to the bit.  The 10k shaped cone's matrix (1.3e9
+operations): 48-51 ms on one thread, 29-31 ms split, in a solve as alone.
 """
 
 from __future__ import annotations
+
+import heapq
 
 import llvmlite.binding as ll
 import numba as nb
@@ -25,7 +33,8 @@ from numba import types
 from numba.extending import get_cython_function_address
 from scipy.sparse import csc_matrix
 from scipy.sparse.linalg import splu
-from threadpoolctl import ThreadpoolController
+
+from paperpbd.core.jit import one_blas_thread
 
 try:
     import pymetis
@@ -59,19 +68,14 @@ RELAX_ANY_SIZE = 0.05
 #: of 1.3k and 9.9k +11% and -16%, the squares of 1.1k and 10.2k +5% and -30%.  The
 #: comparison costs an order and a symbolic pass more (0.06 s at 10k, 0.4 s at 50k)
 DISSECTION_FROM = 8000
-
-
-_blas = None
-
-
-def _one_blas_thread():
-    """A context in which BLAS runs on one thread (30 us to enter).  The panels are
-    small: on the 10k strip's matrix (bench/factorisations.py) one thread factors in
-    0.091 s against 0.12 s with two, and with the other core busy two took 0.46 s."""
-    global _blas
-    if _blas is None:
-        _blas = ThreadpoolController().select(user_api="blas")
-    return _blas.limit(limits=1)
+#: a factorisation of at least this many operations runs on two threads: two sets of
+#: whole subtrees of the elimination tree side by side, then the panels above them
+#: (``_split``).  Below, the threads' start-up and the imbalance cost more than they save
+PARALLEL_FROM = 5e7
+#: ``_split`` opens at most this many subtrees looking for a balanced pair of sets
+SPLIT_OPENINGS = 256
+#: ... and splits only where the split's time is below this fraction of one thread's
+SPLIT_WORTH = 0.8
 
 
 class NotPositiveDefinite(ValueError):
@@ -126,15 +130,28 @@ class SparseCholesky:
         self.a_ptr, self.a_src, self.a_dst = _assembly_map(
             indptr, indices, row_of, inv_dof, col_of,
             self.rows_ptr, self.rows, b * first[:-1], n)
-        self.stack_size = _stack_size(self.nrows, self.ncols, self.children_ptr,
-                                      self.children)
         self.nnz = int(self.l_ptr[-1])
         # sum over the unknowns' columns of their squared counts: panel s's k columns
         # count m, m - 1, ..., m - k + 1
         m, k = self.nrows.astype(np.float64), self.ncols.astype(np.float64)
-        self.operations = float((_squares(m) - _squares(m - k)).sum())
+        panel_operations = _squares(m) - _squares(m - k)
+        self.operations = float(panel_operations.sum())
+        self.group = _split(sparent, panel_operations) \
+            if self.operations >= PARALLEL_FROM and nb.get_num_threads() > 1 \
+            else np.zeros(len(self.ncols), np.int64)
+        n_groups = int(self.group.max()) + 1 if len(self.group) else 1
+        most, at = _stack_size(self.nrows, self.ncols, self.children_ptr, self.children,
+                               self.group, n_groups)
+        bases = np.concatenate([[0], np.cumsum(most)])
+        self._at = at + bases[self.group]
+        self.stack_size = int(bases[-1])
+        self._members = np.argsort(self.group, kind="stable")
+        self._members_ptr = np.searchsorted(self.group[self._members], np.arange(4))
         self._lx = np.empty(self.nnz)
-        self._front = np.empty(int((self.nrows ** 2).max()) if len(self.nrows) else 0)
+        square = (self.nrows ** 2).astype(np.int64)
+        self._front = np.empty(int(square.max()) if len(square) else 0)
+        second = self.group == 1
+        self._front1 = np.empty(int(square[second].max()) if second.any() else 0)
         self._stack = np.empty(max(self.stack_size, 1))
         self.factored = False
 
@@ -142,11 +159,17 @@ class SparseCholesky:
         """Numeric factorisation of the matrix with these values (the pattern's order);
         raises NotPositiveDefinite."""
         self.factored = False
-        with _one_blas_thread():
-            bad = _factor(np.ascontiguousarray(data, dtype=np.float64), self.a_ptr,
-                          self.a_src, self.a_dst, self.nrows, self.ncols, self.l_ptr,
-                          self.children_ptr, self.children, self.rel_ptr, self.rel,
-                          self._lx, self._front, self._stack)
+        data = np.ascontiguousarray(data, dtype=np.float64)
+        common = (data, self.a_ptr, self.a_src, self.a_dst, self.nrows, self.ncols,
+                  self.l_ptr, self.children_ptr, self.children, self.rel_ptr, self.rel,
+                  self._lx)
+        with one_blas_thread():
+            if len(self._front1):
+                bad = _factor_split(*common, self._front, self._front1, self._stack,
+                                    self._at, self.group, self._members_ptr, self._members)
+            else:
+                bad = _factor_group(*common, self._front, self._stack, self._at,
+                                    self.group, self._members)
         if bad:
             raise NotPositiveDefinite(f"pivot block {bad - 1} is not positive definite")
         self.factored = True
@@ -157,13 +180,58 @@ class SparseCholesky:
             raise RuntimeError("factor() has not succeeded on this pattern")
         b = np.asarray(b, dtype=np.float64)
         x = np.ascontiguousarray(b.reshape(self.n, -1)[self.order])
-        with _one_blas_thread():
+        with one_blas_thread():
             _solve(self._lx, self.l_ptr, self.nrows, self.ncols, self.rows_ptr, self.rows, x)
         out = np.empty_like(x)
         out[self.order] = x
         return out.reshape(b.shape)
 
     __call__ = solve
+
+
+def _split(sparent: np.ndarray, work: np.ndarray) -> np.ndarray:
+    """Each panel's group: 0 or 1 (two sets of whole subtrees, to be factored side by
+    side) or 2 (the panels above them, after).  The subtrees are found by opening the
+    largest one from the roots down, each time sharing the open subtrees between the
+    two sets largest first; the split kept is the one whose time, the panels above plus
+    the larger set, is least.  Panels are postordered: a subtree is the range of
+    panels up to its root."""
+    ns = len(sparent)
+    sub, size = work.astype(np.float64).copy(), np.ones(ns, np.int64)
+    children = [[] for _ in range(ns)]
+    for s in range(ns):  # children before parents
+        p = sparent[s]
+        if p >= 0:
+            sub[p] += sub[s]
+            size[p] += size[s]
+            children[p].append(s)
+    total = float(work.sum())
+    frontier = [(-sub[r], r) for r in np.flatnonzero(sparent < 0)]
+    heapq.heapify(frontier)
+    above, opened = 0.0, []
+    best = (np.inf, None, 0)
+    for _ in range(SPLIT_OPENINGS):
+        bins, sets = [0.0, 0.0], ([], [])
+        for w, r in sorted(frontier):  # largest first, each to the lighter set
+            t = int(bins[1] < bins[0])
+            bins[t] -= w
+            sets[t].append(r)
+        if above + max(bins) < best[0]:
+            best = (above + max(bins), sets, len(opened))
+        if -frontier[0][0] < 0.02 * total or above > best[0]:
+            break
+        _, r = heapq.heappop(frontier)
+        above += float(work[r])
+        opened.append(r)
+        for c in children[r]:
+            heapq.heappush(frontier, (-sub[c], c))
+    group = np.full(ns, 2, np.int64)
+    if not best[0] < SPLIT_WORTH * total:
+        return np.zeros(ns, np.int64)
+    for t, roots in enumerate(best[1]):
+        for r in roots:
+            group[r - size[r] + 1: r + 1] = t
+    return group
 
 
 def _squares(x: np.ndarray) -> np.ndarray:
@@ -519,29 +587,32 @@ def _assembly_map(indptr, indices, row_of, inv, col_of, rows_ptr, rows, first_co
 
 
 @nb.njit(cache=True)
-def _stack_size(nrows, ncols, children_ptr, children):
-    """Most floats the update stack holds at once in ``_factor``'s order."""
+def _stack_size(nrows, ncols, children_ptr, children, group, n_groups):
+    """Most floats each group's update stack holds at once in ``_factor_group``'s
+    order, and each panel's update's place in its group's stack."""
     ns = len(nrows)
     at = np.empty(ns, np.int64)
-    sp = 0
-    most = 0
+    sp = np.zeros(n_groups, np.int64)
+    most = np.zeros(n_groups, np.int64)
     for s in range(ns):
-        if children_ptr[s + 1] > children_ptr[s]:
-            sp = at[children[children_ptr[s]]]
+        g = group[s]
+        for ci in range(children_ptr[s], children_ptr[s + 1]):
+            if group[children[ci]] == g:
+                sp[g] = at[children[ci]]
+                break
         u = nrows[s] - ncols[s]
-        at[s] = sp
-        sp += u * u
-        most = max(most, sp)
-    return most
+        at[s] = sp[g]
+        sp[g] += u * u
+        most[g] = max(most[g], sp[g])
+    return most, at
 
 
 @nb.njit(cache=True)
-def _factor(data, a_ptr, a_src, a_dst, nrows, ncols, l_ptr, children_ptr, children,
-            rel_ptr, rel, lx, front, stack):
-    """Multifrontal numeric factorisation; 0, or 1 + the panel with a bad pivot."""
-    ns = len(nrows)
-    at = np.empty(ns, np.int64)
-    sp = 0
+def _factor_group(data, a_ptr, a_src, a_dst, nrows, ncols, l_ptr, children_ptr, children,
+                  rel_ptr, rel, lx, front, stack, at, group, members):
+    """Multifrontal numeric factorisation of the panels ``members`` (increasing, one
+    group's), each child's update read at ``at`` in the shared stack, a child of
+    another group's included; 0, or 1 + the panel with a bad pivot."""
     lower = np.array([ord("L")], np.uint8)
     right = np.array([ord("R")], np.uint8)
     trans = np.array([ord("T")], np.uint8)
@@ -550,16 +621,13 @@ def _factor(data, a_ptr, a_src, a_dst, nrows, ncols, l_ptr, children_ptr, childr
     minus = -np.ones(1)
     dims = np.zeros(3, np.int32)
     info = np.zeros(1, np.int32)
-    for s in range(ns):
+    for s in members:
         m, k = nrows[s], ncols[s]
         u = m - k
         front[:m * m] = 0.0
         for e in range(a_ptr[s], a_ptr[s + 1]):
             front[a_dst[e]] += data[a_src[e]]
-        c0, c1 = children_ptr[s], children_ptr[s + 1]
-        if c1 > c0:
-            sp = at[children[c0]]  # the children's updates are the top of the stack
-        for ci in range(c0, c1):
+        for ci in range(children_ptr[s], children_ptr[s + 1]):
             c = children[ci]
             uc = nrows[c] - ncols[c]
             base = at[c]
@@ -584,13 +652,30 @@ def _factor(data, a_ptr, a_src, a_dst, nrows, ncols, l_ptr, children_ptr, childr
                    minus.ctypes, below.ctypes, dims[1:].ctypes, one.ctypes,
                    schur.ctypes, dims[1:].ctypes)
         lx[l_ptr[s]:l_ptr[s + 1]] = front[:m * k]
-        at[s] = sp
+        sp = at[s]
         for b in range(u):
             col = k + (k + b) * m
             for a in range(b, u):
                 stack[sp + a + b * u] = front[a + col]
-        sp += u * u
     return 0
+
+
+@nb.njit(cache=True, parallel=True)
+def _factor_split(data, a_ptr, a_src, a_dst, nrows, ncols, l_ptr, children_ptr, children,
+                  rel_ptr, rel, lx, front0, front1, stack, at, group, members_ptr, members):
+    """``_factor_group`` on groups 0 and 1 (whole subtrees) side by side, then on
+    group 2 (the panels above them)."""
+    bad = np.zeros(2, np.int64)
+    for t in nb.prange(2):
+        bad[t] = _factor_group(data, a_ptr, a_src, a_dst, nrows, ncols, l_ptr,
+                               children_ptr, children, rel_ptr, rel, lx,
+                               front0 if t == 0 else front1, stack, at, group,
+                               members[members_ptr[t]:members_ptr[t + 1]])
+    if bad[0] or bad[1]:
+        return max(bad[0], bad[1])
+    return _factor_group(data, a_ptr, a_src, a_dst, nrows, ncols, l_ptr, children_ptr,
+                         children, rel_ptr, rel, lx, front0, stack, at, group,
+                         members[members_ptr[2]:members_ptr[3]])
 
 
 @nb.njit(cache=True)
