@@ -228,8 +228,9 @@ def test_a_large_factorisation_splits_its_tree_between_two_threads_to_the_same_f
         monkeypatch):
     """From PARALLEL_FROM operations on, two sets of whole subtrees are factored side
     by side and the panels above them after: the same arithmetic in the same order per
-    panel, so the factor is the one-thread factor to the bit; a bad pivot in either
-    set, or above them, is still refused."""
+    panel, so the factor is the one-thread factor to the bit, and its solves are the
+    one-thread solves to rounding; a bad pivot in either set, or above them, is still
+    refused."""
     import numba as nb
 
     from paperpbd.solvers import cholesky as ch
@@ -260,7 +261,10 @@ def test_a_large_factorisation_splits_its_tree_between_two_threads_to_the_same_f
     alone.factor(a.data)
     assert np.array_equal(split._lx, alone._lx)
     b = np.random.default_rng(1).standard_normal(a.shape[0])
-    assert np.array_equal(split.solve(b), alone.solve(b))
+    # the split solve sums the two sets' updates of the rows above them apart
+    got, want = split.solve(b), alone.solve(b)
+    assert np.abs(got - want).max() <= 1e-12 * np.abs(want).max()
+    assert np.abs(a @ got - b).max() <= 1e-8 * np.abs(b).max()
     for t in range(3):  # a negative pivot in a panel of each set
         first_col = int(np.concatenate([[0], np.cumsum(split.ncols)])[np.flatnonzero(g == t)[0]])
         bad = a.copy()

@@ -153,6 +153,10 @@ class SparseCholesky:
         second = self.group == 1
         self._front1 = np.empty(int(square[second].max()) if second.any() else 0)
         self._stack = np.empty(max(self.stack_size, 1))
+        # each set's panels' own rows (their columns), for the split solve's merge
+        own_of = np.repeat(self.group, self.ncols)
+        self._own = np.argsort(own_of, kind="stable")
+        self._own_ptr = np.searchsorted(own_of[self._own], np.arange(4))
         self.factored = False
 
     def factor(self, data: np.ndarray) -> None:
@@ -181,7 +185,13 @@ class SparseCholesky:
         b = np.asarray(b, dtype=np.float64)
         x = np.ascontiguousarray(b.reshape(self.n, -1)[self.order])
         with one_blas_thread():
-            _solve(self._lx, self.l_ptr, self.nrows, self.ncols, self.rows_ptr, self.rows, x)
+            if len(self._front1):
+                _solve_split(self._lx, self.l_ptr, self.nrows, self.ncols, self.rows_ptr,
+                             self.rows, x, self._members_ptr, self._members,
+                             self._own_ptr, self._own)
+            else:
+                _solve(self._lx, self.l_ptr, self.nrows, self.ncols, self.rows_ptr,
+                       self.rows, x)
         out = np.empty_like(x)
         out[self.order] = x
         return out.reshape(b.shape)
@@ -679,49 +689,88 @@ def _factor_split(data, a_ptr, a_src, a_dst, nrows, ncols, l_ptr, children_ptr, 
 
 
 @nb.njit(cache=True)
-def _solve(lx, l_ptr, nrows, ncols, rows_ptr, rows, x):
-    """x = L^-T L^-1 x in place (x permuted, (n, nrhs)), panel by panel with BLAS."""
-    ns = len(nrows)
+def _solve_sweep(lx, l_ptr, nrows, ncols, rows_ptr, rows, x, members, forward):
+    """One sweep of x = L^-T L^-1 x (x permuted, (n, nrhs)) over the panels
+    ``members`` in their given order, with BLAS: the forward one L^-1 (increasing
+    panels), the backward one L^-T (decreasing)."""
     nrhs = x.shape[1]
-    work = np.empty(int(np.max(nrows)) * nrhs if ns else 0)
+    most = 0
+    for s in members:
+        most = max(most, nrows[s])
+    work = np.empty(most * nrhs)
     lower = np.array([ord("L")], np.uint8)
     trans = np.array([ord("T")], np.uint8)
     notrans = np.array([ord("N")], np.uint8)
     one = np.ones(1)
     minus = -np.ones(1)
     dims = np.zeros(4, np.int32)  # k, nrhs, m, u
-    for sweep in range(2):
-        for q in range(ns):
-            s = q if sweep == 0 else ns - 1 - q
-            m, k, r0 = nrows[s], ncols[s], rows_ptr[s]
-            u = m - k
-            panel = lx[l_ptr[s]:]
-            below = panel[k:]
-            for a in range(m):  # gather this panel's rows, column-major (m, nrhs)
-                for t in range(nrhs):
-                    work[a + t * m] = x[rows[r0 + a], t]
-            rest = work[k:]
-            dims[0], dims[1], dims[2], dims[3] = k, nrhs, m, u
-            if sweep == 0:  # L11 y = b1, then b2 -= L21 y
-                _dtrsm(lower.ctypes, lower.ctypes, notrans.ctypes, notrans.ctypes,
-                       dims[0:].ctypes, dims[1:].ctypes, one.ctypes, panel.ctypes,
-                       dims[2:].ctypes, work.ctypes, dims[2:].ctypes)
-                if u > 0:
-                    _dgemm(notrans.ctypes, notrans.ctypes, dims[3:].ctypes, dims[1:].ctypes,
-                           dims[0:].ctypes, minus.ctypes, below.ctypes, dims[2:].ctypes,
-                           work.ctypes, dims[2:].ctypes, one.ctypes, rest.ctypes,
-                           dims[2:].ctypes)
-                top = m
-            else:  # y1 -= L21^T x2, then L11^T x1 = y1
-                if u > 0:
-                    _dgemm(trans.ctypes, notrans.ctypes, dims[0:].ctypes, dims[1:].ctypes,
-                           dims[3:].ctypes, minus.ctypes, below.ctypes, dims[2:].ctypes,
-                           rest.ctypes, dims[2:].ctypes, one.ctypes, work.ctypes,
-                           dims[2:].ctypes)
-                _dtrsm(lower.ctypes, lower.ctypes, trans.ctypes, notrans.ctypes,
-                       dims[0:].ctypes, dims[1:].ctypes, one.ctypes, panel.ctypes,
-                       dims[2:].ctypes, work.ctypes, dims[2:].ctypes)
-                top = k
-            for a in range(top):
-                for t in range(nrhs):
-                    x[rows[r0 + a], t] = work[a + t * m]
+    for s in members:
+        m, k, r0 = nrows[s], ncols[s], rows_ptr[s]
+        u = m - k
+        panel = lx[l_ptr[s]:]
+        below = panel[k:]
+        for a in range(m):  # gather this panel's rows, column-major (m, nrhs)
+            for t in range(nrhs):
+                work[a + t * m] = x[rows[r0 + a], t]
+        rest = work[k:]
+        dims[0], dims[1], dims[2], dims[3] = k, nrhs, m, u
+        if forward:  # L11 y = b1, then b2 -= L21 y
+            _dtrsm(lower.ctypes, lower.ctypes, notrans.ctypes, notrans.ctypes,
+                   dims[0:].ctypes, dims[1:].ctypes, one.ctypes, panel.ctypes,
+                   dims[2:].ctypes, work.ctypes, dims[2:].ctypes)
+            if u > 0:
+                _dgemm(notrans.ctypes, notrans.ctypes, dims[3:].ctypes, dims[1:].ctypes,
+                       dims[0:].ctypes, minus.ctypes, below.ctypes, dims[2:].ctypes,
+                       work.ctypes, dims[2:].ctypes, one.ctypes, rest.ctypes,
+                       dims[2:].ctypes)
+            top = m
+        else:  # y1 -= L21^T x2, then L11^T x1 = y1
+            if u > 0:
+                _dgemm(trans.ctypes, notrans.ctypes, dims[0:].ctypes, dims[1:].ctypes,
+                       dims[3:].ctypes, minus.ctypes, below.ctypes, dims[2:].ctypes,
+                       rest.ctypes, dims[2:].ctypes, one.ctypes, work.ctypes,
+                       dims[2:].ctypes)
+            _dtrsm(lower.ctypes, lower.ctypes, trans.ctypes, notrans.ctypes,
+                   dims[0:].ctypes, dims[1:].ctypes, one.ctypes, panel.ctypes,
+                   dims[2:].ctypes, work.ctypes, dims[2:].ctypes)
+            top = k
+        for a in range(top):
+            for t in range(nrhs):
+                x[rows[r0 + a], t] = work[a + t * m]
+
+
+@nb.njit(cache=True)
+def _solve(lx, l_ptr, nrows, ncols, rows_ptr, rows, x):
+    """x = L^-T L^-1 x in place (x permuted, (n, nrhs)), panel by panel."""
+    members = np.arange(len(nrows))
+    _solve_sweep(lx, l_ptr, nrows, ncols, rows_ptr, rows, x, members, True)
+    _solve_sweep(lx, l_ptr, nrows, ncols, rows_ptr, rows, x, members[::-1], False)
+
+
+@nb.njit(cache=True, parallel=True)
+def _solve_split(lx, l_ptr, nrows, ncols, rows_ptr, rows, x, members_ptr, members,
+                 own_ptr, own):
+    """``_solve`` with the factor's split: the forward sweep of sets 0 and 1 side by
+    side, each on its own copy of x (both update the rows of the panels above them,
+    ``own`` set 2's), then above; the backward sweep above, then the two sets side by
+    side (each writes its own panels' rows, ``own`` sets 0 and 1's, and reads those
+    above)."""
+    copies = np.empty((2, x.shape[0], x.shape[1]))
+    for t in nb.prange(2):
+        copies[t] = x
+        _solve_sweep(lx, l_ptr, nrows, ncols, rows_ptr, rows, copies[t],
+                     members[members_ptr[t]:members_ptr[t + 1]], True)
+    nrhs = x.shape[1]
+    for t in range(2):
+        for r in own[own_ptr[t]:own_ptr[t + 1]]:
+            for c in range(nrhs):
+                x[r, c] = copies[t, r, c]
+    for r in own[own_ptr[2]:own_ptr[3]]:
+        for c in range(nrhs):
+            x[r, c] = copies[0, r, c] + copies[1, r, c] - x[r, c]
+    above = members[members_ptr[2]:members_ptr[3]]
+    _solve_sweep(lx, l_ptr, nrows, ncols, rows_ptr, rows, x, above, True)
+    _solve_sweep(lx, l_ptr, nrows, ncols, rows_ptr, rows, x, above[::-1], False)
+    for t in nb.prange(2):
+        _solve_sweep(lx, l_ptr, nrows, ncols, rows_ptr, rows, x,
+                     members[members_ptr[t]:members_ptr[t + 1]][::-1], False)
