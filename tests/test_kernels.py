@@ -209,3 +209,14 @@ def test_add_free_rows_matches_numpy():
     expected = rhs + 0.25 * x[free]
     add_free_rows(rhs, x, free, 0.25)
     np.testing.assert_allclose(rhs, expected, rtol=1e-15, atol=1e-15)
+
+
+def test_entry_slots_are_numpys_masked_assignment():
+    rng = np.random.default_rng(0)
+    valid = rng.random((50, 4)) < 0.7
+    block_slot = rng.integers(0, 1000, (30, 3, 3))
+    block = rng.integers(0, 30, int(valid.sum()))
+    want = -np.ones((50, 4, 3, 3), np.int64)
+    want[valid] = block_slot[block]
+    got = kernels.entry_slots(valid.ravel(), block_slot, block).reshape(want.shape)
+    assert np.array_equal(got, want)

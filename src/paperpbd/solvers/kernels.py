@@ -156,3 +156,23 @@ def anderson_mix(x, g, last, d_g, d_f, gram, state, cand):
             acc -= gamma[k] * d_g[k, i]
         cand[i] = acc
     return True
+
+
+@nb.njit(cache=True)
+def entry_slots(valid, block_slot, block):
+    """Each (term, pair)'s nine slots in the matrix's data: block_slot[block[c]] for
+    the c-th valid pair, -1 where a pair touches a grabbed vertex.
+
+    valid: (P,) bool, the (term, pair)s flattened.  block_slot: (U, 3, 3) int64.
+    block: (V,) int64, the block of each valid pair in order.  Returns (P, 3, 3) int64
+    (numpy's masked assignment of the same took 40 ms on the 10k cone's 233k pairs).
+    """
+    out = np.empty((valid.shape[0], 3, 3), np.int64)
+    c = 0
+    for e in range(valid.shape[0]):
+        if valid[e]:
+            out[e] = block_slot[block[c]]
+            c += 1
+        else:
+            out[e] = -1
+    return out

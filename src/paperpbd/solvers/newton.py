@@ -47,6 +47,7 @@ from paperpbd.model import Model
 from paperpbd.solvers.base import Solver, residual, row_target, row_weights
 from paperpbd.solvers.cholesky import NotPositiveDefinite, SparseCholesky, block_csr
 from paperpbd.solvers.factor import symmetric_lu
+from paperpbd.solvers.kernels import entry_slots
 from paperpbd.state import Control, State
 
 #: stretch weight over the largest bend weight: high enough that the penalty's strain
@@ -240,11 +241,10 @@ class GaussNewtonSolver(Solver):
             + 3 * r3[None, :, None] * deg[brow][:, None, None] + r3[None, None, :]
         self._slots, at = [], 0
         for valid in valid_of:
-            s = -np.ones(valid.shape + (3, 3), np.int64)
             n = int(valid.sum())
-            s[valid] = block_slot[inv[at: at + n]]
+            self._slots.append(entry_slots(valid.ravel(), block_slot, inv[at: at + n])
+                               .reshape(valid.shape + (3, 3)))
             at += n
-            self._slots.append(s)
         self._diag_slot = block_slot[inv[at:]][:, r3, r3].ravel()
         self._node_keys = uniq
         indptr, indices = block_csr(bptr, uniq % nv, 3)
