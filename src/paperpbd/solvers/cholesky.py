@@ -142,6 +142,13 @@ class SparseCholesky:
         n_groups = int(self.group.max()) + 1 if len(self.group) else 1
         most, at = _stack_size(self.nrows, self.ncols, self.children_ptr, self.children,
                                self.group, n_groups)
+        # what the factorisation and a solve cost on their critical path, the panels
+        # above plus the larger set where split (hybrid's work clock)
+        entries = (self.nrows * self.ncols).astype(np.float64)
+        self.path_operations, self.path_entries = (
+            float(v[self.group == 2].sum() + max(v[self.group == 0].sum(),
+                                                 v[self.group == 1].sum()))
+            for v in (panel_operations, entries))
         bases = np.concatenate([[0], np.cumsum(most)])
         self._at = at + bases[self.group]
         self.stack_size = int(bases[-1])

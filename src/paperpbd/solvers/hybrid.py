@@ -160,8 +160,11 @@ GN_CHUNKS_JUDGED = 2
 #: factor and per link (the 10k point drag: 224k + 60k entries, 1.16 ms); a
 #: factorisation GN_OPERATION_SECONDS per operation (the 10k cone: 1.5e9, 53-80 ms),
 #: and its back-substitution and assembly GN_ENTRY_SECONDS per entry of its factor
-#: (5.9M: 10-14 ms).  Each is counted when it runs, at its own grab set's price.  A
-#: faster or slower machine scales them all alike
+#: (5.9M: 10-14 ms), both measured on one thread.  A factorisation split between two
+#: threads (solvers/cholesky.py) counts the operations and entries of its critical
+#: path, the panels above plus the larger set (``path_operations``, ``path_entries``;
+#: the same paths on the 20k, 30k and 50k jumps).  Each is counted when it runs, at its
+#: own grab set's price.  A faster or slower machine scales them all alike
 PD_ENTRY_SECONDS = 4e-9
 GN_OPERATION_SECONDS = 4e-11
 GN_ENTRY_SECONDS = 2e-9

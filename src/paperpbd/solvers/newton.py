@@ -405,8 +405,8 @@ class GaussNewtonSolver(Solver):
         if self._cholesky is None:
             self._cholesky = SparseCholesky(self._indptr, self._indices, self.n_dof, block=3,
                                             node_keys=self._node_keys)
-        self.work_operations += self._cholesky.operations
-        self.work_entries += self._cholesky.nnz
+        self.work_operations += self._cholesky.path_operations
+        self.work_entries += self._cholesky.path_entries
         try:
             self._cholesky.factor(self._data)
             solve = self._cholesky.solve
