@@ -64,6 +64,30 @@ def add_free_rows(rhs, x, free_index, scale):
 
 
 @nb.njit(cache=True)
+def subtract_held_rows(rhs, x, rows, ptr, verts, vals):
+    """rhs[rows[q]] -= sum_e vals[e] x[verts[e]] over e in ptr[q]:ptr[q + 1]: a CSR
+    matrix's nonempty rows times held positions, summed in its column order, as
+    scipy's product (no fastmath: the same rounding), without its 30-50 us of
+    overhead a call (the 10k point drag calls it 1.5 times a PD step).
+
+    rhs: (F, 3) float64, in place.  x: (N, 3) float64.  rows: (Q,) int64.  ptr:
+    (Q + 1,) int64.  verts: (nnz,) int64.  vals: (nnz,) float64."""
+    for q in range(rows.shape[0]):
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for e in range(ptr[q], ptr[q + 1]):
+            v = verts[e]
+            s0 += vals[e] * x[v, 0]
+            s1 += vals[e] * x[v, 1]
+            s2 += vals[e] * x[v, 2]
+        r = rows[q]
+        rhs[r, 0] -= s0
+        rhs[r, 1] -= s1
+        rhs[r, 2] -= s2
+
+
+@nb.njit(cache=True)
 def _solve_small(a, b):
     """Solve a y = b for a small dense a (Gaussian elimination, partial pivoting), in
     place on copies; NaNs where a is singular (numba's np.linalg.solve would raise)."""

@@ -265,8 +265,13 @@ class ProjectiveDynamics(Solver):
                 self.capped_rows = self.capped_rows or bool((w > GRADIENT_ROW_WEIGHT).any())
         self._scale_folds()
         lap = sum(parts[1:], parts[0]).tocsr()
-        self._lap_fixed = lap[free][:, ~free].tocsr()
         self._fixed = np.flatnonzero(~free)
+        held = lap[free][:, ~free].tocsr()
+        rows = np.flatnonzero(np.diff(held.indptr))
+        # (its nonempty rows, their CSR pointers, held vertices, values): the Laplacian's
+        # columns of the grabbed vertices, which move the free rows' right-hand side
+        self._lap_held = (rows, np.concatenate([[0], np.cumsum(np.diff(held.indptr)[rows])]),
+                          self._fixed[held.indices], held.data)
         self._rhs = np.zeros((int(free.sum()), 3))
         self._matrix = self._factor = None
         self._prox = 0.0
@@ -387,7 +392,7 @@ class ProjectiveDynamics(Solver):
         for kind, w in self._linear_rows:
             energy += kind.energy(x, w)
         if self._fixed.size:
-            rhs -= self._lap_fixed @ x[self._fixed]
+            kernels.subtract_held_rows(rhs, x, *self._lap_held)
         kernels.add_free_rows(rhs, x, self.free_index, self._prox)
         if self._row_gram is not None:
             rhs += self._row_gram @ x[self.free_index]
@@ -533,7 +538,7 @@ class ProjectiveDynamics(Solver):
         y = x.copy()
         y[self._grabbed] = held
         if self._fixed.size:
-            rhs -= self._lap_fixed @ y[self._fixed]
+            kernels.subtract_held_rows(rhs, y, *self._lap_held)
         kernels.add_free_rows(rhs, x, self.free_index, self._prox)
         if self._row_gram is not None:
             rhs += self._row_gram @ x[self.free_index]
