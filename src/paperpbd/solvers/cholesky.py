@@ -18,8 +18,12 @@ own), or METIS's nested dissection (pymetis) where that needs fewer operations
 A large factorisation runs on two threads (``_split``): two sets of whole subtrees
 of the elimination tree side by side, each panel's BLAS on one thread, then the
 panels above them.  Each panel's arithmetic and its order are those of one thread,
-so the factor is the same to the bit.  The 10k shaped cone's matrix (1.3e9
-operations): 48-51 ms on one thread, 29-31 ms split, in a solve as alone.
+so the factor is the same to the bit; the split solve sums the two sets' updates of
+the rows above them apart (the same to rounding).  Factorisation and solve, one
+thread against split, back to back: the 10k shaped cone's matrix (1.3e9 operations)
+48-51 and 12 ms against 29-31 and 7.2 ms (in a solve as alone); the 20k jittered
+strip's 171-265 and 29-53 ms against 117-189 and 21-36 ms; the 50k strip's 1150-1160
+and 140-144 ms against 525-590 and 78-96 ms.
 """
 
 from __future__ import annotations

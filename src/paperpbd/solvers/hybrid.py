@@ -88,8 +88,13 @@ GN_LONG_CALL_MAX_VERTICES = 20000
 #: jump of one end to (0.9, 0.125, 0.1), 20.5k 94 s, 4.8e-5, against 15 s, 3.4e-7.  Not
 #: in frames (GN_LONG_CALL_MAX_VERTICES), whose 1000 iterations are long calls: the
 #: 50.7k drag's frames with Gauss-Newton ended crumpled (99th percentile of the angles
-#: between faces 25 degrees, against 7.9 with PD), and its solve then took 79 s
-GN_SOLVE_MAX_VERTICES = 60000
+#: between faces 25 degrees, against 7.9 with PD), and its solve then took 79 s.
+#: With the factorisation split between two threads (solvers/cholesky.py): the 100k
+#: strip's jump (632 x 158 cells) 290 steps (90 Gauss-Newton, 131 factorisations),
+#: 210 s, 7.1e-7, 2.0 GB; a shaped Delaunay cone of 97.7k vertices (bench/shape.py's
+#: sector at spacing 0.0031) 20 steps, 40 s, 9.9e-7, 1.8 GB, where PD alone (the limit
+#: at 60k) ended its 3000 steps at 4.9e-5 in 143 s
+GN_SOLVE_MAX_VERTICES = 120000
 #: on sheets too large for Gauss-Newton, a PD phase that stalls above the tolerance
 #: hands over to Gauss-Newton on a patch: the vertices of every edge strained more than
 #: PATCH_STRAIN_FRACTION of the max strain (and more than the tolerance), grown by
