@@ -1,6 +1,7 @@
 """Sparse factorisations: the Gauss-Newton matrix of a 10k-vertex strip held at both
 ends in our supernodal Cholesky (solvers/cholesky.py, what newton uses: analysis once,
-numeric factorisation repeated), SuperLU (scipy, newton's fallback), cholespy and
+numeric factorisation repeated; split between two threads where it is large, and on
+one thread), SuperLU (scipy, newton's fallback), cholespy and
 CHOLMOD (scikit-sparse, analysis once), the time of one newton iteration; and PD's
 back-substitution (solvers/factor.py, numba on SuperLU's factors) against SuperLU's own
 solve on the benchmark's 1k/10k/100k strips.
@@ -26,6 +27,7 @@ from scipy.sparse import csc_matrix
 
 import paperpbd as pp
 from paperpbd.model import Model
+from paperpbd.solvers import cholesky
 from paperpbd.solvers.cholesky import SparseCholesky
 from paperpbd.solvers.factor import symmetric_lu
 from paperpbd.solvers.newton import GaussNewtonSolver
@@ -76,6 +78,13 @@ def main() -> None:
     print(f"supernodal Cholesky (solvers/cholesky.py): analysis {t_an:.3f} s once, "
           f"factorisation {t_ours:.3f} s ({t_ours / t_lu:.2f} x SuperLU's; L: {ours.nnz} "
           f"nonzeros), solve {median(lambda: ours.solve(-solver._grad)):.4f} s")
+    cholesky.PARALLEL_FROM, split_from = np.inf, cholesky.PARALLEL_FROM
+    alone = SparseCholesky(h.indptr, h.indices, h.shape[0], block=3)
+    cholesky.PARALLEL_FROM = split_from
+    t_alone = median(lambda: alone.factor(h.data))
+    print(f"  ... its tree not split between two threads: factorisation {t_alone:.3f} s "
+          f"({t_alone / t_ours:.2f} x split), solve "
+          f"{median(lambda: alone.solve(-solver._grad)):.4f} s")
     try:
         import cholespy
     except ImportError:
