@@ -272,3 +272,24 @@ def test_a_large_factorisation_splits_its_tree_between_two_threads_to_the_same_f
         bad[row, row] = -1.0
         with pytest.raises(NotPositiveDefinite):
             split.factor(bad.data)
+
+
+def test_the_split_of_a_tree_keeps_whole_subtrees_and_is_not_made_where_it_gains_little():
+    """_split on postordered trees: a chain, or one panel, is not split (no two
+    subtrees side by side); two equal subtrees under a light root go one to each set,
+    the root above them; a tree whose root holds most of the work is not split."""
+    from paperpbd.solvers.cholesky import _split
+
+    assert np.array_equal(_split(np.array([-1]), np.array([5.0])), [0])
+    chain = np.array([1, 2, 3, -1])
+    assert np.array_equal(_split(chain, np.ones(4)), np.zeros(4))
+    # panels 0-2 and 3-5 are two subtrees of three (leaves, then their root), 6 the root
+    parent = np.array([2, 2, 6, 5, 5, 6, -1])
+    work = np.array([1.0, 1.0, 2.0, 1.0, 1.0, 2.0, 0.5])
+    group = _split(parent, work)
+    assert group[6] == 2
+    assert len(set(group[:3])) == 1 and len(set(group[3:6])) == 1
+    assert {group[0], group[3]} == {0, 1}
+    heavy = work.copy()
+    heavy[6] = 20.0
+    assert np.array_equal(_split(parent, heavy), np.zeros(7))

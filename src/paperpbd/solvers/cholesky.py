@@ -181,10 +181,10 @@ class SparseCholesky:
         with one_blas_thread():
             if len(self._front1):
                 bad = _factor_split(*common, self._front, self._front1, self._stack,
-                                    self._at, self.group, self._members_ptr, self._members)
+                                    self._at, self._members_ptr, self._members)
             else:
                 bad = _factor_group(*common, self._front, self._stack, self._at,
-                                    self.group, self._members)
+                                    self._members)
         if bad:
             raise NotPositiveDefinite(f"pivot block {bad - 1} is not positive definite")
         self.factored = True
@@ -229,8 +229,7 @@ def _split(sparent: np.ndarray, work: np.ndarray) -> np.ndarray:
     total = float(work.sum())
     frontier = [(-sub[r], r) for r in np.flatnonzero(sparent < 0)]
     heapq.heapify(frontier)
-    above, opened = 0.0, []
-    best = (np.inf, None, 0)
+    above, best = 0.0, (np.inf, None)
     for _ in range(SPLIT_OPENINGS):
         bins, sets = [0.0, 0.0], ([], [])
         for w, r in sorted(frontier):  # largest first, each to the lighter set
@@ -238,12 +237,11 @@ def _split(sparent: np.ndarray, work: np.ndarray) -> np.ndarray:
             bins[t] -= w
             sets[t].append(r)
         if above + max(bins) < best[0]:
-            best = (above + max(bins), sets, len(opened))
-        if -frontier[0][0] < 0.02 * total or above > best[0]:
+            best = (above + max(bins), sets)
+        if not frontier or -frontier[0][0] < 0.02 * total or above > best[0]:
             break
         _, r = heapq.heappop(frontier)
         above += float(work[r])
-        opened.append(r)
         for c in children[r]:
             heapq.heappush(frontier, (-sub[c], c))
     group = np.full(ns, 2, np.int64)
@@ -630,7 +628,7 @@ def _stack_size(nrows, ncols, children_ptr, children, group, n_groups):
 
 @nb.njit(cache=True)
 def _factor_group(data, a_ptr, a_src, a_dst, nrows, ncols, l_ptr, children_ptr, children,
-                  rel_ptr, rel, lx, front, stack, at, group, members):
+                  rel_ptr, rel, lx, front, stack, at, members):
     """Multifrontal numeric factorisation of the panels ``members`` (increasing, one
     group's), each child's update read at ``at`` in the shared stack, a child of
     another group's included; 0, or 1 + the panel with a bad pivot."""
@@ -683,19 +681,19 @@ def _factor_group(data, a_ptr, a_src, a_dst, nrows, ncols, l_ptr, children_ptr, 
 
 @nb.njit(cache=True, parallel=True)
 def _factor_split(data, a_ptr, a_src, a_dst, nrows, ncols, l_ptr, children_ptr, children,
-                  rel_ptr, rel, lx, front0, front1, stack, at, group, members_ptr, members):
+                  rel_ptr, rel, lx, front0, front1, stack, at, members_ptr, members):
     """``_factor_group`` on groups 0 and 1 (whole subtrees) side by side, then on
     group 2 (the panels above them)."""
     bad = np.zeros(2, np.int64)
     for t in nb.prange(2):
         bad[t] = _factor_group(data, a_ptr, a_src, a_dst, nrows, ncols, l_ptr,
                                children_ptr, children, rel_ptr, rel, lx,
-                               front0 if t == 0 else front1, stack, at, group,
+                               front0 if t == 0 else front1, stack, at,
                                members[members_ptr[t]:members_ptr[t + 1]])
     if bad[0] or bad[1]:
         return max(bad[0], bad[1])
     return _factor_group(data, a_ptr, a_src, a_dst, nrows, ncols, l_ptr, children_ptr,
-                         children, rel_ptr, rel, lx, front0, stack, at, group,
+                         children, rel_ptr, rel, lx, front0, stack, at,
                          members[members_ptr[2]:members_ptr[3]])
 
 
