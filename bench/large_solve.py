@@ -10,7 +10,8 @@ Gauss-Newton steps, time and final max strain, and the process's peak memory.
     python bench/large_solve.py [--sizes 20k,30k] [--starts drag,jump]
 
 Each size and start runs in a process of its own (peak memory is per process).  A 50k
-drag takes about 100 s before its solve.
+drag takes about 100 s before its solve; the 100k jump (``--sizes 100k --starts jump``)
+about 4 minutes and 2 GB.
 """
 
 from __future__ import annotations
@@ -29,7 +30,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from bench.cases import jittered_rectangle  # noqa: E402
 
 #: size label -> grid cells (nx, ny) of the 1 x 0.25 strip
-GRIDS = {"10k": (200, 50), "20k": (284, 71), "30k": (346, 87), "50k": (448, 112)}
+GRIDS = {"10k": (200, 50), "20k": (284, 71), "30k": (346, 87), "50k": (448, 112),
+         "100k": (632, 158)}
 STARTS = {"drag": ([0.6, 0.125, 0.3], 30), "jump": ([0.9, 0.125, 0.1], 0)}
 
 

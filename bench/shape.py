@@ -1,5 +1,9 @@
 """The shape case: a strip rolled to a closed cylinder, a sector closed to a cone.
 
+    python bench/shape.py [--kind cone] [--size 100k] [--mesh delaunay] [--method auto]
+
+runs one of them (the benchmark runs them all through ``python -m paperpbd bench``).
+
 Each is shaped by ``paperpbd.shaping.shape_simulator`` (the developable initial
 shape, distance 0) and, in the full run, also left unshaped (B's target simply set
 onto A), then solved by each paperpbd method with ``Simulator.solve`` to max strain
@@ -12,26 +16,29 @@ against the exact surface (after the best rigid motion, either side).  Two meshe
 from __future__ import annotations
 
 import math
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from bench.cases import JITTER, JITTER_SEED, jittered_rectangle
-from paperpbd import metrics
-from paperpbd.pattern.generate import rectangle, sector
-from paperpbd.pattern.pattern import Pattern
-from paperpbd.shaping import shape_simulator
-from paperpbd.sheet import SheetModel
-from paperpbd.simulator import Simulator
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from bench.cases import JITTER, JITTER_SEED, jittered_rectangle  # noqa: E402
+from paperpbd import metrics  # noqa: E402
+from paperpbd.pattern.generate import rectangle, sector  # noqa: E402
+from paperpbd.pattern.pattern import Pattern  # noqa: E402
+from paperpbd.shaping import shape_simulator  # noqa: E402
+from paperpbd.sheet import SheetModel  # noqa: E402
+from paperpbd.simulator import Simulator  # noqa: E402
 
 #: size label -> grid of the cylinder strip (nx, ny) and of the cone sector (n_radial, n_angular)
 CYLINDER_GRIDS = {"warmup": (16, 4), "1k": (64, 16), "10k": (200, 50)}
 CONE_GRIDS = {"warmup": (6, 10), "1k": (24, 40), "10k": (75, 135)}
 CONE_ANGLE = 120.0
-#: the Delaunay sector: the issue's 90-degree sector, point spacing per size (about 1.3k
-#: and about 10k vertices)
+#: the Delaunay sector: the issue's 90-degree sector, point spacing per size (about 1.3k,
+#: 10k and 98k vertices; 100k is not in the benchmark's runs: ``main`` runs it)
 DELAUNAY_CONE_ANGLE = 90.0
-DELAUNAY_SPACING = {"warmup": 0.12, "1k": 0.0274, "10k": 0.0098}
+DELAUNAY_SPACING = {"warmup": 0.12, "1k": 0.0274, "10k": 0.0098, "100k": 0.0031}
 #: radius of the ray-aligned fan of points about the Delaunay sector's apex
 APEX_FAN = 0.1
 TOLERANCE = 1e-6
@@ -170,3 +177,26 @@ def run_shape(kind: str, size: str, method: str, shaped: bool, cap: float,
             "method": method, "shaped": shaped, "time_s": elapsed, "shaping_s": shaped_s,
             "iterations": iterations, "max_strain": strain,
             "converged": bool(strain < TOLERANCE), **err}
+
+
+def main(argv=None) -> dict:
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--kind", default="cone", choices=sorted(SHAPES))
+    ap.add_argument("--size", default="100k")
+    ap.add_argument("--mesh", default="delaunay", choices=("grid", "delaunay"))
+    ap.add_argument("--method", default="auto")
+    ap.add_argument("--cap", type=float, default=300.0, help="seconds")
+    a = ap.parse_args(argv)
+    run_shape(a.kind, "warmup", a.method, True, 5.0, a.mesh)  # kernels compiled
+    r = run_shape(a.kind, a.size, a.method, True, a.cap, a.mesh)
+    print(f"{a.kind} {a.mesh} {a.size} ({r['n_vertices']} vertices) {a.method}: "
+          f"{r['time_s']:.2f} s ({r['iterations']} iterations), max strain "
+          f"{r['max_strain']:.1e}, shape error rms {r['rms_shape_error']:.1e} max "
+          f"{r['max_shape_error']:.1e}")
+    return r
+
+
+if __name__ == "__main__":
+    main()

@@ -90,10 +90,10 @@ GN_LONG_CALL_MAX_VERTICES = 20000
 #: 50.7k drag's frames with Gauss-Newton ended crumpled (99th percentile of the angles
 #: between faces 25 degrees, against 7.9 with PD), and its solve then took 79 s.
 #: With the factorisation split between two threads (solvers/cholesky.py): the 100k
-#: strip's jump (632 x 158 cells) 290 steps (90 Gauss-Newton, 131 factorisations),
-#: 210 s, 7.1e-7, 2.0 GB; a shaped Delaunay cone of 97.7k vertices (bench/shape.py's
-#: sector at spacing 0.0031) 20 steps, 40 s, 9.9e-7, 1.8 GB, where PD alone (the limit
-#: at 60k) ended its 3000 steps at 4.9e-5 in 143 s
+#: strip's jump (``python bench/large_solve.py --sizes 100k --starts jump``) 290 steps
+#: (90 Gauss-Newton, 131 factorisations), 210 s, 7.1e-7, 2.0 GB; a shaped Delaunay
+#: cone of 97.7k vertices (``python bench/shape.py --size 100k``) 20 steps, 34-40 s,
+#: 9.9e-7, 1.8 GB, where PD alone (the limit at 60k) ended 3000 steps at 4.9e-5 in 143 s
 GN_SOLVE_MAX_VERTICES = 120000
 #: on sheets too large for Gauss-Newton, a PD phase that stalls above the tolerance
 #: hands over to Gauss-Newton on a patch: the vertices of every edge strained more than
