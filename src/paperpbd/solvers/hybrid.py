@@ -91,7 +91,7 @@ GN_LONG_CALL_MAX_VERTICES = 20000
 #: between faces 25 degrees, against 7.9 with PD), and its solve then took 79 s.
 #: With the factorisation split between two threads (solvers/cholesky.py): the 100k
 #: strip's jump (``python bench/large_solve.py --sizes 100k --starts jump``) 290 steps
-#: (90 Gauss-Newton, 131 factorisations), 210 s, 7.1e-7, 2.0 GB; a shaped Delaunay
+#: (90 Gauss-Newton, 131 factorisations), 210-266 s, 7.1e-7, 2.0 GB; a shaped Delaunay
 #: cone of 97.7k vertices (``python bench/shape.py --size 100k``) 20 steps, 34-40 s,
 #: 9.9e-7, 1.8 GB, where PD alone (the limit at 60k) ended 3000 steps at 4.9e-5 in 143 s
 GN_SOLVE_MAX_VERTICES = 120000
