@@ -10,7 +10,6 @@ import numpy as np
 from paperpbd.constraints.base import RowConstraints
 from paperpbd.constraints.links import max_strain
 from paperpbd.core.geometry import rigid_align
-from paperpbd.core.jit import one_blas_thread
 from paperpbd.errors import SolverError
 from paperpbd.model import Model
 from paperpbd.sheet import SheetModel
@@ -246,12 +245,11 @@ class Simulator:
         x = self.state.positions
         before = x.copy()
         held = self.held_targets()
-        with one_blas_thread():
-            self._arch_if_flat(x, held)
-            start_frame(self.sheet, self.solver, self.state, self.control, held)
-            self._bump_if_flat(x)
-            self.solver.begin_frame()
-            done = self.solver.step(self.state, self.control, budget, tolerance)
+        self._arch_if_flat(x, held)
+        start_frame(self.sheet, self.solver, self.state, self.control, held)
+        self._bump_if_flat(x)
+        self.solver.begin_frame()
+        done = self.solver.step(self.state, self.control, budget, tolerance)
         idle = ~self.touched[self.sheet.piece]
         if idle.any():
             x[idle] = before[idle]

@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse import csc_matrix
 
+from paperpbd.core.jit import one_blas_thread
 from paperpbd.model import Model
 from paperpbd.solvers.base import Solver, residual, row_target, row_weights
 from paperpbd.solvers.cholesky import NotPositiveDefinite, SparseCholesky, block_csr
@@ -286,6 +287,16 @@ class GaussNewtonSolver(Solver):
 
     def step(self, state: State, control: Control, iterations: int,
              tolerance: float = 0.0) -> int:
+        # BLAS on one thread throughout, not only in the factorisations: after a numpy
+        # product of a long vector on two threads (the step's dot products and norms)
+        # OpenBLAS's second thread spins on the other core for a while, and a split
+        # factorisation's second thread waits for it (the 10k cone: 50 ms a
+        # factorisation in its solve, against 29 ms alone)
+        with one_blas_thread():
+            return self._steps(state, control, iterations, tolerance)
+
+    def _steps(self, state: State, control: Control, iterations: int,
+               tolerance: float) -> int:
         self.refresh(control)
         x = state.positions
         if self.n_dof == 0:
