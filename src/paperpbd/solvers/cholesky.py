@@ -156,18 +156,15 @@ class SparseCholesky:
         bases = np.concatenate([[0], np.cumsum(most)])
         self._at = at + bases[self.group]
         self.stack_size = int(bases[-1])
-        self._members = np.argsort(self.group, kind="stable")
-        self._members_ptr = np.searchsorted(self.group[self._members], np.arange(4))
+        self.split = bool((self.group == 1).any())
+        self._members, self._members_ptr = _by_group(self.group)
         self._lx = np.empty(self.nnz)
         square = (self.nrows ** 2).astype(np.int64)
         self._front = np.empty(int(square.max()) if len(square) else 0)
-        second = self.group == 1
-        self._front1 = np.empty(int(square[second].max()) if second.any() else 0)
+        self._front1 = np.empty(int(square[self.group == 1].max()) if self.split else 0)
         self._stack = np.empty(max(self.stack_size, 1))
         # each set's panels' own rows (their columns), for the split solve's merge
-        own_of = np.repeat(self.group, self.ncols)
-        self._own = np.argsort(own_of, kind="stable")
-        self._own_ptr = np.searchsorted(own_of[self._own], np.arange(4))
+        self._own, self._own_ptr = _by_group(np.repeat(self.group, self.ncols))
         self.factored = False
 
     def factor(self, data: np.ndarray) -> None:
@@ -179,7 +176,7 @@ class SparseCholesky:
                   self.l_ptr, self.children_ptr, self.children, self.rel_ptr, self.rel,
                   self._lx)
         with one_blas_thread():
-            if len(self._front1):
+            if self.split:
                 bad = _factor_split(*common, self._front, self._front1, self._stack,
                                     self._at, self._members_ptr, self._members)
             else:
@@ -196,7 +193,7 @@ class SparseCholesky:
         b = np.asarray(b, dtype=np.float64)
         x = np.ascontiguousarray(b.reshape(self.n, -1)[self.order])
         with one_blas_thread():
-            if len(self._front1):
+            if self.split:
                 _solve_split(self._lx, self.l_ptr, self.nrows, self.ncols, self.rows_ptr,
                              self.rows, x, self._members_ptr, self._members,
                              self._own_ptr, self._own)
@@ -244,13 +241,20 @@ def _split(sparent: np.ndarray, work: np.ndarray) -> np.ndarray:
         above += float(work[r])
         for c in children[r]:
             heapq.heappush(frontier, (-sub[c], c))
-    group = np.full(ns, 2, np.int64)
     if not best[0] < SPLIT_WORTH * total:
         return np.zeros(ns, np.int64)
+    group = np.full(ns, 2, np.int64)
     for t, roots in enumerate(best[1]):
         for r in roots:
             group[r - size[r] + 1: r + 1] = t
     return group
+
+
+def _by_group(group: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(items in increasing order within each group 0, 1, 2, the groups' CSR
+    pointers)."""
+    items = np.argsort(group, kind="stable")
+    return items, np.searchsorted(group[items], np.arange(4))
 
 
 def _squares(x: np.ndarray) -> np.ndarray:

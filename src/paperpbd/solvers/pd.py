@@ -391,12 +391,18 @@ class ProjectiveDynamics(Solver):
             energy += kind.pd_rhs(x, w, self.row, rhs, row_target(kind, control))
         for kind, w in self._linear_rows:
             energy += kind.energy(x, w)
+        self._add_matrix_terms(rhs, x)
+        return LocalStep(float(energy), rhs, float(strain))
+
+    def _add_matrix_terms(self, rhs: np.ndarray, x: np.ndarray) -> None:
+        """rhs += what the global step's matrix makes of x: the grabbed vertices'
+        Laplacian columns (at x's grabbed rows), the proximal term and the linear
+        rows' Gram matrix (at its free rows)."""
         if self._fixed.size:
             kernels.subtract_held_rows(rhs, x, *self._lap_held)
         kernels.add_free_rows(rhs, x, self.free_index, self._prox)
         if self._row_gram is not None:
             rhs += self._row_gram @ x[self.free_index]
-        return LocalStep(float(energy), rhs, float(strain))
 
     def pd_step(self, x: np.ndarray, control: Control) -> None:
         """One plain local-global step on x (N, 3), in place."""
@@ -537,11 +543,7 @@ class ProjectiveDynamics(Solver):
             return False
         y = x.copy()
         y[self._grabbed] = held
-        if self._fixed.size:
-            kernels.subtract_held_rows(rhs, y, *self._lap_held)
-        kernels.add_free_rows(rhs, x, self.free_index, self._prox)
-        if self._row_gram is not None:
-            rhs += self._row_gram @ x[self.free_index]
+        self._add_matrix_terms(rhs, y)  # y's free rows are x's
         y[self.free_index] = self._lu.solve(rhs)
         if not np.isfinite(y).all():
             return False
