@@ -41,7 +41,12 @@ class RowKernels(NamedTuple):
     recompile in every process and their cache grows by an entry each time; a wrapper's
     key does not, so it loads from the cache (measured: the crease energy's first call
     0.8-1.4 s in every process before, 0.00 s from the second process on).  Each takes
-    the generic kernel's arguments without ``residual``."""
+    the generic kernel's arguments without ``residual``.
+
+    So the generic kernels themselves are not cached: called directly (a kind built
+    without kernels, as the tests' stretch rows are) each call added an entry to their
+    cache index, and an index grown to 204 entries over many processes failed to save
+    (numba pickled a dead weak reference: ReferenceError)."""
 
     project: Any
     assemble: Any
@@ -54,7 +59,7 @@ def row_active(mode, c):
     return mode == BILATERAL or c < 0.0
 
 
-@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
+@nb.njit(fastmath=FASTMATH, inline="always")
 def project_rows(x, inv_mass, residual, verts, params, target, compliance, mode, lam,
                  n_rows, iterations):
     """XPBD Gauss-Seidel sweeps over every row of every constraint, in order.
@@ -94,7 +99,7 @@ def project_rows(x, inv_mass, residual, verts, params, target, compliance, mode,
                     r = residual(x, verts, params, target, k, c, g)
 
 
-@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
+@nb.njit(fastmath=FASTMATH, inline="always")
 def assemble_rows(x, residual, verts, params, target, weight, mode, n_rows, dof, slots,
                   data, grad):
     """Add this kind's Gauss-Newton terms: grad += J^T W c, data += J^T W J.
@@ -136,7 +141,7 @@ def assemble_rows(x, residual, verts, params, target, weight, mode, n_rows, dof,
     return energy
 
 
-@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
+@nb.njit(fastmath=FASTMATH, inline="always")
 def measure_rows(x, residual, verts, params, target, weight, mode, n_rows, scale):
     """(energy, error) over the active rows of constraints with weight > 0: the energy
     sum 0.5 w c^2, and max |c| / scale[k], how far the kind is from satisfied in the
@@ -159,7 +164,7 @@ def measure_rows(x, residual, verts, params, target, weight, mode, n_rows, scale
     return energy, worst
 
 
-@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
+@nb.njit(fastmath=FASTMATH, inline="always")
 def rows_energy(x, residual, verts, params, target, weight, mode, n_rows):
     """sum 0.5 w c^2 over active rows (``measure_rows``'s energy)."""
     return measure_rows(x, residual, verts, params, target, weight, mode, n_rows,
