@@ -201,6 +201,24 @@ def test_a_large_sheet_is_ordered_by_nested_dissection_where_it_costs_less():
                           ch._min_degree_order(ptr_s, idx_s, n_s))
 
 
+@pytest.mark.parametrize("cells", [12, 60])
+def test_the_minimum_degree_order_is_superlus_own(cells):
+    """The order is read from SuperLU's incomplete LU (no factorisation to pay for):
+    it is the order of its LU, the one scipy's splu applies."""
+    from scipy.sparse import csc_matrix
+
+    from paperpbd.solvers import cholesky as ch
+
+    ptr, idx, keys, n = _square_node_graph(cells)
+    rows = np.repeat(np.arange(n), np.diff(ptr))
+    vals = np.where(rows == idx, np.bincount(rows, minlength=n)[rows] + 1.0, -1.0)
+    lu = splu(csc_matrix((vals, idx, ptr), shape=(n, n)), permc_spec="MMD_AT_PLUS_A",
+              diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    order = ch._min_degree_order(ptr, idx, n)
+    assert np.array_equal(order, np.argsort(lu.perm_c))
+    assert not np.array_equal(order, np.arange(n))
+
+
 def test_with_no_pymetis_the_order_is_minimum_degree(monkeypatch):
     from paperpbd.solvers import cholesky as ch
 

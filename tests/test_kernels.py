@@ -220,3 +220,15 @@ def test_entry_slots_are_numpys_masked_assignment():
     want[valid] = block_slot[block]
     got = kernels.entry_slots(valid.ravel(), block_slot, block).reshape(want.shape)
     assert np.array_equal(got, want)
+
+
+def test_stretch_laplacian_is_numpys_bincount_over_the_stretch_links_diagonals():
+    rng = np.random.default_rng(1)
+    slots = rng.integers(-1, 200, (40, 4, 3, 3))
+    is_bend = rng.random(40) < 0.4
+    r3 = np.arange(3)
+    at = slots[:, :, r3, r3][~is_bend]
+    sign = np.broadcast_to(np.array([1.0, 1.0, -1.0, -1.0])[None, :, None], at.shape)
+    valid = at >= 0
+    want = np.bincount(at[valid], sign[valid], minlength=250)
+    assert np.array_equal(kernels.stretch_laplacian(slots, is_bend, 250), want)

@@ -36,7 +36,7 @@ import numpy as np
 from numba import types
 from numba.extending import get_cython_function_address
 from scipy.sparse import csc_matrix
-from scipy.sparse.linalg import splu
+from scipy.sparse.linalg import spilu
 
 from paperpbd.core.jit import one_blas_thread
 
@@ -332,15 +332,20 @@ def order_operations(order: np.ndarray, keys: np.ndarray, n: int) -> float:
 
 def _min_degree_order(ptr: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
     """Old node at each new position: SuperLU's minimum degree on A + A^T, run on the
-    graph's Laplacian plus the identity (positive definite, so no pivoting moves it)."""
+    graph's Laplacian plus the identity (positive definite, so no pivoting moves it).
+
+    scipy offers SuperLU's order only with a factorisation after it.  Its incomplete
+    LU, dropping every entry it may, orders the columns as its LU does (the same
+    preorder: tests/test_cholesky.py) and costs less than half as much (the 10k cone's
+    node graph: 20 against 42 ms, of which the order is about 10)."""
     if n <= 1:
         return np.arange(n)
     rows = np.repeat(np.arange(n), np.diff(ptr))
     degree = np.bincount(rows, minlength=n)
     vals = np.where(rows == idx, degree[rows] + 1.0, -1.0)
     m = csc_matrix((vals, idx, ptr), shape=(n, n))
-    lu = splu(m, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-              options={"SymmetricMode": True})
+    lu = spilu(m, drop_tol=np.inf, fill_factor=1.0, permc_spec="MMD_AT_PLUS_A",
+               diag_pivot_thresh=0.0, options={"SymmetricMode": True})
     return np.argsort(lu.perm_c)
 
 

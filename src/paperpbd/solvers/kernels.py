@@ -200,3 +200,23 @@ def entry_slots(valid, block_slot, block):
         else:
             out[e] = -1
     return out
+
+
+@nb.njit(cache=True)
+def stretch_laplacian(slots, is_bend, n):
+    """The graph Laplacian of the stretch links (unit weights) in a matrix's data, (n,)
+    float64: +1 on the diagonals of each link's ii and jj blocks, -1 on those of its ij
+    and ji blocks, where they have a slot (slots: the links' (L, 4, 3, 3), -1 where a
+    block touches a grabbed vertex).  Summed in numpy's bincount order over the same
+    entries (its fancy-indexed copies took 15-20 ms of the 10k cone's pattern)."""
+    out = np.zeros(n)
+    for k in range(slots.shape[0]):
+        if is_bend[k]:
+            continue
+        for q in range(4):
+            sign = 1.0 if q < 2 else -1.0
+            for a in range(3):
+                s = slots[k, q, a, a]
+                if s >= 0:
+                    out[s] += sign
+    return out

@@ -48,7 +48,7 @@ from paperpbd.model import Model
 from paperpbd.solvers.base import Solver, residual, row_target, row_weights
 from paperpbd.solvers.cholesky import NotPositiveDefinite, SparseCholesky, block_csr
 from paperpbd.solvers.factor import symmetric_lu
-from paperpbd.solvers.kernels import entry_slots
+from paperpbd.solvers.kernels import entry_slots, stretch_laplacian
 from paperpbd.state import Control, State
 
 #: stretch weight over the largest bend weight: high enough that the penalty's strain
@@ -258,12 +258,7 @@ class GaussNewtonSolver(Solver):
     def _damping_metric(self) -> tuple[np.ndarray, np.ndarray, csc_matrix]:
         """(slots, values, matrix): the nonzero entries of the damping's metric
         (DAMPING_METRIC) in the matrix's data, and the metric as a matrix."""
-        r3 = np.arange(3)
-        # the stretch links' blocks' diagonals, (E, 4, 3): ii, jj, ij, ji
-        at = self._slots[0][:, :, r3, r3][~self.model.links.is_bend]
-        sign = np.broadcast_to(np.array([1.0, 1.0, -1.0, -1.0])[None, :, None], at.shape)
-        valid = at >= 0
-        metric = np.bincount(at[valid], sign[valid], minlength=len(self._data))
+        metric = stretch_laplacian(self._slots[0], self.model.links.is_bend, len(self._data))
         metric /= float(metric[self._diag_slot].mean())  # every free vertex has an edge
         metric[self._diag_slot] += DAMPING_METRIC
         slot = np.flatnonzero(metric)
