@@ -10,7 +10,12 @@ hybrid strip drag by 5e-5 (a different rounding of the same Gauss-Newton steps, 
 frame solved to its tolerance, not to the bit). So the bound is 1e-4 of the size:
 rounding and factorisation backends pass, a changed method does not (the point-grab
 weights moved these scenes by 4e-2). A change meant to move a result re-pins with
-``python tests/test_pinned_results.py`` and says so in its commit (last: PD's prediction
+``python tests/test_pinned_results.py`` and says so in its commit (last: PD's edges
+shorter than the mean weighted as springs of one material, pd.PD_SHORT_LENGTH_POWER:
+hybrid_pd_1500's strain 2.43e-3 -> 2.20e-3, worst frame 6.8e-3 -> 6.3e-3, energy 3.11 ->
+4.04, max dihedral 20 -> 19 degrees, and the chaotic hybrid strip drag to a state as
+converged, strain 9.3e-7 -> 9.6e-7, energy 5.7e-8 -> 6.5e-8, max dihedral 10.5 -> 9.1
+degrees; before it PD's prediction
 at a steady drag computed without trigonometry, the same continued rotation to 1e-16: its
 rounding moved the chaotic hybrid strip drag by 2.8e-2 of the size, to a state as
 converged, energy 4.1e-8 -> 5.7e-8, strain 8.0e-7 -> 9.3e-7, max dihedral 8 -> 11

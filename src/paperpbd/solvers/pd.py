@@ -37,7 +37,8 @@ from paperpbd.state import Control, State
 #: weight of bend links relative to stretch links in the PD energy: small, so that the
 #: gradient step with the stretch-only matrix stays a descent step (M >= L / 2)
 PD_BEND_WEIGHT = 1e-3
-#: An edge's PD weight is (mean edge / its rest length) ** PD_LENGTH_POWER.  With one
+#: An edge's PD weight is (mean edge / its rest length) ** PD_LENGTH_POWER (an edge
+#: shorter than the mean: PD_SHORT_LENGTH_POWER where that applies, below).  With one
 #: weight for every edge PD left its max strain on the short edges of irregular meshes
 #: (a strain is a length error over a short length); springs of one material (power 1,
 #: k = EA / L) hold them, but soften a regular grid's diagonals, which then gave way
@@ -54,6 +55,25 @@ PD_BEND_WEIGHT = 1e-3
 #:
 #: (the regular edge drag's median frame to 1e-3: 7-9 ms at 0 and 0.5, 10-13 ms at 1)
 PD_LENGTH_POWER = 0.5
+#: ... and edges shorter than the mean, on a sheet bent by the paper's bend links,
+#: (mean edge / its rest length) ** PD_SHORT_LENGTH_POWER: a frame ends once every edge's
+#: strain is under the tolerance, and after the prediction the edges over it were the
+#: short ones (0.3-0.5 of the mean on the 10k point drag), which PD then took 8 steps
+#: a frame at the median to shorten (springs of one material, k = EA / L, hold them).
+#: The drags of bench/meshes.py (1000 iterations to 1e-3 a frame, 120 frames, meshes
+#: of seeds 20261215, 0, 1, 2), PD steps over all frames, short edges at power 0.5
+#: against 1: point drag 1712 / 2088 / 1556 / 1947 against 1403 / 1145 / 1448 / 1322
+#: (worst angle between faces 42 / 45 / 36 / 44 against 42 / 29 / 31 / 35 degrees);
+#: jittered edge drag 963 / 828 / 873 / 1014 against 707 / 717 / 674 / 780 (42 / 47 /
+#: 43 / 52 against 30 / 58 / 38 / 44 degrees).  Power 1.5 on the point drag's seeds 2
+#: and 0: 1201 / 1044; 2: 1064 / 1450.  Solves (10k, bench relax): the jittered square
+#: to 1e-3 247 steps (6 of them Gauss-Newton's after PD stalled at 1.13e-3, 10
+#: factorisations) against 215, PD's alone (1.86 against 0.56 s, back to back with
+#: the machine slow); the regular one to 1e-5 206 (6) against 277 (8).  Not with the
+#: isometric energy: there PD's frames stalled against it near 1e-3 (ENERGY_ROW_WEIGHT)
+#: and were handed over to patches, the point drag's four meshes 1081 / 881 / 662 / 583
+#: against 3283 / 1095 / 382 / 10200 PD steps, the last folded 146 degrees
+PD_SHORT_LENGTH_POWER = 1.0
 #: PD weight of boundary edges against interior ones.  A boundary edge has one
 #: triangle to hold it, and the PD steps leave it the most stretched (the max
 #: strain sat on the strip's long edges); weight 3 evens that out (measured, 10k
@@ -189,7 +209,10 @@ class ProjectiveDynamics(Solver):
         w = np.where(links.is_bend, PD_BEND_WEIGHT, 1.0)
         w[: links.n_edges][self._boundary_edge_mask()] = PD_BOUNDARY_WEIGHT
         length = self.sheet.edge_rest_length
-        w[: links.n_edges] *= (length.mean() / length) ** PD_LENGTH_POWER
+        ratio = length.mean() / length
+        short = PD_LENGTH_POWER if any(kind.energy_only for kind in model.rows) \
+            else PD_SHORT_LENGTH_POWER
+        w[: links.n_edges] *= np.where(ratio > 1.0, ratio ** short, ratio ** PD_LENGTH_POWER)
         self._base_weight = np.ascontiguousarray(w)
         self.link_weight = self._base_weight
         self._matrix = self._factor = None
