@@ -42,6 +42,9 @@ class Method:
     #: relax: first chunk of iterations and growth factor of the chunks
     relax_chunk: int = 10
     relax_growth: float = 1.5
+    #: relax: the first level in one call of this many iterations, as a user's
+    #: ``solve(1e-3)`` is (0: chunks from the start)
+    relax_first_call: int = 0
     #: sizes this method is run on (the scipy baseline cannot run 100k)
     sizes: tuple[str, ...] = ("1k", "10k", "100k")
     #: drag runs (iteration cap, tolerance) that stop each frame once max strain is
@@ -58,7 +61,9 @@ class Method:
     def frame(self) -> None:
         raise NotImplementedError
 
-    def relax(self, budget: int, tolerance: float = 0.0) -> None:
+    def relax(self, budget: int, tolerance: float = 0.0) -> int | None:
+        """Up to ``budget`` iterations towards ``tolerance``; the iterations run, where
+        the method says (None: all of the budget)."""
         raise NotImplementedError
 
     def positions(self) -> np.ndarray:
@@ -97,6 +102,12 @@ class PaperpbdMethod(Method):
             self.tolerance_runs = ((1000, 1e-3),)
         if method == "auto":  # and what a scene with no solver settings runs
             self.tolerance_runs = (simulator_defaults(), *self.tolerance_runs)
+            # a short call is a frame to the hybrid solver (PD restarts its Anderson
+            # history at a rejected step, and hands over to Gauss-Newton sooner), so
+            # chunks of 5, 7, 11, ... steps were not the solve a user runs: the jittered
+            # square's 10k relax never reached 1e-3 in the quick run's 0.75 s that way,
+            # where one solve(1e-3) took 215 steps
+            self.relax_first_call = 10_000
 
     def prepare(self, problem: Problem, budget: int = 1, tolerance: float = 0.0) -> None:
         from paperpbd.constraints.isometric import isometric_bending
@@ -121,8 +132,8 @@ class PaperpbdMethod(Method):
     def frame(self) -> None:
         self.sim.step()
 
-    def relax(self, budget: int, tolerance: float = 0.0) -> None:
-        self.sim.solve(tolerance=tolerance, max_iterations=int(budget))
+    def relax(self, budget: int, tolerance: float = 0.0) -> int:
+        return self.sim.solve(tolerance=tolerance, max_iterations=int(budget))
 
     def positions(self) -> np.ndarray:
         return self.sim.positions

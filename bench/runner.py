@@ -124,19 +124,23 @@ def run_relax(method: Method, problem: cases.Problem, cap: float) -> dict:
     traj = [(0.0, 0, strain_of(problem, method.positions()))]
     last = 0.0
     # stop before a chunk that would run far past the cap (chunks grow geometrically)
+    # (the first level in one call where the method asks for it, as a user's solve)
+    one_call = method.relax_first_call > 0
     while t < cap and t + last * method.relax_growth <= 1.5 * cap:
-        n = max(1, int(round(chunk)))
+        n = method.relax_first_call if one_call else max(1, int(round(chunk)))
         level = _next_level(traj[-1][2])
         t0 = time.perf_counter()
-        method.relax(n, level)
+        done = method.relax(n, level)
         last = time.perf_counter() - t0
         t += last
-        iters += n
+        iters += n if done is None else done
         s = strain_of(problem, method.positions())
         traj.append((t, iters, s))
         if not math.isfinite(s) or s < RELAX_STOP:
             break
-        if not s < level:  # the level was not reached in this chunk: a longer one
+        if one_call:
+            one_call, last = False, 0.0  # the chunks after it are not as long
+        elif not s < level:  # the level was not reached in this chunk: a longer one
             chunk *= method.relax_growth
     finite = [p for p in traj if math.isfinite(p[2])]
     out = {"case": problem.case, "method": method.name, "trajectory": traj, "cap_s": cap,
