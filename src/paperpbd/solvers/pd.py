@@ -65,8 +65,11 @@ PD_LENGTH_POWER = 0.5
 #: against 1: point drag 1712 / 2088 / 1556 / 1947 against 1403 / 1145 / 1448 / 1322
 #: (worst angle between faces 42 / 45 / 36 / 44 against 42 / 29 / 31 / 35 degrees);
 #: jittered edge drag 963 / 828 / 873 / 1014 against 707 / 717 / 674 / 780 (42 / 47 /
-#: 43 / 52 against 30 / 58 / 38 / 44 degrees).  Power 1.5 on the point drag's seeds 2
-#: and 0: 1201 / 1044; 2: 1064 / 1450.  Solves (10k, bench relax): the jittered square
+#: 43 / 52 against 30 / 58 / 38 / 44 degrees).  Other powers on the point drag's four
+#: meshes: 1.25 1559 / 1592 / 1305 / 1900, 1.5 1007 / 1044 / 1174 / 1201, 2 1160 / 1450 /
+#: 1508 / 1064 (the counts move by a fifth from one power or mesh to the next, none
+#: best on all); the longer edges at 0.25 or 0.75 (short ones at 1): 1226 / 1912 / 1470
+#: / 1368 and 1363 / 1271 / 1797 / 1285.  Solves (10k, bench relax): the jittered square
 #: to 1e-3 247 steps (6 of them Gauss-Newton's after PD stalled at 1.13e-3, 10
 #: factorisations) against 215, PD's alone (1.86 against 0.56 s, back to back with
 #: the machine slow); the regular one to 1e-5 206 (6) against 277 (8).  Not with the
