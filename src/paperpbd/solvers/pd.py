@@ -59,9 +59,9 @@ PD_LENGTH_POWER = 0.5
 #: (mean edge / its rest length) ** PD_SHORT_LENGTH_POWER: a frame ends once every edge's
 #: strain is under the tolerance, and after the prediction the edges over it were the
 #: short ones (0.3-0.5 of the mean on the 10k point drag), which PD then took 8 steps
-#: a frame at the median to shorten (springs of one material, k = EA / L, hold them;
-#: the gain is in the longer frames: on the quick run's mesh the median frame still
-#: takes 8 steps, the mean 14.3 -> 11.7).
+#: a frame at the median to shorten (springs of one material, k = EA / L, hold them:
+#: on the quick run's mesh, 120 frames, the median frame 11 -> 8 steps, the mean 14.3
+#: -> 11.7).
 #: The drags of bench/meshes.py (1000 iterations to 1e-3 a frame, 120 frames, meshes
 #: of seeds 20261215, 0, 1, 2), PD steps over all frames, short edges at power 0.5
 #: against 1: point drag 1712 / 2088 / 1556 / 1947 against 1403 / 1145 / 1448 / 1322
