@@ -131,6 +131,12 @@ class Model:
     def n_vertices(self) -> int:
         return self.sheet.n_vertices
 
+    @property
+    def has_energy_rows(self) -> bool:
+        """Whether a row kind is an energy, not a constraint (the isometric bending):
+        the sheet bends by it (PD's edge weights and hybrid's patches depend on it)."""
+        return any(kind.energy_only for kind in self.rows)
+
     def row(self, name: str) -> RowConstraints | None:
         for r in self.rows:
             if r.name == name:

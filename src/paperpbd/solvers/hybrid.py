@@ -216,7 +216,7 @@ class HybridSolver(Solver):
         self.pd = ProjectiveDynamics(model)
         self.gn = GaussNewtonSolver(model)
         self.patch_gn = GaussNewtonSolver(model)  # its own workspace: other grab sets
-        self.patches = any(kind.energy_only for kind in model.rows)  # see PATCH_RINGS
+        self.patches = model.has_energy_rows  # see PATCH_RINGS
         self.patch_steps = 0
         self._patch_version = 0
         self._adjacency = None

@@ -215,8 +215,7 @@ class ProjectiveDynamics(Solver):
         w[: links.n_edges][self._boundary_edge_mask()] = PD_BOUNDARY_WEIGHT
         length = self.sheet.edge_rest_length
         ratio = length.mean() / length
-        short = PD_LENGTH_POWER if any(kind.energy_only for kind in model.rows) \
-            else PD_SHORT_LENGTH_POWER
+        short = PD_LENGTH_POWER if model.has_energy_rows else PD_SHORT_LENGTH_POWER
         w[: links.n_edges] *= np.where(ratio > 1.0, ratio ** short, ratio ** PD_LENGTH_POWER)
         self._base_weight = np.ascontiguousarray(w)
         self.link_weight = self._base_weight
