@@ -76,15 +76,28 @@ def _ldl_solve3(lp, li, lx, inv_d, perm, b, out):
             z[r, 1] -= v * z1
             z[r, 2] -= v * z2
     for j in range(n - 1, -1, -1):  # L^T w = D^-1 y: row j of L^T is column j of L
+        # two sums a coordinate, alternate entries: one sum is a chain of dependent
+        # adds (0.56 against 0.27 ms on the 10k point drag's L, 224k entries)
         d = inv_d[j]
         s0, s1, s2 = z[j, 0] * d, z[j, 1] * d, z[j, 2] * d
-        for k in range(lp[j] + 1, lp[j + 1]):
-            r = li[k]
-            v = lx[k]
+        t0 = t1 = t2 = 0.0
+        k, end = lp[j] + 1, lp[j + 1]
+        while k + 1 < end:
+            r, v = li[k], lx[k]
+            q, u = li[k + 1], lx[k + 1]
             s0 -= v * z[r, 0]
             s1 -= v * z[r, 1]
             s2 -= v * z[r, 2]
-        z[j, 0], z[j, 1], z[j, 2] = s0, s1, s2
+            t0 -= u * z[q, 0]
+            t1 -= u * z[q, 1]
+            t2 -= u * z[q, 2]
+            k += 2
+        if k < end:
+            r, v = li[k], lx[k]
+            s0 -= v * z[r, 0]
+            s1 -= v * z[r, 1]
+            s2 -= v * z[r, 2]
+        z[j, 0], z[j, 1], z[j, 2] = s0 + t0, s1 + t1, s2 + t2
     for i in range(n):
         r = perm[i]
         out[i, 0] = z[r, 0]
