@@ -7,7 +7,9 @@ one ``Links`` table (edges first, then bend links) because every solver sweeps,
 assembles and projects them in one pass; ``link_is_bend`` tells them apart.
 
 Every kernel reads a link through ``link_vector`` and decides activity with
-``link_active``: the per-link preamble is written once.
+``link_active``: the per-link preamble is written once.  PD's local step
+(``accumulate_projections``), the hottest loop of a frame, writes its own: it decides
+a bend link's activity on the squared length, before the square root.
 """
 
 from __future__ import annotations
@@ -272,8 +274,8 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
     rhs: (F, 3) float64, accumulated into (zero it first).  Sequential: the
     scatter-add into shared vertices is not run in parallel.
     Returns the PD energy sum 0.5 w |d_k - p_k|^2 of x (its distance to the sets)
-    and the max strain |C_k| / L_k over the stretch links (NaN if a length is NaN),
-    which the solver would otherwise compute in a second pass.
+    and the max strain |C_k| / L_k over the stretch links, which the solver would
+    otherwise compute in a second pass (both NaN where a stretch link's length is).
     """
     energy = 0.0
     worst = 0.0
@@ -281,22 +283,34 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
     for k in range(links.shape[0]):
         i = links[k, 0]
         j = links[k, 1]
-        d0, d1, d2, length = link_vector(x, i, j)
-        c = length - rest[k]
-        if not is_bend[k]:
-            strain = abs(c) / rest[k]
-            if strain > worst:
-                worst = strain
-            elif np.isnan(strain):
-                nan = True
-        if length <= 0.0 or not link_active(is_bend[k], c):
-            continue
-        s = rest[k] / length
+        d0 = x[i, 0] - x[j, 0]
+        d1 = x[i, 1] - x[j, 1]
+        d2 = x[i, 2] - x[j, 2]
+        squared = d0 * d0 + d1 * d1 + d2 * d2
+        r = rest[k]
+        # no square root for a bend link that is not shorter than its rest length (about
+        # half of them in the 10k point drag) and no division for a strain that is not
+        # the largest yet: 0.58 against 0.50 ms over its 60k links
         if is_bend[k]:
-            s -= 1.0
+            if not squared < r * r:
+                continue
+            length = np.sqrt(squared)
+            s = r / length - 1.0 if length > 0.0 else 0.0
+        else:
+            length = np.sqrt(squared)
+            if abs(length - r) > worst * r:
+                worst = abs(length - r) / r
+            elif not squared == squared:
+                nan = True
+            s = r / length if length > 0.0 else 0.0
+        if s == 0.0:
+            continue
+        c = length - r
         energy += 0.5 * weight[k] * c * c
         _scatter_link(rhs, row[i], row[j], weight[k] * s, d0, d1, d2)
-    return energy, (np.nan if nan else worst)
+    if nan:
+        return np.nan, np.nan
+    return energy, worst
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
