@@ -38,6 +38,9 @@ class Factor:
         self.shape = a.shape
         self.superlu = lu  # the fallback, and the benchmark's comparison
         self._ldl = None
+        # a factorisation's cost, the sum of the squared column counts of L (hybrid.py
+        # prices Gauss-Newton's by it before that one exists)
+        self.operations = float((np.diff(lu.L.indptr).astype(np.float64) ** 2).sum())
         if np.array_equal(lu.perm_r, lu.perm_c):
             lower = lu.L.tocsc()
             lower.sort_indices()

@@ -173,6 +173,23 @@ GN_CHUNKS_JUDGED = 2
 PD_ENTRY_SECONDS = 4e-9
 GN_OPERATION_SECONDS = 4e-11
 GN_ENTRY_SECONDS = 2e-9
+#: a PD phase that slows down (STALL_RATIO) in a call with a tolerance still keeps the
+#: frame while its last window's rate takes it to the tolerance for less work than
+#: GN_WORTH whole-sheet factorisations: Gauss-Newton's first steps from PD's state
+#: raise the strain before they lower it (GN_CHUNKS_JUDGED), and its first use costs
+#: an analysis besides.  The jittered 10k square's solve(1e-3) (bench relax-irregular)
+#: slowed to 2.5% in 20 steps at 1.08e-3 and handed over: 345 steps, 5 of them Gauss-
+#: Newton's (9 factorisations), 1.84-2.24 s; kept, PD reached it alone, 390 steps,
+#: 0.84-1.21 s.  The jittered 10k edge drag (bench/meshes.py's four meshes, 120 frames
+#: to 1e-3, 1000 iterations each) went the same way on three meshes, the fourth 8 -> 11
+#: Gauss-Newton steps in all its frames; the solves to 1e-5 and 1e-6, far from their
+#: tolerance, hand over as before
+GN_WORTH = 3
+#: Gauss-Newton's factorisation operations over PD's (the sums of the squared column
+#: counts of their factors: 3 x 3 blocks and the bend links' fill), before Gauss-Newton's
+#: own analysis: 102-151 on the benchmark's squares, jittered squares, cones (1k and 10k)
+#: and its 10k point drag (operations of one thread; split, 56-84 at 10k)
+GN_PER_PD_OPERATION = 125
 
 
 @dataclass
@@ -444,6 +461,23 @@ class HybridSolver(Solver):
             # solve, handed back for good, ran PD for 5000 steps and ended at 1.1e-3)
         return done
 
+    def _pd_cheaper_than_gn(self, f: FramePhase, tolerance: float) -> bool:
+        """PD, slow as it is, reaches the tolerance at its last window's rate for less
+        work than GN_WORTH factorisations of the whole sheet's Gauss-Newton matrix
+        (where Gauss-Newton on the whole sheet would take over, not on a patch)."""
+        if self.patches or not (tolerance > 0 and f.pd_rate and f.pd_rate > 0):
+            return False
+        left = float(np.log(max(f.pd_best / tolerance, 1.0))) / f.pd_rate
+        return left < GN_WORTH * self._factorisation_work()
+
+    def _factorisation_work(self) -> float:
+        """One Gauss-Newton factorisation of the whole sheet, in estimated seconds of
+        work: its own where it was analysed, else from PD's factor (GN_PER_PD_OPERATION)."""
+        ch = self.gn._cholesky
+        if ch is not None:
+            return GN_OPERATION_SECONDS * ch.path_operations + GN_ENTRY_SECONDS * ch.path_entries
+        return GN_OPERATION_SECONDS * GN_PER_PD_OPERATION * self.pd._lu.operations
+
     def _work(self) -> float:
         """The work done so far, in estimated seconds (PD_ENTRY_SECONDS,
         GN_OPERATION_SECONDS, GN_ENTRY_SECONDS): the clock of the hand-overs."""
@@ -501,11 +535,12 @@ class HybridSolver(Solver):
             elif f.patch_failed:
                 pass  # PD goes on: Gauss-Newton only on a small sheet or after PD_MAX
             elif f.pd_count % PD_CHECK == 0 and not self._pd_to_pd_max:
+                self._measure_pd(f)
                 # max strain oscillates under Anderson mixing: judge progress by the best
-                if f.pd_best > self.stall_ratio * f.pd_last:
+                if f.pd_best > self.stall_ratio * f.pd_last \
+                        and not self._pd_cheaper_than_gn(f, tolerance):
                     f.pd, f.stalled = False, True
                 f.pd_last = f.pd_best
-                self._measure_pd(f)
             if not f.pd and not strain < start_strain:
                 x[:] = start  # PD made it worse: hand over the frame's start
                 strain = start_strain
