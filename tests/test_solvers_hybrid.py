@@ -395,6 +395,28 @@ def test_whole_sheet_gauss_newton_gives_the_frame_back_when_pd_was_faster(pd_rat
     assert np.isfinite(x).all()
 
 
+@pytest.mark.parametrize("share, keeps", [(0.5, True), (2.0, False), (np.inf, False)])
+def test_a_slowing_pd_keeps_a_solve_it_finishes_for_less_than_gauss_newtons_work(
+        share, keeps):
+    """A PD phase that slows (STALL_RATIO) keeps a call with a tolerance while its rate
+    reaches the tolerance for less work than GN_WORTH whole-sheet factorisations,
+    priced from PD's factor before Gauss-Newton's own analysis; with patches (the
+    isometric energy) the rule is the old one.  ``share``: PD's work left to the
+    tolerance over GN_WORTH factorisations' (inf: a rate of 0)."""
+    from paperpbd.solvers.hybrid import GN_WORTH, FramePhase
+
+    solver, x = _compressed_square_in_a_solve()
+    work = solver._factorisation_work()
+    assert solver.gn._cholesky is None and work > 0
+    best, tolerance = 1.05e-3, 1e-3
+    rate = np.log(best / tolerance) / (share * GN_WORTH * work)
+    f = FramePhase(pd=True, started=True, pd_rate=rate, pd_best=best)
+    assert solver._pd_cheaper_than_gn(f, tolerance) is keeps
+    assert not solver._pd_cheaper_than_gn(f, 0.0)  # no tolerance: no estimate
+    solver.patches = True
+    assert not solver._pd_cheaper_than_gn(f, tolerance)
+
+
 def test_pds_turn_after_a_hand_back_is_judged_by_its_own_progress():
     """Gauss-Newton hands the frame back to PD when PD was faster; PD's rate is then
     measured over its own turn, from where Gauss-Newton left the sheet.  (Judged by its

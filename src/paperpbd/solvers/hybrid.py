@@ -468,7 +468,7 @@ class HybridSolver(Solver):
         if self.patches or not (tolerance > 0 and f.pd_rate and f.pd_rate > 0):
             return False
         left = float(np.log(max(f.pd_best / tolerance, 1.0))) / f.pd_rate
-        return left < GN_WORTH * self._factorisation_work()
+        return bool(left < GN_WORTH * self._factorisation_work())
 
     def _factorisation_work(self) -> float:
         """One Gauss-Newton factorisation of the whole sheet, in estimated seconds of
