@@ -175,16 +175,18 @@ GN_OPERATION_SECONDS = 4e-11
 GN_ENTRY_SECONDS = 2e-9
 #: a PD phase that slows down (STALL_RATIO) in a call with a tolerance still keeps the
 #: frame while its last window's rate takes it to the tolerance for less work than
-#: GN_WORTH whole-sheet factorisations: Gauss-Newton's first steps from PD's state
-#: raise the strain before they lower it (GN_CHUNKS_JUDGED), and its first use costs
-#: an analysis besides.  The jittered 10k square's solve(1e-3) (bench relax-irregular)
-#: slowed to 2.5% in 20 steps at 1.08e-3 and handed over: 345 steps, 5 of them Gauss-
-#: Newton's (9 factorisations), 1.84-2.24 s; kept, PD reached it alone, 390 steps,
-#: 0.84-1.21 s.  The jittered 10k edge drag (bench/meshes.py's four meshes, 120 frames
-#: to 1e-3, 1000 iterations each) went the same way on three meshes, the fourth 8 -> 11
-#: Gauss-Newton steps in all its frames; the solves to 1e-5 and 1e-6, far from their
-#: tolerance, hand over as before
-GN_WORTH = 3
+#: GN_WORTH whole-sheet factorisations: the least that Gauss-Newton's phase cost in
+#: such solves, in the time of one of its factorisations (its analysis, assemblies,
+#: polish sweeps and 9-18 factorisations): 14.2, 16.9 and 31.6 on jittered 10k squares
+#: compressed by 20%, solve(1e-3), from PD's hand-overs at 1.1e-3 to 3.3e-3 (the
+#: benchmark's relax-irregular and jittered_rectangle seeds 4 and 2).  The first,
+#: handed over when PD slowed to 2.5% in 20 steps at 1.08e-3: 345 steps, 5 of them
+#: Gauss-Newton's, 1.84-2.24 s; kept, PD reached it alone, 390 steps, 0.84-1.21 s.  The
+#: jittered 10k edge drag (bench/meshes.py's four meshes, 120 frames to 1e-3, 1000
+#: iterations each), PD / Gauss-Newton steps in all frames: two meshes the same, the
+#: others 717 / 8 -> 737 / 11 and 674 / 12 -> 825 / 13, every frame under 1e-3; the
+#: solves to 1e-5 and 1e-6, far from their tolerance, hand over as before
+GN_WORTH = 14
 #: Gauss-Newton's factorisation operations over PD's (the sums of the squared column
 #: counts of their factors: 3 x 3 blocks and the bend links' fill), before Gauss-Newton's
 #: own analysis: 102-151 on the benchmark's squares, jittered squares, cones (1k and 10k)
