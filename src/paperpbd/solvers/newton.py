@@ -389,12 +389,16 @@ class GaussNewtonSolver(Solver):
         if not tolerance <= r < FINISH_NEAR * tolerance:
             return
         start = x.copy()
-        for _ in range(FINISH_SWEEPS // FINISH_CHUNK):
+        chunks = FINISH_SWEEPS // FINISH_CHUNK
+        for done in range(1, chunks + 1):
             self._polish(x, FINISH_CHUNK)
             after = residual(self, x, control)
             if after < tolerance:
                 return
-            if not after < r:
+            # the chunks left, at this chunk's ratio, do not reach it: their ratios only
+            # grow (the 10k square's solve to 1e-5 tried six times, each one 100 sweeps,
+            # 50 ms, 0.93-0.99 a chunk after the first)
+            if not after < r or (chunks - done) * np.log(after / r) > np.log(tolerance / after):
                 break
             r = after
         x[:] = start
