@@ -166,6 +166,38 @@ def test_the_geodesic_correction_saves_factorisations(monkeypatch):
     assert counts[0] < counts[1], counts
 
 
+@pytest.mark.parametrize("residuals, reached, chunks", [
+    # measured on the 10k square's solve to 1e-5: the sweeps slow to 0.93 a chunk
+    ([2.70e-4, 1.83e-4, 1.71e-4, 1.66e-4, 1.63e-4], False, 2),
+    # the 10k shaped cone's solve to 1e-6: slower each chunk, but each time enough
+    ([8.47e-6, 3.66e-6, 2.61e-6, 2.04e-6, 1.65e-6, 1.36e-6, 1.14e-6, 9.76e-7], True, 7),
+])
+def test_finishing_sweeps_stop_once_their_rate_cannot_reach_the_tolerance(
+        monkeypatch, residuals, reached, chunks):
+    """Gauss-Newton's finishing sweeps (FINISH_SWEEPS, in FINISH_CHUNK chunks) are kept
+    only if they reach the tolerance; they stop once the chunks left, at the last
+    chunk's ratio, cannot (the ratios only grow), and give the positions back."""
+    from paperpbd.solvers import newton
+
+    tolerance = 1e-5 if residuals[0] > 1e-5 else 1e-6
+    from paperpbd.model import Model
+
+    solver = newton.GaussNewtonSolver(Model(pp.SheetModel(pp.patterns.rectangle(1, 1, 4, 4))))
+    x = np.zeros((solver.sheet.n_vertices, 3))
+    seq = iter(residuals)
+    monkeypatch.setattr(newton, "residual", lambda *a: next(seq))
+    ran = []
+
+    def sweep(_self, y, sweeps):
+        ran.append(sweeps)
+        y += 1.0  # the sweeps move the sheet
+
+    monkeypatch.setattr(newton.GaussNewtonSolver, "_polish", sweep)
+    solver._finish(x, None, tolerance)
+    assert len(ran) == chunks and set(ran) == {newton.FINISH_CHUNK}
+    assert (x == chunks).all() if reached else (x == 0).all()  # kept, or given back
+
+
 def test_a_solve_that_cannot_reach_its_tolerance_stops_soon():
     """A jittered Delaunay square of 1089 vertices pushed together by 20% (bench's
     relax-irregular case at 1k) has no isometric arch: its triangles have no straight
