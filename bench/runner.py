@@ -39,7 +39,10 @@ SETTINGS = {
     # peer_cases: the cases the peers (jacobi, scipy-lsq, pypbd) run; the paperpbd
     # methods run every case
     # tolerance_methods: the methods whose tolerance runs are run (None: all)
-    "quick": {"sizes": ["1k", "10k"], "n_budgets": 2, "drag_cap": 0.75, "relax_cap": 0.75,
+    # relax_cap: at least the relax targets' longest time (report.py: 1e-5 within 2 s),
+    # so that a target row is decided by the run, not by where a chunk ended (at 0.75 s
+    # the 10k square's row read "never; lowest 3.4e-5 in 0.84 s")
+    "quick": {"sizes": ["1k", "10k"], "n_budgets": 2, "drag_cap": 0.75, "relax_cap": 2.0,
               "tolerance_cap": 8.0, "tolerance_methods": ["auto"],
               "drag_cases": ["drag", "point-drag", "point-drag-isometric"],
               "relax_cases": ["relax", "relax-irregular"],
