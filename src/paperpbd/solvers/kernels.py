@@ -125,8 +125,7 @@ def anderson_mix(x, g, last, d_g, d_f, gram, state, cand):
 
     x: (n,) the iterate; g: (n,) G(x); f = g - x is its residual.  last: (2, n) G and
     f of the previous iterate.  d_g, d_f: (m, n) ring of the last m differences of
-    consecutive G and f (float32 or float64; the sums are double); gram: (m, m) their
-    f-Gram matrix, kept up to date here.
+    consecutive G and f; gram: (m, m) their f-Gram matrix, kept up to date here.
     state: (3,) int64 [count, head, have_last].  cand: (n,) out, the mixed iterate
     g - sum_k gamma_k d_g[k] with gamma = argmin |f - sum_k gamma_k d_f[k]| (normal
     equations, m x m).  Returns False when there is no history to mix yet.

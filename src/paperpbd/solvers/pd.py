@@ -402,12 +402,7 @@ class ProjectiveDynamics(Solver):
         """Empty history; the work arrays are (re)made when the depth or size changed."""
         n, m = 3 * self.model.n_vertices, max(int(self.anderson_depth), 0)
         if self._d_g is None or self._d_g.shape != (m, n):
-            # the differences in single precision (mixed in double): the mixing streams
-            # them every step, and in a solve, whose history stays full, it took 0.74 of
-            # a 10k step's 3.1 ms (the jittered square's solve(1e-3)), 0.54 after.  PD
-            # alone on the 10k squares, 2000 steps, max strain every 250: no slower to
-            # converge (1.16e-5 against 1.47e-5 at the end, jittered 3.4e-4 against 4.0e-4)
-            self._d_g, self._d_f = np.zeros((m, n), np.float32), np.zeros((m, n), np.float32)
+            self._d_g, self._d_f = np.zeros((m, n)), np.zeros((m, n))
             self._gram = np.zeros((m, m))
             self._last = np.zeros((2, n))
             self._g = np.zeros((self.model.n_vertices, 3))
