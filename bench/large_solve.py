@@ -58,7 +58,21 @@ def run(size: str, start: str) -> dict:
     return {"size": size, "start": start, "n_vertices": sheet.n_vertices,
             "start_s": t1 - t0, "iterations": n, "gn_steps": gn, "solve_s": t2 - t1,
             "max_strain": sim.max_strain(), "method": sim.method,
-            "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+            "peak_mb": peak_mb()}
+
+
+def peak_mb() -> float:
+    """This process's peak resident memory in MB: Linux's VmHWM, which is this
+    program's own.  (ru_maxrss also counts the parent's resident memory at the fork
+    before the exec: run after the quick benchmark in one ``bench/docs.py`` call, every
+    row read the parent's 946 MB.)  ru_maxrss where there is no /proc."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def table(rows: list[dict]) -> str:
