@@ -580,8 +580,9 @@ def test_a_solve_keeps_pds_anderson_history_through_a_rejected_step(monkeypatch)
     """In a solve a rejected Anderson candidate leaves the history alone (a frame still
     restarts it): on the jittered Delaunay square pushed together by 20% (bench
     relax-irregular, 1089 vertices) most candidates are rejected, and restarted after
-    each the history never grew past one step.  PD's solve to 1e-3: 440 steps, against
-    896 with the restart (at 10k vertices 254 against 1419)."""
+    each the history never grew past one step.  PD's solve to 1e-3: 227 steps, against
+    301 with the restart (at 10k vertices 219 against 682; with the short edges' PD
+    weights at power 1, 440 against 896, and 254 against 1419 at 10k)."""
     from bench import cases
 
     from paperpbd.solvers import pd as pd_module
@@ -598,7 +599,7 @@ def test_a_solve_keeps_pds_anderson_history_through_a_rejected_step(monkeypatch)
         sim.grab(p.grabbed)
         steps.append(sim.solve(1e-3, 5000))
         assert sim.max_strain() < 1e-3
-    assert steps[0] < 0.7 * steps[1], steps
+    assert steps[0] < 0.8 * steps[1], steps
 
 
 @pytest.mark.parametrize("solve_limit, converges", [(None, True), (1000, False)])

@@ -77,8 +77,22 @@ PD_LENGTH_POWER = 0.5
 #: the machine slow); the regular one to 1e-5 206 (6) against 277 (8).  Not with the
 #: isometric energy: there PD's frames stalled against it near 1e-3 (ENERGY_ROW_WEIGHT)
 #: and were handed over to patches, the point drag's four meshes 1081 / 881 / 662 / 583
-#: against 3283 / 1095 / 382 / 10200 PD steps, the last folded 146 degrees
-PD_SHORT_LENGTH_POWER = 1.0
+#: against 3283 / 1095 / 382 / 10200 PD steps, the last folded 146 degrees.
+#: Power 1.5 since 2026-12-24 at night, once a slowing PD kept a solve it finishes for
+#: less than Gauss-Newton's work (hybrid.py GN_WORTH): before, the jittered square's
+#: solve(1e-3) at 1.5 went to Gauss-Newton (227 steps, 1.63 s).  Power 1 against 1.5,
+#: the same code otherwise: the point drag on the four meshes 5711 against 4839 PD
+#: steps (worst angles 43 / 30 / 36 / 35 against 41 / 34 / 29 / 33 degrees), on twelve
+#: (seeds 20261215, 0-10) 17087 against 15576, 9 of them fewer, the median of the
+#: median frames 7 against 6 steps; the jittered edge drag's four meshes 13.6 against
+#: 9.4 s in all (PD / Gauss-Newton steps 3049 / 47 against 3176 / 24, worst angles 30 /
+#: 52 / 30 / 44 against 32 / 38 / 29 / 31); the solves of bench relax at 10k: the
+#: jittered square to 1e-3 390 against 219 PD steps, the regular one to 1e-3 65
+#: against 77 and to 1e-5 267 (7 Gauss-Newton, 8 factorisations, 1.85 s) against 324
+#: (5, 5, 1.73 s); seven jittered squares' solve(1e-3) (seeds 0-5 and the regular one)
+#: 1356 PD steps with one hand-over (11 Gauss-Newton steps, 6.0 s in all) against 1620
+#: with none (2.7 s)
+PD_SHORT_LENGTH_POWER = 1.5
 #: PD weight of boundary edges against interior ones.  A boundary edge has one
 #: triangle to hold it, and the PD steps leave it the most stretched (the max
 #: strain sat on the strip's long edges); weight 3 evens that out (measured, 10k
