@@ -38,17 +38,18 @@ class Factor:
         self.shape = a.shape
         self.superlu = lu  # the fallback, and the benchmark's comparison
         self._ldl = None
+        lower = lu.L  # SuperLU makes a new matrix at every access (1.2 ms at 10k vertices)
         # a factorisation's cost, the sum of the squared column counts of L (hybrid.py
         # prices Gauss-Newton's by it before that one exists)
-        self.operations = float((np.diff(lu.L.indptr).astype(np.float64) ** 2).sum())
+        self.operations = float((np.diff(lower.indptr).astype(np.float64) ** 2).sum())
         if np.array_equal(lu.perm_r, lu.perm_c):
-            lower = lu.L.tocsc()
+            lower = lower.tocsc()
             lower.sort_indices()
             self.nnz = lower.nnz
             self._ldl = (lower.indptr.astype(np.int64), lower.indices.astype(np.int64),
                          lower.data, 1.0 / lu.U.diagonal(), lu.perm_r.astype(np.int64))
         else:
-            self.nnz = lu.L.nnz + lu.U.nnz
+            self.nnz = lower.nnz + lu.U.nnz
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """x with A x = b, b (n, 3) float64 (a new array)."""

@@ -477,15 +477,15 @@ class HybridSolver(Solver):
         work: its own where it was analysed, else from PD's factor (GN_PER_PD_OPERATION)."""
         ch = self.gn._cholesky
         if ch is not None:
-            return GN_OPERATION_SECONDS * ch.path_operations + GN_ENTRY_SECONDS * ch.path_entries
-        return GN_OPERATION_SECONDS * GN_PER_PD_OPERATION * self.pd._lu.operations
+            return _gn_seconds(ch.path_operations, ch.path_entries)
+        return _gn_seconds(GN_PER_PD_OPERATION * self.pd._lu.operations, 0)
 
     def _work(self) -> float:
         """The work done so far, in estimated seconds (PD_ENTRY_SECONDS,
         GN_OPERATION_SECONDS, GN_ENTRY_SECONDS): the clock of the hand-overs."""
         gn = self.gn
         return PD_ENTRY_SECONDS * self.pd.work_entries \
-            + GN_OPERATION_SECONDS * gn.work_operations + GN_ENTRY_SECONDS * gn.work_entries
+            + _gn_seconds(gn.work_operations, gn.work_entries)
 
     def _measure_pd(self, f: FramePhase) -> None:
         """PD's progress since the window's start, ln(error drop) per second of work,
@@ -547,3 +547,9 @@ class HybridSolver(Solver):
                 x[:] = start  # PD made it worse: hand over the frame's start
                 strain = start_strain
         return done, strain
+
+
+def _gn_seconds(operations: float, entries: float) -> float:
+    """Gauss-Newton's work in estimated seconds: its factorisations' operations and its
+    factors' entries (GN_OPERATION_SECONDS, GN_ENTRY_SECONDS)."""
+    return GN_OPERATION_SECONDS * operations + GN_ENTRY_SECONDS * entries
