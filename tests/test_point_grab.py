@@ -3,6 +3,7 @@ paper next to the grabbed vertex and bends instead of folding there, and PD's nu
 back-substitution solves what SuperLU solves."""
 
 import numpy as np
+import pytest
 import scipy.sparse as sp
 from bench import cases, runner
 from bench.methods import PaperpbdMethod
@@ -19,9 +20,9 @@ from tests.conftest import ends
 from tests.elastica import pinned_elastica
 
 
-def test_factor_solves_the_system():
-    rng = np.random.default_rng(3)
-    pattern = cases.jittered_rectangle(1.0, 0.5, 20, 10)
+def _mesh_laplacian(pattern, seed: int = 3):
+    """A weighted graph Laplacian of the pattern's edges plus 1e-3 I (PD's kind)."""
+    rng = np.random.default_rng(seed)
     tri = pattern.triangles
     i = np.r_[tri[:, 0], tri[:, 1], tri[:, 2]]
     j = np.r_[tri[:, 1], tri[:, 2], tri[:, 0]]
@@ -29,11 +30,58 @@ def test_factor_solves_the_system():
     w = rng.uniform(0.5, 3.0, i.size)
     lap = sp.coo_matrix((np.r_[w, w, -w, -w], (np.r_[i, j, i, j], np.r_[i, j, j, i])),
                         shape=(n, n)).tocsc()
-    a = (lap + 1e-3 * sp.identity(n)).tocsc()
-    b = rng.standard_normal((n, 3))
+    return (lap + 1e-3 * sp.identity(n)).tocsc()
+
+
+def test_factor_solves_the_system():
+    a = _mesh_laplacian(cases.jittered_rectangle(1.0, 0.5, 20, 10))
+    b = np.random.default_rng(3).standard_normal((a.shape[0], 3))
     x = Factor(a).solve(b)
     assert np.abs(x - spsolve(a, b)).max() <= 1e-9 * np.abs(x).max()
     assert np.abs(a @ x - b).max() < 1e-9
+
+
+def test_a_large_factor_is_split_between_two_threads_and_solves_the_same(monkeypatch):
+    """From SPLIT_FROM unknowns on, PD's factor is ordered by nested dissection and its
+    columns renumbered into two sets of whole subtrees and the columns above them; the
+    renumbered L is still unit lower triangular with sorted rows, the sets are
+    balanced, and the split solve solves what SuperLU solves (also by SuperLU's own
+    solve on the dissection's order, the fallback); without pymetis, no split."""
+    import numba as nb
+
+    from paperpbd.solvers import factor
+
+    if nb.get_num_threads() < 2:
+        pytest.skip("one numba thread: no split")
+    monkeypatch.setattr(factor, "SPLIT_FROM", 0)
+    a = _mesh_laplacian(cases.jittered_rectangle(1.0, 0.5, 60, 30))
+    n = a.shape[0]
+    b = np.random.default_rng(4).standard_normal((n, 3))
+    want = spsolve(a, b)
+    split = Factor(a)
+    assert split.split is not None
+    bounds, above = split.split
+    assert bounds[0] == 0 and bounds[3] == n
+    sizes = np.diff(bounds)
+    assert min(sizes[:2]) > 0.3 * n and sizes[2] < 0.2 * n
+    entries = np.diff(split._ldl[0][bounds])
+    assert split.path_nnz == entries[2] + entries[:2].max() < 0.7 * split.nnz
+    lp, li = split._ldl[0], split._ldl[1]
+    for j in range(n):
+        rows = li[lp[j]:lp[j + 1]]
+        assert rows[0] == j and np.all(np.diff(rows) > 0)
+        set_j = np.searchsorted(bounds, j, side="right") - 1
+        if set_j < 2:  # a set's column reaches only its own set's rows and those above
+            assert np.all((rows < bounds[set_j + 1]) | (rows >= bounds[2]))
+            assert li[above[j]:lp[j + 1]].min(initial=n) >= bounds[2]
+    got = split.solve(b)
+    assert np.abs(got - want).max() <= 1e-9 * np.abs(want).max()
+    split._ldl = None  # SuperLU's solve, on the dissection's order
+    assert np.abs(split.solve(b) - want).max() <= 1e-9 * np.abs(want).max()
+    monkeypatch.setattr(factor, "pymetis", None)
+    alone = Factor(a)
+    assert alone.split is None
+    assert np.abs(alone.solve(b) - want).max() <= 1e-9 * np.abs(want).max()
 
 
 def test_point_drag_frames_stay_near_paper():

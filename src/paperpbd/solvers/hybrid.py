@@ -162,7 +162,8 @@ GN_CHUNKS_JUDGED = 2
 #: one solve took other paths from run to run (the 30.5k jump of bench/large_solve.py:
 #: 287 steps in one run, 529 in the next).  The estimate's prices, measured on 2
 #: shared AMD EPYC cores (2026-12-24): a PD step PD_ENTRY_SECONDS per entry of PD's
-#: factor and per link (the 10k point drag: 224k + 60k entries, 1.16 ms); a
+#: factor (on its critical path where split, solvers/factor.py) and per link (the 10k
+#: point drag: 224k + 60k entries, 1.16 ms); a
 #: factorisation GN_OPERATION_SECONDS per operation (the 10k cone: 1.5e9, 53-80 ms),
 #: and its back-substitution and assembly GN_ENTRY_SECONDS per entry of its factor
 #: (5.9M: 10-14 ms), both measured on one thread.  A factorisation split between two

@@ -357,9 +357,10 @@ class ProjectiveDynamics(Solver):
             self.local = None
 
     def _count_step(self) -> None:
-        """One more step, and what it touched: its factor's entries and the links."""
+        """One more step, and what it touched: its factor's entries (on the split solve's
+        critical path) and the links."""
         self.steps += 1
-        self.work_entries += self._factor.nnz + len(self.model.links)
+        self.work_entries += self._factor.path_nnz + len(self.model.links)
 
     @property
     def nothing_free(self) -> bool:
