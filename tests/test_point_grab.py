@@ -46,7 +46,8 @@ def test_a_large_factor_is_split_between_two_threads_and_solves_the_same(monkeyp
     columns renumbered into two sets of whole subtrees and the columns above them; the
     renumbered L is still unit lower triangular with sorted rows, the sets are
     balanced, and the split solve solves what SuperLU solves (also by SuperLU's own
-    solve on the dissection's order, the fallback); without pymetis, no split."""
+    solve on the dissection's order, the fallback); without pymetis, no split; a
+    refactorisation of the same pattern takes the dissection made before."""
     import numba as nb
 
     from paperpbd.solvers import factor
@@ -82,6 +83,11 @@ def test_a_large_factor_is_split_between_two_threads_and_solves_the_same(monkeyp
     alone = Factor(a)
     assert alone.split is None
     assert np.abs(alone.solve(b) - want).max() <= 1e-9 * np.abs(want).max()
+    # a refactorisation of the same pattern with the dissection made before: no METIS
+    monkeypatch.setattr(factor, "_dissection", lambda a: pytest.fail("ordered again"))
+    again = Factor(2.0 * a, split.dissection)
+    assert np.array_equal(again._ldl[1], li)
+    assert np.abs(again.solve(b) - 0.5 * want).max() <= 1e-9 * np.abs(want).max()
 
 
 def test_point_drag_frames_stay_near_paper():

@@ -56,16 +56,22 @@ class Factor:
     of its elimination tree (cholesky.py ``_split``) come first, then the columns
     above them: each set's part of a sweep runs on a thread of its own."""
 
-    def __init__(self, a):
+    def __init__(self, a, dissection: np.ndarray | None = None):
+        """``dissection``: a nested dissection of a's pattern made before (a matrix
+        with the same pattern, refactored: PD's Gram), used where the split applies."""
         n = a.shape[0]
         self.shape = a.shape
         self._ldl = None
         self._order = None  # the dissection, where a was ordered by it before SuperLU
+        self.dissection = None  # that order, for a refactorisation of the same pattern
         self.split = None  # (the sets' column bounds (4,), each column's first row above)
-        order = _dissection(a) if n >= SPLIT_FROM and nb.get_num_threads() > 1 else None
+        order = None
+        if n >= SPLIT_FROM and nb.get_num_threads() > 1:
+            order = _dissection(a) if dissection is None else dissection
         if order is not None:
             a = a[order][:, order].tocsc()
             self._order = order
+            self.dissection = order
         lu = symmetric_lu(a) if order is None else splu(
             a, permc_spec="NATURAL", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
         self.superlu = lu  # the fallback, and the benchmark's comparison

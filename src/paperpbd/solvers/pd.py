@@ -234,6 +234,7 @@ class ProjectiveDynamics(Solver):
         self._base_weight = np.ascontiguousarray(w)
         self.link_weight = self._base_weight
         self._matrix = self._factor = None
+        self._dissection = (-1, None)
         self.capped_rows = False
         self._gradient_rows, self._row_gram, self._frames_since_gram = [], None, 0
         self._gradient_base = []
@@ -315,6 +316,7 @@ class ProjectiveDynamics(Solver):
                           self._fixed[held.indices], held.data)
         self._rhs = np.zeros((int(free.sum()), 3))
         self._matrix = self._factor = None
+        self._dissection = (-1, None)  # (the pattern's nnz, its dissection): Factor's
         self._prox = 0.0
         if free.any():
             # a piece with no grabbed vertex leaves the Laplacian singular (it may
@@ -373,7 +375,11 @@ class ProjectiveDynamics(Solver):
         to Gauss-Newton first (a shaped sheet, to 1e-6) never needs it (3-5 ms at 1.3k
         vertices, 16 ms at 10k)."""
         if self._factor is None:
-            self._factor = Factor(self._matrix)
+            # a refactorisation of the same pattern (the Gram, remade every GRAM_FRAMES
+            # frames) keeps the last one's dissection (METIS: 0.46 s at 100k vertices)
+            nnz, order = self._dissection
+            self._factor = Factor(self._matrix, order if nnz == self._matrix.nnz else None)
+            self._dissection = (self._matrix.nnz, self._factor.dissection)
         return self._factor
 
     def _row_slots(self, kind) -> np.ndarray:
