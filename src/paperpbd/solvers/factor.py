@@ -193,13 +193,55 @@ def _first_row_from(lp, li, row):
 @nb.njit(cache=True, fastmath=FASTMATH)
 def _ldl_solve3(lp, li, lx, inv_d, perm, b, out):
     """out = P^T L^-T D^-1 L^-1 P b for three right-hand sides; L unit lower triangular
-    in CSC with sorted rows (its diagonal first in each column)."""
+    in CSC with sorted rows (its diagonal first in each column).
+
+    Its sweeps are ``_forward`` and ``_backward`` written out: on its own array z
+    they ran 2-8% faster than the same loops as functions of z (as an argument, z may
+    alias the factor's arrays), alternating in one process on the 10k point drag's
+    factors with and without the isometric energy."""
     n = b.shape[0]
     z = np.empty((n, 3))
-    _permute_in(perm, b, z)
-    _forward(lp, li, lx, z, 0, n, lp[1:], z, 0)
-    _backward(lp, li, lx, inv_d, z, 0, n)
-    _permute_out(perm, z, out)
+    for i in range(n):
+        r = perm[i]
+        z[r, 0] = b[i, 0]
+        z[r, 1] = b[i, 1]
+        z[r, 2] = b[i, 2]
+    for j in range(n):  # L y = P b: column j scatters y[j] down
+        z0, z1, z2 = z[j, 0], z[j, 1], z[j, 2]
+        for k in range(lp[j] + 1, lp[j + 1]):
+            r = li[k]
+            v = lx[k]
+            z[r, 0] -= v * z0
+            z[r, 1] -= v * z1
+            z[r, 2] -= v * z2
+    for j in range(n - 1, -1, -1):  # L^T w = D^-1 y: row j of L^T is column j of L
+        # two sums a coordinate, alternate entries: one sum is a chain of dependent
+        # adds (0.56 against 0.27 ms on the 10k point drag's L, 224k entries)
+        d = inv_d[j]
+        s0, s1, s2 = z[j, 0] * d, z[j, 1] * d, z[j, 2] * d
+        t0 = t1 = t2 = 0.0
+        k, end = lp[j] + 1, lp[j + 1]
+        while k + 1 < end:
+            r, v = li[k], lx[k]
+            q, u = li[k + 1], lx[k + 1]
+            s0 -= v * z[r, 0]
+            s1 -= v * z[r, 1]
+            s2 -= v * z[r, 2]
+            t0 -= u * z[q, 0]
+            t1 -= u * z[q, 1]
+            t2 -= u * z[q, 2]
+            k += 2
+        if k < end:
+            r, v = li[k], lx[k]
+            s0 -= v * z[r, 0]
+            s1 -= v * z[r, 1]
+            s2 -= v * z[r, 2]
+        z[j, 0], z[j, 1], z[j, 2] = s0 + t0, s1 + t1, s2 + t2
+    for i in range(n):
+        r = perm[i]
+        out[i, 0] = z[r, 0]
+        out[i, 1] = z[r, 1]
+        out[i, 2] = z[r, 2]
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -215,18 +257,18 @@ def _ldl_solve3_split(lp, li, lx, inv_d, perm, bounds, above, b, out):
     _permute_in(perm, b, z)
     buffers = np.zeros((2, n - top, 3))
     for t in nb.prange(2):
-        _forward(lp, li, lx, z, bounds[t], bounds[t + 1], above, buffers[t], top)
+        _forward_set(lp, li, lx, z, bounds[t], bounds[t + 1], above, buffers[t], top)
     for r in range(n - top):
         for c in range(3):
             z[top + r, c] += buffers[0, r, c] + buffers[1, r, c]
-    _forward(lp, li, lx, z, top, n, lp[1:], z, 0)
+    _forward(lp, li, lx, z, top, n)
     _backward(lp, li, lx, inv_d, z, top, n)
     for t in nb.prange(2):
         _backward(lp, li, lx, inv_d, z, bounds[t], bounds[t + 1])
     _permute_out(perm, z, out)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _permute_in(perm, b, z):
     for i in range(b.shape[0]):
         r = perm[i]
@@ -235,7 +277,7 @@ def _permute_in(perm, b, z):
         z[r, 2] = b[i, 2]
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _permute_out(perm, z, out):
     for i in range(out.shape[0]):
         r = perm[i]
@@ -244,15 +286,26 @@ def _permute_out(perm, z, out):
         out[i, 2] = z[r, 2]
 
 
-@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _forward(lp, li, lx, z, lo, hi, split_at, rest, rest_row):
-    """L y = z over columns lo..hi-1 (z in place): column j scatters y[j] down its
-    rows; from entry split_at[j] on, into ``rest`` at row - rest_row instead (a
-    thread's buffer for the rows above its set; ``rest`` z itself when nothing is
-    split)."""
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _forward(lp, li, lx, z, lo, hi):
+    """L y = z over columns lo..hi-1 (z in place): column j scatters y[j] down its rows."""
     for j in range(lo, hi):
         z0, z1, z2 = z[j, 0], z[j, 1], z[j, 2]
-        mid = split_at[j]
+        for k in range(lp[j] + 1, lp[j + 1]):
+            r = li[k]
+            v = lx[k]
+            z[r, 0] -= v * z0
+            z[r, 1] -= v * z1
+            z[r, 2] -= v * z2
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _forward_set(lp, li, lx, z, lo, hi, above, buffer, top):
+    """``_forward`` over one set's columns lo..hi-1, each column's entries from
+    above[j] on (its rows from ``top`` on, above the sets) into ``buffer`` at row - top."""
+    for j in range(lo, hi):
+        z0, z1, z2 = z[j, 0], z[j, 1], z[j, 2]
+        mid = above[j]
         for k in range(lp[j] + 1, mid):
             r = li[k]
             v = lx[k]
@@ -260,14 +313,14 @@ def _forward(lp, li, lx, z, lo, hi, split_at, rest, rest_row):
             z[r, 1] -= v * z1
             z[r, 2] -= v * z2
         for k in range(mid, lp[j + 1]):
-            r = li[k] - rest_row
+            r = li[k] - top
             v = lx[k]
-            rest[r, 0] -= v * z0
-            rest[r, 1] -= v * z1
-            rest[r, 2] -= v * z2
+            buffer[r, 0] -= v * z0
+            buffer[r, 1] -= v * z1
+            buffer[r, 2] -= v * z2
 
 
-@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+@nb.njit(cache=True, fastmath=FASTMATH)
 def _backward(lp, li, lx, inv_d, z, lo, hi):
     """L^T w = D^-1 y over columns hi-1..lo (z in place): row j of L^T is column j of L."""
     for j in range(hi - 1, lo - 1, -1):
