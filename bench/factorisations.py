@@ -4,7 +4,7 @@ numeric factorisation repeated; split between two threads where it is large, and
 one thread), SuperLU (scipy, newton's fallback), cholespy and
 CHOLMOD (scikit-sparse, analysis once), the time of one newton iteration; and PD's
 back-substitution (solvers/factor.py, numba on SuperLU's factors) against SuperLU's own
-solve on the benchmark's 1k/10k/100k strips.
+solve on the benchmark's 1k/10k/100k strips, and at 100k split between two threads.
 
     python bench/factorisations.py [--nx 199 --ny 49] [--repeat 5]
 
@@ -27,9 +27,9 @@ from scipy.sparse import csc_matrix
 
 import paperpbd as pp
 from paperpbd.model import Model
-from paperpbd.solvers import cholesky
+from paperpbd.solvers import cholesky, factor
 from paperpbd.solvers.cholesky import SparseCholesky
-from paperpbd.solvers.factor import symmetric_lu
+from paperpbd.solvers.factor import Factor, symmetric_lu
 from paperpbd.solvers.newton import GaussNewtonSolver
 from paperpbd.state import Control, State
 
@@ -119,13 +119,16 @@ def main() -> None:
 
 def pd_back_substitution(median) -> None:
     """PD's global step: SuperLU's solve against solvers/factor.py on the same factors,
-    on the strips of the benchmark's drags (bench/cases.py) after their first frame."""
+    on the strips of the benchmark's drags (bench/cases.py) after their first frame;
+    from factor.SPLIT_FROM unknowns on, also the solve split between two threads (on
+    the nested dissection's factor) against one thread."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from bench import cases
     from bench.methods import PaperpbdMethod
 
     runs = [("drag", size) for size in ("1k", "10k", "100k")] + \
-        [("point-drag", "10k"), ("point-drag-isometric", "10k")]
+        [(case, size) for case in ("point-drag", "point-drag-isometric")
+         for size in ("10k", "100k")]
     for case, size in runs:
         p = cases.DRAG_CASES[case](size)
         method = PaperpbdMethod("pd")
@@ -133,12 +136,41 @@ def pd_back_substitution(median) -> None:
         method.set_targets(p.targets(1))
         method.frame()
         pd = method.sim.solver
-        lu = pd._lu.superlu
+        split = pd._lu
+        one = split
+        if split.split is not None:
+            factor.SPLIT_FROM, split_from = np.inf, factor.SPLIT_FROM
+            one = Factor(pd._matrix)
+            factor.SPLIT_FROM = split_from
+        lu = one.superlu
         rhs = pd.local_step(method.sim.state.positions, method.sim.control).rhs
-        t_lu, t_nb = median(lambda: lu.solve(rhs)), median(lambda: pd._lu.solve(rhs))  # noqa: B023
-        print(f"PD back-substitution, {case} {size} ({p.sheet.n_vertices} vertices, L "
-              f"{pd._lu.nnz} nonzeros): SuperLU {1e3 * t_lu:.2f} ms, numba "
-              f"{1e3 * t_nb:.2f} ms ({t_lu / t_nb:.2f}x)")
+        t_lu, t_nb = median(lambda: lu.solve(rhs)), median(lambda: one.solve(rhs))  # noqa: B023
+        line = (f"PD back-substitution, {case} {size} ({p.sheet.n_vertices} vertices, L "
+                f"{one.nnz} nonzeros): SuperLU {1e3 * t_lu:.2f} ms, numba "
+                f"{1e3 * t_nb:.2f} ms ({t_lu / t_nb:.2f}x)")
+        if split is not one:
+            # one thread and split alternating, call by call: this machine's speed moves
+            # by 2x within minutes, and nine calls of one then nine of the other read
+            # 12.7 against 12.8 ms where alternating blocks read 18.4 against 12.0 ms
+            t_one, t_split = alternating_medians(lambda: one.solve(rhs),  # noqa: B023
+                                                 lambda: split.solve(rhs),  # noqa: B023
+                                                 5 * len(runs))
+            line += (f"; one thread against split between two threads ({split.nnz} "
+                     f"nonzeros in the dissection's order), alternating: "
+                     f"{1e3 * t_one:.2f} against {1e3 * t_split:.2f} ms "
+                     f"({t_one / t_split:.2f}x)")
+        print(line)
+
+
+def alternating_medians(f, g, repeat: int) -> tuple[float, float]:
+    """The median times of f and of g, called in turn ``repeat`` times each."""
+    tf, tg = [], []
+    for _ in range(repeat):
+        for fn, ts in ((f, tf), (g, tg)):
+            t = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t)
+    return float(np.median(tf)), float(np.median(tg))
 
 
 if __name__ == "__main__":

@@ -15,11 +15,13 @@ On large sheets a solve runs on two threads (SPLIT_FROM, ``_split_columns``): ME
 nested dissection orders the matrix, and L's elimination tree is cut into two sets
 of whole subtrees (cholesky.py's ``_split``) whose sweeps run side by side, the
 columns above them after (before them, going back).  The 100k strips of the
-benchmark (one process, the two factors of the same matrix alternating frame by
-frame, 2026-12-25): the point drag 21.5 -> 12.5 ms a solve, its isometric twin
-50.1 -> 28.6 ms, the edge drag 13.5 -> 9.9 ms; the dissection's factor has 9-15%
-fewer entries (3.51M -> 3.20M, 9.15M -> 7.75M); a factorisation 0.69 -> 0.95 s
-(METIS 0.46 s), once per grab set.
+benchmark, one thread against split (``python bench/factorisations.py``, calls
+alternating, 2026-12-25): the edge drag 13.3 -> 10.0 ms a solve, the point drag 17.0
+-> 12.0 ms, its isometric twin 45.5 -> 29.2 ms; in the drags' frames (one process, the
+two factors of the same matrix swapped frame by frame) 13.5 -> 9.9, 21.5 -> 12.5 and
+50.1 -> 28.6 ms.  The dissection's factor has 9-15% fewer entries (3.51M -> 3.20M,
+9.15M -> 7.75M); a factorisation takes 0.69 -> 0.95 s (METIS 0.46 s), once per grab
+set.
 """
 
 from __future__ import annotations
