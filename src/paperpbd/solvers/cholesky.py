@@ -76,7 +76,8 @@ DISSECTION_FROM = 8000
 #: whole subtrees of the elimination tree side by side, then the panels above them
 #: (``_split``).  Below, the threads' start-up and the imbalance cost more than they save
 PARALLEL_FROM = 5e7
-#: ``_split`` opens at most this many subtrees looking for a balanced pair of sets
+#: ``_split`` opens at most this many subtrees with more than one child (or none)
+#: looking for a balanced pair of sets
 SPLIT_OPENINGS = 256
 #: ... and splits only where the split's time is below this fraction of one thread's
 SPLIT_WORTH = 0.8
@@ -227,7 +228,8 @@ def _split(sparent: np.ndarray, work: np.ndarray) -> np.ndarray:
     frontier = [(-sub[r], r) for r in np.flatnonzero(sparent < 0)]
     heapq.heapify(frontier)
     above, best = 0.0, (np.inf, None)
-    for _ in range(SPLIT_OPENINGS):
+    openings = 0
+    while openings < SPLIT_OPENINGS:
         bins, sets = [0.0, 0.0], ([], [])
         for w, r in sorted(frontier):  # largest first, each to the lighter set
             t = int(bins[1] < bins[0])
@@ -239,6 +241,10 @@ def _split(sparent: np.ndarray, work: np.ndarray) -> np.ndarray:
             break
         _, r = heapq.heappop(frontier)
         above += float(work[r])
+        # a chain (one child) is not a choice: PD's scalar tree has a column for each
+        # node of a separator (316 on the 100k square's top one), where a panel tree
+        # has one panel
+        openings += len(children[r]) != 1
         for c in children[r]:
             heapq.heappush(frontier, (-sub[c], c))
     if not best[0] < SPLIT_WORTH * total:
