@@ -295,7 +295,8 @@ def test_a_large_factorisation_splits_its_tree_between_two_threads_to_the_same_f
 def test_the_split_of_a_tree_keeps_whole_subtrees_and_is_not_made_where_it_gains_little():
     """_split on postordered trees: a chain, or one panel, is not split (no two
     subtrees side by side); two equal subtrees under a light root go one to each set,
-    the root above them; a tree whose root holds most of the work is not split."""
+    the root above them; a tree whose root holds most of the work is not split; two
+    subtrees under a chain longer than SPLIT_OPENINGS are split."""
     from paperpbd.solvers.cholesky import _split
 
     assert np.array_equal(_split(np.array([-1]), np.array([5.0])), [0])
@@ -311,3 +312,12 @@ def test_the_split_of_a_tree_keeps_whole_subtrees_and_is_not_made_where_it_gains
     heavy = work.copy()
     heavy[6] = 20.0
     assert np.array_equal(_split(parent, heavy), np.zeros(7))
+    # the two subtrees under a light chain longer than SPLIT_OPENINGS (a separator's
+    # columns in PD's scalar tree): a chain's nodes are no choice and cost no opening
+    from paperpbd.solvers.cholesky import SPLIT_OPENINGS
+    top = 2 * SPLIT_OPENINGS
+    long_parent = np.concatenate([parent[:6], 7 + np.arange(top - 1), [-1]])
+    long_work = np.concatenate([work[:6], np.full(top, 1e-3)])
+    group = _split(long_parent, long_work)
+    assert np.all(group[6:] == 2)
+    assert {group[0], group[3]} == {0, 1}
