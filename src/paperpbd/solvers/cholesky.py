@@ -216,14 +216,11 @@ def _split(sparent: np.ndarray, work: np.ndarray) -> np.ndarray:
     the larger set, is least.  Panels are postordered: a subtree is the range of
     panels up to its root."""
     ns = len(sparent)
-    sub, size = work.astype(np.float64).copy(), np.ones(ns, np.int64)
-    children = [[] for _ in range(ns)]
-    for s in range(ns):  # children before parents
-        p = sparent[s]
-        if p >= 0:
-            sub[p] += sub[s]
-            size[p] += size[s]
-            children[p].append(s)
+    sparent = np.asarray(sparent, np.int64)
+    sub, size = _subtree_sums(sparent, work.astype(np.float64))
+    # each panel's children, in increasing order: kids[kids_ptr[p]:kids_ptr[p + 1]]
+    kids = np.argsort(sparent, kind="stable")
+    kids_ptr = np.searchsorted(sparent[kids], np.arange(ns + 1))
     total = float(work.sum())
     frontier = [(-sub[r], r) for r in np.flatnonzero(sparent < 0)]
     heapq.heapify(frontier)
@@ -244,9 +241,9 @@ def _split(sparent: np.ndarray, work: np.ndarray) -> np.ndarray:
         # a chain (one child) is not a choice: PD's scalar tree has a column for each
         # node of a separator (316 on the 100k square's top one), where a panel tree
         # has one panel
-        openings += len(children[r]) != 1
-        for c in children[r]:
-            heapq.heappush(frontier, (-sub[c], c))
+        openings += kids_ptr[r + 1] - kids_ptr[r] != 1
+        for c in kids[kids_ptr[r]:kids_ptr[r + 1]]:
+            heapq.heappush(frontier, (-sub[c], int(c)))
     if not best[0] < SPLIT_WORTH * total:
         return np.zeros(ns, np.int64)
     group = np.full(ns, 2, np.int64)
@@ -254,6 +251,20 @@ def _split(sparent: np.ndarray, work: np.ndarray) -> np.ndarray:
         for r in roots:
             group[r - size[r] + 1: r + 1] = t
     return group
+
+
+@nb.njit(cache=True)
+def _subtree_sums(sparent, work):
+    """(each panel's subtree work, its subtree's panel count), panels postordered
+    (children before parents)."""
+    sub = work.copy()
+    size = np.ones(len(sparent), np.int64)
+    for s in range(len(sparent)):
+        p = sparent[s]
+        if p >= 0:
+            sub[p] += sub[s]
+            size[p] += size[s]
+    return sub, size
 
 
 def _by_group(group: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
