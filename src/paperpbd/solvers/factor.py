@@ -64,15 +64,15 @@ class Factor:
         n = a.shape[0]
         self.shape = a.shape
         self._ldl = None
-        self._order = None  # the dissection, where a was ordered by it before SuperLU
-        self.dissection = None  # that order, for a refactorisation of the same pattern
+        # the nested dissection a was ordered by before SuperLU, where it was (also for a
+        # refactorisation of the same pattern)
+        self.dissection = None
         self.split = None  # (the sets' column bounds (4,), each column's first row above)
         order = None
         if n >= SPLIT_FROM and nb.get_num_threads() > 1:
             order = _dissection(a) if dissection is None else dissection
         if order is not None:
             a = a[order][:, order].tocsc()
-            self._order = order
             self.dissection = order
         lu = symmetric_lu(a) if order is None else splu(
             a, permc_spec="NATURAL", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
@@ -103,10 +103,10 @@ class Factor:
         """x with A x = b, b (n, 3) float64 (a new array)."""
         if self._ldl is None:
             b = np.asarray(b, dtype=np.float64)
-            if self._order is None:
+            if self.dissection is None:
                 return self.superlu.solve(b)
             out = np.empty_like(b)
-            out[self._order] = self.superlu.solve(b[self._order])
+            out[self.dissection] = self.superlu.solve(b[self.dissection])
             return out
         out = np.empty((self.shape[0], 3))
         b = np.ascontiguousarray(b, dtype=np.float64)
