@@ -90,6 +90,42 @@ def test_a_large_factor_is_split_between_two_threads_and_solves_the_same(monkeyp
     assert np.abs(again.solve(b) - 0.5 * want).max() <= 1e-9 * np.abs(want).max()
 
 
+def test_pd_orders_a_large_sheet_once_for_every_grab_set(monkeypatch):
+    """Where PD's factor is split (SPLIT_FROM, patched here to 0), the sheet's nested
+    dissection is made once: a new grab set's factorisation takes it in its free
+    vertices' rows and runs no METIS of its own, and solves PD's matrix."""
+    import numba as nb
+
+    from paperpbd.solvers import factor
+    from paperpbd.solvers import pd as pd_module
+
+    if nb.get_num_threads() < 2:
+        pytest.skip("one numba thread: no split")
+    monkeypatch.setattr(factor, "SPLIT_FROM", 0)
+    calls = []
+    sheet_dissection = pd_module.dissection_order
+    monkeypatch.setattr(pd_module, "dissection_order",
+                        lambda *args: calls.append(args[2]) or sheet_dissection(*args))
+    monkeypatch.setattr(factor, "_dissection",
+                        lambda a: pytest.fail("METIS on a grab set's matrix"))
+    p = cases.drag("1k", irregular=True, points=True)
+    sim = Simulator(p.sheet, method="pd", bend_stiffness=p.bend_stiffness, iterations=5,
+                    positions=p.start)
+    pd = sim.solver
+    b = np.random.default_rng(6).standard_normal((p.sheet.n_vertices, 3))
+    for grabbed in (p.grabbed, np.r_[p.grabbed, 500]):
+        sim.grab(grabbed)
+        for v in grabbed:
+            sim.set_target(int(v), sim.positions[v] + np.array([0.0, 0.0, 0.01]))
+        sim.step()
+        lu = pd._lu
+        assert lu.split is not None and len(lu.dissection) == len(pd.free_index)
+        rhs = b[pd.free_index]
+        want = spsolve(pd._matrix.tocsc(), rhs)
+        assert np.abs(lu.solve(rhs) - want).max() <= 1e-9 * np.abs(want).max()
+    assert calls == [p.sheet.n_vertices]
+
+
 def test_point_drag_frames_stay_near_paper():
     """The benchmark's 1k point drag (jittered Delaunay strip held by one vertex at each
     end, one carried over a half circle), PD with 30 steps a frame: with uniform edge

@@ -20,8 +20,9 @@ alternating, 2026-12-25): the edge drag 13.3 -> 10.0 ms a solve, the point drag 
 -> 12.0 ms, its isometric twin 45.5 -> 29.2 ms; in the drags' frames (one process, the
 two factors of the same matrix swapped frame by frame) 13.5 -> 9.9, 21.5 -> 12.5 and
 50.1 -> 28.6 ms.  The dissection's factor has 9-15% fewer entries (3.51M -> 3.20M,
-9.15M -> 7.75M); a factorisation takes 0.69 -> 0.95 s (METIS 0.46 s), once per grab
-set.
+9.15M -> 7.75M); a factorisation takes 0.69 -> 0.95 s (METIS 0.46 s).  PD makes the
+sheet's dissection once and gives each grab set its free rows (pd.py ``_free_order``):
+a new grab set's factorisation then takes 0.35-0.43 s, not 0.78-0.81 s.
 """
 
 from __future__ import annotations
@@ -59,8 +60,8 @@ class Factor:
     above them: each set's part of a sweep runs on a thread of its own."""
 
     def __init__(self, a, dissection: np.ndarray | None = None):
-        """``dissection``: a nested dissection of a's pattern made before (a matrix
-        with the same pattern, refactored: PD's Gram), used where the split applies."""
+        """``dissection``: a nested dissection of a's pattern made elsewhere (PD's: the
+        sheet's, in its free vertices' rows), used where the split applies."""
         n = a.shape[0]
         self.shape = a.shape
         self._ldl = None

@@ -23,14 +23,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 from paperpbd.constraints.links import extrapolated_projections
 from paperpbd.model import Model
-from paperpbd.solvers import kernels
+from paperpbd.solvers import factor, kernels
 from paperpbd.solvers.base import Solver, row_target, row_weights
+from paperpbd.solvers.cholesky import dissection_order, pymetis
 from paperpbd.solvers.factor import Factor
 from paperpbd.state import Control, State
 
@@ -234,7 +236,7 @@ class ProjectiveDynamics(Solver):
         self._base_weight = np.ascontiguousarray(w)
         self.link_weight = self._base_weight
         self._matrix = self._factor = None
-        self._dissection = (-1, None)
+        self._sheet_order = None  # the sheet's nested dissection (_free_order)
         self.capped_rows = False
         self._gradient_rows, self._row_gram, self._frames_since_gram = [], None, 0
         self._gradient_base = []
@@ -262,13 +264,12 @@ class ProjectiveDynamics(Solver):
         * h / d, d the rest distance from the edge's midpoint to the nearest point grab
         (``points``), h the mean edge length."""
         e = self.sheet.edges
-        factor = np.ones(self.sheet.n_edges)
         if points.size == 0:
-            return factor
+            return np.ones(self.sheet.n_edges)
         rest = self.sheet.rest
         d, _ = cKDTree(rest[points]).query(0.5 * (rest[e[:, 0]] + rest[e[:, 1]]))
         h = float(self.sheet.edge_rest_length.mean())
-        return factor + POINT_GRAB_WEIGHT * h / np.maximum(d, 0.1 * h)
+        return 1.0 + POINT_GRAB_WEIGHT * h / np.maximum(d, 0.1 * h)
 
     # ------------------------------------------------------------------ factorisation
 
@@ -316,7 +317,6 @@ class ProjectiveDynamics(Solver):
                           self._fixed[held.indices], held.data)
         self._rhs = np.zeros((int(free.sum()), 3))
         self._matrix = self._factor = None
-        self._dissection = (-1, None)  # (the pattern's nnz, its dissection): Factor's
         self._prox = 0.0
         if free.any():
             # a piece with no grabbed vertex leaves the Laplacian singular (it may
@@ -375,12 +375,26 @@ class ProjectiveDynamics(Solver):
         to Gauss-Newton first (a shaped sheet, to 1e-6) never needs it (3-5 ms at 1.3k
         vertices, 16 ms at 10k)."""
         if self._factor is None:
-            # a refactorisation of the same pattern (the Gram, remade every GRAM_FRAMES
-            # frames) keeps the last one's dissection (METIS: 0.46 s at 100k vertices)
-            nnz, order = self._dissection
-            self._factor = Factor(self._matrix, order if nnz == self._matrix.nnz else None)
-            self._dissection = (self._matrix.nnz, self._factor.dissection)
+            self._factor = Factor(self._matrix, self._free_order())
         return self._factor
+
+    def _free_order(self) -> np.ndarray | None:
+        """Where Factor orders by nested dissection (SPLIT_FROM free vertices, two
+        threads, METIS): the sheet's, made once on every vertex, in the free vertices'
+        rows.  Every grab set and each refactorisation with the creases' Gram
+        (GRAM_FRAMES) takes it, not METIS anew (0.48 s at 100k vertices): on the 100k
+        point drag's strip, three grab sets after the first, each a vertex more,
+        0.78-0.81 -> 0.35-0.43 s a factorisation; the factor 3.198M entries against
+        METIS's own 3.197M, a solve as fast.  Else None."""
+        if len(self.free_index) < factor.SPLIT_FROM or nb.get_num_threads() < 2 or pymetis is None:
+            return None
+        if self._sheet_order is None:
+            graph = _sheet_pattern(self.model)
+            self._sheet_order = dissection_order(graph.indptr.astype(np.int64),
+                                                 graph.indices.astype(np.int64),
+                                                 self.model.n_vertices)
+        rows = self.row[self._sheet_order]
+        return rows[rows >= 0]
 
     def _row_slots(self, kind) -> np.ndarray:
         """(K, A, A, 3, 3) slots of a kind's own Gauss-Newton blocks, one entry each;
@@ -606,6 +620,24 @@ class ProjectiveDynamics(Solver):
 def is_solve(iterations: int, tolerance: float) -> bool:
     """A call that asks more than a frame does (PD_FRAME_ITERATIONS, SOLVE_TOLERANCE)."""
     return int(iterations) > PD_FRAME_ITERATIONS or 0.0 < tolerance < SOLVE_TOLERANCE
+
+
+def _sheet_pattern(model: Model) -> sp.csc_matrix:
+    """(N, N) the pattern of PD's matrix with every vertex free, and of every row kind
+    (the creases' Gram too), whatever their weights: the sheet's edges and each row's
+    vertices coupled, sorted indices."""
+    n = model.n_vertices
+    e = model.sheet.edges
+    i, j = [e[:, 0], np.arange(n)], [e[:, 1], np.arange(n)]
+    for kind in model.rows:
+        v = kind.verts
+        i.append(np.repeat(v, v.shape[1], axis=1).ravel())
+        j.append(np.tile(v, (1, v.shape[1])).ravel())
+    i, j = np.concatenate(i), np.concatenate(j)
+    graph = sp.coo_matrix((np.ones(2 * len(i)), (np.r_[i, j], np.r_[j, i])),
+                          shape=(n, n)).tocsc()
+    graph.sort_indices()
+    return graph
 
 
 def _linear_rows_matrix(kind, weight: np.ndarray, n: int) -> sp.coo_matrix:
