@@ -218,10 +218,16 @@ def test_small_sheet_tracks_a_drag_like_newton():
     assert grab_residual(sim.positions, sim.control.grabbed, sim.control.targets) == 0.0
 
 
-def test_anderson_mix_matches_least_squares(rng):
-    """The numba mixing against the textbook formula: with secant pairs from four
-    iterates of a linear map, gamma = lstsq(dF, f) and x+ = g - dG gamma."""
-    n, m = 12, 3
+@pytest.mark.parametrize("m", [3, kernels.UNROLLED_DEPTH])
+def test_anderson_mix_matches_least_squares(rng, m):
+    """The numba mixing against the textbook formula: with secant pairs from the
+    iterates of a linear map, gamma = lstsq(dF, f) and x+ = g - dG gamma; at depth 3
+    (the loops) and at the unrolled depth, its history filling and then wrapping
+    round its ring (PD's default depth is the unrolled one)."""
+    from paperpbd.solvers.pd import ANDERSON_DEPTH
+
+    assert ANDERSON_DEPTH == kernels.UNROLLED_DEPTH
+    n = 12
     a = 0.3 * rng.standard_normal((n, n))
     b = rng.standard_normal(n)
     xs = [rng.standard_normal(n)]
@@ -229,7 +235,7 @@ def test_anderson_mix_matches_least_squares(rng):
     d_g, d_f, gram = np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, m))
     state = np.zeros(3, np.int64)
     gs, fs = [], []
-    for _ in range(5):
+    for _ in range(m + 4):
         x = xs[-1]
         g = a @ x + b
         cand = np.zeros(n)
