@@ -84,7 +84,7 @@ def test_a_large_factor_is_split_between_two_threads_and_solves_the_same(monkeyp
     assert alone.split is None
     assert np.abs(alone.solve(b) - want).max() <= 1e-9 * np.abs(want).max()
     # a refactorisation of the same pattern with the dissection made before: no METIS
-    monkeypatch.setattr(factor, "_dissection", lambda a: pytest.fail("ordered again"))
+    monkeypatch.setattr(factor, "nested_dissection", lambda a: pytest.fail("ordered again"))
     again = Factor(2.0 * a, split.dissection)
     assert np.array_equal(again._ldl[1], li)
     assert np.abs(again.solve(b) - 0.5 * want).max() <= 1e-9 * np.abs(want).max()
@@ -97,17 +97,14 @@ def test_pd_orders_a_large_sheet_once_for_every_grab_set(monkeypatch):
     import numba as nb
 
     from paperpbd.solvers import factor
-    from paperpbd.solvers import pd as pd_module
 
     if nb.get_num_threads() < 2:
         pytest.skip("one numba thread: no split")
     monkeypatch.setattr(factor, "SPLIT_FROM", 0)
-    calls = []
-    sheet_dissection = pd_module.dissection_order
-    monkeypatch.setattr(pd_module, "dissection_order",
-                        lambda *args: calls.append(args[2]) or sheet_dissection(*args))
-    monkeypatch.setattr(factor, "_dissection",
-                        lambda a: pytest.fail("METIS on a grab set's matrix"))
+    calls = []  # the size of each matrix METIS orders
+    metis = factor.nested_dissection
+    monkeypatch.setattr(factor, "nested_dissection",
+                        lambda a: calls.append(a.shape[0]) or metis(a))
     p = cases.drag("1k", irregular=True, points=True)
     sim = Simulator(p.sheet, method="pd", bend_stiffness=p.bend_stiffness, iterations=5,
                     positions=p.start)

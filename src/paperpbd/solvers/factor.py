@@ -70,8 +70,8 @@ class Factor:
         self.dissection = None
         self.split = None  # (the sets' column bounds (4,), each column's first row above)
         order = None
-        if n >= SPLIT_FROM and nb.get_num_threads() > 1:
-            order = _dissection(a) if dissection is None else dissection
+        if splits(n):
+            order = nested_dissection(a) if dissection is None else dissection
         if order is not None:
             a = a[order][:, order].tocsc()
             self.dissection = order
@@ -118,7 +118,13 @@ class Factor:
         return out
 
 
-def _dissection(a) -> np.ndarray | None:
+def splits(n: int) -> bool:
+    """Whether ``Factor`` orders a matrix of n unknowns by nested dissection and splits
+    its solve: from SPLIT_FROM on, on two threads (METIS permitting)."""
+    return n >= SPLIT_FROM and nb.get_num_threads() > 1
+
+
+def nested_dissection(a) -> np.ndarray | None:
     """METIS's nested dissection of a's pattern (old unknown at each new position), or
     None without pymetis."""
     if pymetis is None:

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
@@ -32,7 +31,6 @@ from paperpbd.constraints.links import extrapolated_projections
 from paperpbd.model import Model
 from paperpbd.solvers import factor, kernels
 from paperpbd.solvers.base import Solver, row_target, row_weights
-from paperpbd.solvers.cholesky import dissection_order, pymetis
 from paperpbd.solvers.factor import Factor
 from paperpbd.state import Control, State
 
@@ -386,13 +384,12 @@ class ProjectiveDynamics(Solver):
         point drag's strip, three grab sets after the first, each a vertex more,
         0.78-0.81 -> 0.35-0.43 s a factorisation; the factor 3.198M entries against
         METIS's own 3.197M, a solve as fast.  Else None."""
-        if len(self.free_index) < factor.SPLIT_FROM or nb.get_num_threads() < 2 or pymetis is None:
+        if not factor.splits(len(self.free_index)):
             return None
         if self._sheet_order is None:
-            graph = _sheet_pattern(self.model)
-            self._sheet_order = dissection_order(graph.indptr.astype(np.int64),
-                                                 graph.indices.astype(np.int64),
-                                                 self.model.n_vertices)
+            self._sheet_order = factor.nested_dissection(_sheet_pattern(self.model))
+            if self._sheet_order is None:  # no METIS
+                return None
         rows = self.row[self._sheet_order]
         return rows[rows >= 0]
 
@@ -622,10 +619,10 @@ def is_solve(iterations: int, tolerance: float) -> bool:
     return int(iterations) > PD_FRAME_ITERATIONS or 0.0 < tolerance < SOLVE_TOLERANCE
 
 
-def _sheet_pattern(model: Model) -> sp.csc_matrix:
+def _sheet_pattern(model: Model) -> sp.coo_matrix:
     """(N, N) the pattern of PD's matrix with every vertex free, and of every row kind
     (the creases' Gram too), whatever their weights: the sheet's edges and each row's
-    vertices coupled, sorted indices."""
+    vertices coupled."""
     n = model.n_vertices
     e = model.sheet.edges
     i, j = [e[:, 0], np.arange(n)], [e[:, 1], np.arange(n)]
@@ -634,10 +631,7 @@ def _sheet_pattern(model: Model) -> sp.csc_matrix:
         i.append(np.repeat(v, v.shape[1], axis=1).ravel())
         j.append(np.tile(v, (1, v.shape[1])).ravel())
     i, j = np.concatenate(i), np.concatenate(j)
-    graph = sp.coo_matrix((np.ones(2 * len(i)), (np.r_[i, j], np.r_[j, i])),
-                          shape=(n, n)).tocsc()
-    graph.sort_indices()
-    return graph
+    return sp.coo_matrix((np.ones(2 * len(i)), (np.r_[i, j], np.r_[j, i])), shape=(n, n))
 
 
 def _linear_rows_matrix(kind, weight: np.ndarray, n: int) -> sp.coo_matrix:
