@@ -36,7 +36,9 @@ def _mesh_laplacian(pattern, seed: int = 3):
 def test_factor_solves_the_system():
     a = _mesh_laplacian(cases.jittered_rectangle(1.0, 0.5, 20, 10))
     b = np.random.default_rng(3).standard_normal((a.shape[0], 3))
-    x = Factor(a).solve(b)
+    f = Factor(a)
+    assert f._ldl[1].dtype == np.int32  # the sweeps read 12 bytes an entry (factor.py)
+    x = f.solve(b)
     assert np.abs(x - spsolve(a, b)).max() <= 1e-9 * np.abs(x).max()
     assert np.abs(a @ x - b).max() < 1e-9
 

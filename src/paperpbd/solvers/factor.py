@@ -23,6 +23,18 @@ two factors of the same matrix swapped frame by frame) 13.5 -> 9.9, 21.5 -> 12.5
 9.15M -> 7.75M); a factorisation takes 0.69 -> 0.95 s (METIS 0.46 s).  PD makes the
 sheet's dissection once and gives each grab set its free rows (pd.py ``_free_order``):
 a new grab set's factorisation then takes 0.35-0.43 s, not 0.78-0.81 s.
+
+The sweeps stream L from memory (the 10k isometric factor's 535k entries are 8.6 MB at
+16 bytes an entry, past what this shared machine's cache holds), so L's row indices
+are 32-bit: 12 bytes an entry, the same bits.  Medians of 15 blocks alternating in one
+process (``/tmp`` script, 2026-12-25), 64-bit against 32-bit indices: the 10k point
+drag's factor 1.36 -> 1.05 ms a solve, its isometric twin 6.18 -> 5.55, the edge drag
+0.46 -> 0.43; at 100k 22.4 -> 20.5, 48.9 -> 42.5 and 19.0 -> 16.9 ms (split).  Single-
+precision values as well, each solve a correction from the iterate (b - A x solved,
+so that PD keeps A's fixed point: without it PD's solve stalled at strain 1e-4 to
+2e-4 instead of 1e-6 to 1e-5): 5.05 ms on the isometric factor, but 1.41 and 0.63 on
+the others, whose factors the cache holds, and 36.5 / 20.6 / 18.9 ms at 100k: not
+taken.
 """
 
 from __future__ import annotations
@@ -87,8 +99,8 @@ class Factor:
             return
         lower = lower.tocsc()
         lower.sort_indices()
-        ldl = (lower.indptr.astype(np.int64), lower.indices.astype(np.int64), lower.data,
-               1.0 / lu.U.diagonal(), lu.perm_r.astype(np.int64))  # perm: each unknown's column
+        ldl = [lower.indptr.astype(np.int64), lower.indices.astype(np.int64), lower.data,
+               1.0 / lu.U.diagonal(), lu.perm_r.astype(np.int64)]  # perm: each unknown's column
         if order is not None:
             *ldl, self.split = _split_columns(*ldl)
             perm = np.empty(n, np.int64)
@@ -98,6 +110,9 @@ class Factor:
         # a solve's entries on its critical path, the columns above plus the larger set
         # where split (hybrid's work clock)
         self.path_nnz = self.nnz if self.split is None else _path_entries(ldl[0], self.split[0])
+        # L's row indices in 32 bits: the sweeps stream L from memory, and 12 bytes an
+        # entry instead of 16 (module docstring)
+        ldl[1] = ldl[1].astype(np.int32)
         self._ldl = tuple(ldl)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
