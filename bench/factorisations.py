@@ -143,7 +143,7 @@ def pd_back_substitution(median) -> None:
             one = Factor(pd._matrix)
             factor.SPLIT_FROM = split_from
         lu = one.superlu
-        rhs = pd.local_step(method.sim.state.positions, method.sim.control).rhs
+        rhs = pd.local_step(method.sim.state.positions, method.sim.control).force
         t_lu, t_nb = median(lambda: lu.solve(rhs)), median(lambda: one.solve(rhs))  # noqa: B023
         line = (f"PD back-substitution, {case} {size} ({p.sheet.n_vertices} vertices, L "
                 f"{one.nnz} nonzeros): SuperLU {1e3 * t_lu:.2f} ms, numba "

@@ -199,16 +199,18 @@ def test_geometric_stiffness_is_the_hessians_missing_part_for_stretched_links(rn
         assert np.allclose(data[9:18], data[:9]) and np.allclose(data[18:], -np.tile(data[:9], 2))
 
 
-def test_add_free_rows_matches_numpy():
-    from paperpbd.solvers.kernels import add_free_rows
+def test_step_free_rows_matches_numpy():
+    from paperpbd.solvers.kernels import step_free_rows
 
     rng = np.random.default_rng(3)
     x = rng.normal(size=(50, 3))
     free = np.sort(rng.choice(50, 30, replace=False)).astype(np.int64)
-    rhs = rng.normal(size=(30, 3))
-    expected = rhs + 0.25 * x[free]
-    add_free_rows(rhs, x, free, 0.25)
-    np.testing.assert_allclose(rhs, expected, rtol=1e-15, atol=1e-15)
+    step = rng.normal(size=(30, 3))
+    expected = x.copy()
+    expected[free] += step
+    out = np.zeros_like(x)
+    step_free_rows(x, step, free, out)
+    np.testing.assert_allclose(out, expected, rtol=1e-15, atol=1e-15)
 
 
 def test_entry_slots_are_numpys_masked_assignment():

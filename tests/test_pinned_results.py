@@ -10,7 +10,11 @@ hybrid strip drag by 5e-5 (a different rounding of the same Gauss-Newton steps, 
 frame solved to its tolerance, not to the bit). So the bound is 1e-4 of the size:
 rounding and factorisation backends pass, a changed method does not (the point-grab
 weights moved these scenes by 4e-2). A change meant to move a result re-pins with
-``python tests/test_pinned_results.py`` and says so in its commit (last: PD's short
+``python tests/test_pinned_results.py`` and says so in its commit (last: PD's steps
+solving for the force on a factor in single precision (solvers/pd.py, factor.py): the
+chaotic hybrid strip drag to a state as converged, strain 9.2e-7 -> 4.9e-7, energy
+4.0e-8 -> 3.5e-8, max dihedral 10.9 -> 8.7 degrees, and hybrid_pd_1500 within its pin
+(strain 2.02e-3 -> 1.79e-3, energy 2.08 -> 1.98); before it PD's short
 edges at power 1.5 (pd.PD_SHORT_LENGTH_POWER): hybrid_pd_1500's strain 2.20e-3 ->
 2.02e-3, worst frame 6.3e-3 -> 6.4e-3, energy 4.04 -> 2.08, max dihedral 19 -> 17
 degrees, and the chaotic hybrid strip drag to a state as converged, strain 2.3e-7 ->

@@ -19,6 +19,10 @@ from paperpbd.solvers.factor import Factor
 from tests.conftest import ends
 from tests.elastica import pinned_elastica
 
+#: a solve on PD's factor, L in 32 bits, to this fraction of the solution's size (about
+#: 6e-8 on these matrices; a wrong sweep is off by its size)
+SINGLE = 1e-6
+
 
 def _mesh_laplacian(pattern, seed: int = 3):
     """A weighted graph Laplacian of the pattern's edges plus 1e-3 I (PD's kind)."""
@@ -37,10 +41,10 @@ def test_factor_solves_the_system():
     a = _mesh_laplacian(cases.jittered_rectangle(1.0, 0.5, 20, 10))
     b = np.random.default_rng(3).standard_normal((a.shape[0], 3))
     f = Factor(a)
-    assert f._ldl[1].dtype == np.int32  # the sweeps read 12 bytes an entry (factor.py)
+    # L in 32 bits (factor.py): single precision's solve, about 6e-8 of x here
+    assert f._ldl[1].dtype == np.int32 and f._ldl[2].dtype == np.float32
     x = f.solve(b)
-    assert np.abs(x - spsolve(a, b)).max() <= 1e-9 * np.abs(x).max()
-    assert np.abs(a @ x - b).max() < 1e-9
+    assert np.abs(x - spsolve(a, b)).max() <= SINGLE * np.abs(x).max()
 
 
 def test_a_large_factor_is_split_between_two_threads_and_solves_the_same(monkeypatch):
@@ -78,18 +82,18 @@ def test_a_large_factor_is_split_between_two_threads_and_solves_the_same(monkeyp
             assert np.all((rows < bounds[set_j + 1]) | (rows >= bounds[2]))
             assert li[above[j]:lp[j + 1]].min(initial=n) >= bounds[2]
     got = split.solve(b)
-    assert np.abs(got - want).max() <= 1e-9 * np.abs(want).max()
+    assert np.abs(got - want).max() <= SINGLE * np.abs(want).max()
     split._ldl = None  # SuperLU's solve, on the dissection's order
     assert np.abs(split.solve(b) - want).max() <= 1e-9 * np.abs(want).max()
     monkeypatch.setattr(factor, "pymetis", None)
     alone = Factor(a)
     assert alone.split is None
-    assert np.abs(alone.solve(b) - want).max() <= 1e-9 * np.abs(want).max()
+    assert np.abs(alone.solve(b) - want).max() <= SINGLE * np.abs(want).max()
     # a refactorisation of the same pattern with the dissection made before: no METIS
     monkeypatch.setattr(factor, "nested_dissection", lambda a: pytest.fail("ordered again"))
     again = Factor(2.0 * a, split.dissection)
     assert np.array_equal(again._ldl[1], li)
-    assert np.abs(again.solve(b) - 0.5 * want).max() <= 1e-9 * np.abs(want).max()
+    assert np.abs(again.solve(b) - 0.5 * want).max() <= SINGLE * np.abs(want).max()
 
 
 def test_pd_orders_a_large_sheet_once_for_every_grab_set(monkeypatch):
@@ -121,7 +125,7 @@ def test_pd_orders_a_large_sheet_once_for_every_grab_set(monkeypatch):
         assert lu.split is not None and len(lu.dissection) == len(pd.free_index)
         rhs = b[pd.free_index]
         want = spsolve(pd._matrix.tocsc(), rhs)
-        assert np.abs(lu.solve(rhs) - want).max() <= 1e-9 * np.abs(want).max()
+        assert np.abs(lu.solve(rhs) - want).max() <= SINGLE * np.abs(want).max()
     assert calls == [p.sheet.n_vertices]
 
 

@@ -72,8 +72,8 @@ def test_accumulate_projections_matches_numpy():
     d = x[links[:, 0]] - x[links[:, 1]]
     length = np.linalg.norm(d, axis=1)
     s = rest / length
-    # bend links: the correction p - d (zero unless compressed); stretch links: p
-    s = np.where(is_bend, np.maximum(s, 1.0) - 1.0, s) * weight
+    # the force p - d (bend links: zero unless compressed)
+    s = (np.where(is_bend, np.maximum(s, 1.0), s) - 1.0) * weight
     p = d * s[:, None]
     full = np.zeros((sheet.n_vertices, 3))
     np.add.at(full, links[:, 0], p)
@@ -580,6 +580,39 @@ def test_pd_holds_short_edges_tighter():
         sim.solve(tolerance=1e-9, max_iterations=800)
         strains.append(sim.max_strain())
     assert strains[0] < 0.6 * strains[1], strains
+
+
+def test_pd_reaches_its_stationary_point_on_a_single_precision_factor():
+    """PD's factor keeps L in 32 bits (solvers/factor.py), a solve to about 1e-7 of its
+    size; a step solves for the force at its iterate, so the iteration still goes to
+    E_PD's stationary point: on the 1k square pushed together by 20% (bench relax),
+    1000 PD steps leave the max strain at 1.2e-5 (7.6e-6 after 2000, as with the factor
+    in double precision).  Solving for the positions with the same factor, PD stalled
+    at 6.8e-5 there (at 1.6e-4 on the 10k square)."""
+    from bench import cases
+
+    p = cases.relax("1k")
+    sim = Simulator(p.sheet, method="pd", bend_stiffness=p.bend_stiffness, positions=p.start)
+    sim.grab(p.grabbed)
+    sim.solve(tolerance=1e-9, max_iterations=1000)
+    assert sim.solver._lu._ldl[2].dtype == np.float32
+    assert sim.max_strain() < 3e-5
+
+
+def test_pd_keeps_a_free_pieces_factor_in_double_precision():
+    """A sheet held by nothing has its translations pinned by PD's proximal term alone,
+    at pivots 4e-6 of the largest (factor.py SINGLE_PIVOT): its factor keeps L's values
+    in double precision, and PD's steps do not move its centre (in single precision
+    it moved 1.9e-4 of the sheet's size in 100 steps)."""
+    from bench import cases
+
+    p = cases.relax("1k", irregular=True)
+    x = p.start + 0.002 * np.random.default_rng(0).standard_normal(p.start.shape)
+    sim = Simulator(p.sheet, method="pd", bend_stiffness=p.bend_stiffness, positions=x)
+    sim.solve(tolerance=1e-9, max_iterations=100)
+    assert sim.solver._lu._ldl[2].dtype == np.float64
+    assert np.linalg.norm(sim.positions.mean(0) - x.mean(0)) < 1e-9
+    assert sim.max_strain() < 2e-3
 
 
 def test_a_solve_keeps_pds_anderson_history_through_a_rejected_step(monkeypatch):

@@ -261,14 +261,14 @@ def _scatter_link(rhs, ri, rj, s, p0, p1, p2):
 
 @nb.njit(cache=True, fastmath=FASTMATH)
 def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
-    """Local step of projective dynamics: rhs[row[i]] += w q_k, rhs[row[j]] -= w q_k.
+    """Local step of projective dynamics: rhs[row[i]] += w q_k, rhs[row[j]] -= w q_k,
+    q_k = p_k - d_k, the force -grad 0.5 w |d_k - p_k|^2 that PD's global step
+    solves for (solvers/pd.py).
 
     p_k is the link vector d_k = x_i - x_j projected on its constraint set: rescaled to
     the rest length for stretch links; for bend links (push only) left alone when not
-    shorter than the rest length, else rescaled to it.  q_k = p_k for stretch links
-    and q_k = p_k - d_k for bend links: the global matrix holds the stretch links only
-    (half the fill of the full one), so bend links enter as the gradient term
-    w (p_k - d_k) of a preconditioned step (see solvers/pd.py).
+    shorter than the rest length, else rescaled to it.  A link to a grabbed vertex
+    (row -1) adds to its free end only.
     x: (N, 3) float64.  links: (L, 2) int64.  rest, weight: (L,) float64.
     is_bend: (L,) bool.  row: (N,) int64 row of each free vertex, -1 if grabbed.
     rhs: (F, 3) float64, accumulated into (zero it first).  Sequential: the
@@ -302,7 +302,7 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
                 worst = abs(length - r) / r
             elif not squared == squared:
                 nan = True
-            s = r / length if length > 0.0 else 0.0
+            s = r / length - 1.0 if length > 0.0 else 0.0
         if s == 0.0:
             continue
         c = length - r
@@ -314,17 +314,17 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def extrapolated_projections(x_prev, x, links, rest, weight, row, alpha, rhs):
-    """Right-hand side of a PD global step whose link targets continue each link's
-    last rotation: p_k = L_k R_k^alpha v_k, where v_k is the unit link vector in ``x``
-    and R_k the smallest rotation that took it there from ``x_prev`` (angle theta
-    about the unit axis a = u x v / |u x v|): R^alpha v = cos(alpha theta) v +
-    sin(alpha theta) a x v.  Returns the largest theta (rad), or inf where a link has
-    zero length.  At alpha = 1 (a steady drag) that is c v + k x v with c = u . v and
-    k = u x v, no trigonometry: 0.62 against 2.3 ms over the 30k edges of the
-    benchmark's 10k point drag.
+def extrapolated_projections(x_prev, x, y, links, rest, weight, row, alpha, rhs):
+    """The force w (p_k - d_k(y)) of a PD global step (as ``accumulate_projections``)
+    at y whose link targets continue each link's last rotation: p_k = L_k R_k^alpha
+    v_k, where v_k is the unit link vector in ``x`` and R_k the smallest rotation that
+    took it there from ``x_prev`` (angle theta about the unit axis a = u x v / |u x
+    v|): R^alpha v = cos(alpha theta) v + sin(alpha theta) a x v.  Returns the largest
+    theta (rad), or inf where a link has zero length.  At alpha = 1 (a steady drag)
+    that is c v + k x v with c = u . v and k = u x v, no trigonometry: 0.62 against
+    2.3 ms over the 30k edges of the benchmark's 10k point drag.
 
-    x_prev, x: (N, 3) float64.  links: (L, 2) int64.  rest, weight: (L,) float64.
+    x_prev, x, y: (N, 3) float64.  links: (L, 2) int64.  rest, weight: (L,) float64.
     row: (N,) int64 row of each free vertex, -1 if grabbed.  alpha: float64, how much
     of the last rotation to continue.  rhs: (F, 3) float64, accumulated.
     """
@@ -362,6 +362,8 @@ def extrapolated_projections(x_prev, x, links, rest, weight, row, alpha, rhs):
                 p0 = cp * v0 + sp * (k1 * v2 - k2 * v1)
                 p1 = cp * v1 + sp * (k2 * v0 - k0 * v2)
                 p2 = cp * v2 + sp * (k0 * v1 - k1 * v0)
-        s = weight[k] * rest[k] / np.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
-        _scatter_link(rhs, row[i], row[j], s, p0, p1, p2)
+        s = rest[k] / np.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+        w = weight[k]
+        _scatter_link(rhs, row[i], row[j], w, s * p0 - (y[i, 0] - y[j, 0]),
+                      s * p1 - (y[i, 1] - y[j, 1]), s * p2 - (y[i, 2] - y[j, 2]))
     return np.arccos(max(-1.0, 1.0 - most))

@@ -25,16 +25,17 @@ sheet's dissection once and gives each grab set its free rows (pd.py ``_free_ord
 a new grab set's factorisation then takes 0.35-0.43 s, not 0.78-0.81 s.
 
 The sweeps stream L from memory (the 10k isometric factor's 535k entries are 8.6 MB at
-16 bytes an entry, past what this shared machine's cache holds), so L's row indices
-are 32-bit: 12 bytes an entry, the same bits.  Medians of 15 blocks alternating in one
-process (``/tmp`` script, 2026-12-25), 64-bit against 32-bit indices: the 10k point
-drag's factor 1.36 -> 1.05 ms a solve, its isometric twin 6.18 -> 5.55, the edge drag
-0.46 -> 0.43; at 100k 22.4 -> 20.5, 48.9 -> 42.5 and 19.0 -> 16.9 ms (split).  Single-
-precision values as well, each solve a correction from the iterate (b - A x solved,
-so that PD keeps A's fixed point: without it PD's solve stalled at strain 1e-4 to
-2e-4 instead of 1e-6 to 1e-5): 5.05 ms on the isometric factor, but 1.41 and 0.63 on
-the others, whose factors the cache holds, and 36.5 / 20.6 / 18.9 ms at 100k: not
-taken.
+16 bytes an entry, past what this shared machine's cache holds), so L is kept in 32
+bits, its row indices and (SINGLE_PIVOT) its values: 8 bytes an entry, the sums in
+double precision.  A solve is then as exact as single precision (about 1e-7 of the
+solution): PD's steps solve for the force at their iterate, not for the positions
+(pd.py), so their fixed point is the matrix's own whatever the factor's rounding.
+Medians of blocks alternating in one process (``/tmp`` scripts, 2026-12-25), 64-bit
+against 32-bit indices: the 10k point drag's factor 1.36 -> 1.05 ms a solve, its
+isometric twin 6.18 -> 5.55, the edge drag 0.46 -> 0.43; at 100k (split) 22.4 -> 20.5,
+48.9 -> 42.5 and 19.0 -> 16.9 ms.  Then double against single-precision values (a
+slower minute): 10k 1.03 -> 0.99, 8.49 -> 6.99, 0.78 -> 0.78 ms; 100k 27.4 -> 23.4,
+48.4 -> 37.7, 16.3 -> 13.5 ms.
 """
 
 from __future__ import annotations
@@ -52,6 +53,13 @@ from paperpbd.solvers.cholesky import _postorder, _split, dissection_order, pyme
 #: 1.22 / 1.41, 30k 2.16 / 2.12, 50k 5.1 / 3.0, 100k 14.9-20.5 / 11.0-12.2 ms; the
 #: dissection and the split cost 0.07-0.1 s more at 10k-30k, 0.2-0.3 s at 50k-100k
 SPLIT_FROM = 40000
+#: L's values are kept in single precision unless a pivot is under this fraction of the
+#: largest: a piece held by nothing but PD's proximal term (pd.py PROXIMAL) has its
+#: translations at a pivot of 1e-6 to 1e-5 of the largest, and a single-precision
+#: solve moved them (a free 1k sheet's centre 1.9e-4 of its size in 100 PD steps,
+#: against 4e-12 in double precision); a sheet held at its ends has every pivot within
+#: 0.13 of the largest
+SINGLE_PIVOT = 1e-4
 
 
 def symmetric_lu(a):
@@ -110,13 +118,17 @@ class Factor:
         # a solve's entries on its critical path, the columns above plus the larger set
         # where split (hybrid's work clock)
         self.path_nnz = self.nnz if self.split is None else _path_entries(ldl[0], self.split[0])
-        # L's row indices in 32 bits: the sweeps stream L from memory, and 12 bytes an
-        # entry instead of 16 (module docstring)
+        # L's row indices in 32 bits, and its values where no pivot is under SINGLE_PIVOT
+        # of the largest: the sweeps stream L from memory (module docstring)
         ldl[1] = ldl[1].astype(np.int32)
+        pivots = 1.0 / ldl[3]
+        if pivots.min() > SINGLE_PIVOT * pivots.max():
+            ldl[2] = ldl[2].astype(np.float32)
         self._ldl = tuple(ldl)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
-        """x with A x = b, b (n, 3) float64 (a new array)."""
+        """x with A x = b, b (n, 3) float64 (a new array), to single precision where
+        the solve runs on L (module docstring), to double on SuperLU's."""
         if self._ldl is None:
             b = np.asarray(b, dtype=np.float64)
             if self.dissection is None:

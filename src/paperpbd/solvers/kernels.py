@@ -38,53 +38,45 @@ def shepard_spread(x, verts, rest, src_rest, moves, eps2):
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def scatter_free_rows(x, solved, free_index, out):
-    """out = x with rows free_index replaced by solved: out[free_index[r]] = solved[r].
+def step_free_rows(x, step, free_index, out):
+    """out = x with rows free_index moved by step: out[free_index[r]] += step[r].
 
-    x, out: (N, 3) float64.  solved: (F, 3) float64.  free_index: (F,) int64."""
+    x, out: (N, 3) float64.  step: (F, 3) float64.  free_index: (F,) int64."""
     out[:] = x
     for r in range(free_index.shape[0]):
         v = free_index[r]
-        out[v, 0] = solved[r, 0]
-        out[v, 1] = solved[r, 1]
-        out[v, 2] = solved[r, 2]
+        out[v, 0] += step[r, 0]
+        out[v, 1] += step[r, 1]
+        out[v, 2] += step[r, 2]
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def add_free_rows(rhs, x, free_index, scale):
-    """rhs += scale * x[free_index], with no temporaries (numpy's gather, product and
-    sum took 0.14 ms at 10k vertices, a twentieth of a PD step; this 0.015 ms).
-
-    rhs: (F, 3) float64, in place.  x: (N, 3) float64.  free_index: (F,) int64."""
-    for r in range(free_index.shape[0]):
-        v = free_index[r]
-        rhs[r, 0] += scale * x[v, 0]
-        rhs[r, 1] += scale * x[v, 1]
-        rhs[r, 2] += scale * x[v, 2]
-
-
-@nb.njit(cache=True)
-def subtract_held_rows(rhs, x, rows, ptr, verts, vals):
-    """rhs[rows[q]] -= sum_e vals[e] x[verts[e]] over e in ptr[q]:ptr[q + 1]: a CSR
-    matrix's nonempty rows times held positions, summed in its column order, as
-    scipy's product (no fastmath: the same rounding), without its 30-50 us of
-    overhead a call (the 10k point drag calls it 1.5 times a PD step).
-
-    rhs: (F, 3) float64, in place.  x: (N, 3) float64.  rows: (Q,) int64.  ptr:
-    (Q + 1,) int64.  verts: (nnz,) int64.  vals: (nnz,) float64."""
-    for q in range(rows.shape[0]):
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        for e in range(ptr[q], ptr[q + 1]):
-            v = verts[e]
-            s0 += vals[e] * x[v, 0]
-            s1 += vals[e] * x[v, 1]
-            s2 += vals[e] * x[v, 2]
-        r = rows[q]
-        rhs[r, 0] -= s0
-        rhs[r, 1] -= s1
-        rhs[r, 2] -= s2
+def linear_rows_force(verts, coef, weight, x, row, force):
+    """The force of linear rows c_k = sum_a coef[k, a] x[verts[k, a]] (one row per
+    coordinate), energy 0.5 w_k |c_k|^2: force[row[v]] -= w_k coef[k, a] c_k at each
+    free vertex v = verts[k, a]; returns the energy.  (Their Gram matrix's product
+    with x, in scipy or in one CSR pass, cost 0.1-0.5 ms more a PD step on the 10k
+    isometric sheet: 190k entries against its 30k hinges' 120k coefficients.)"""
+    energy = 0.0
+    for k in range(verts.shape[0]):
+        c0 = 0.0
+        c1 = 0.0
+        c2 = 0.0
+        for a in range(verts.shape[1]):
+            v, q = verts[k, a], coef[k, a]
+            c0 += q * x[v, 0]
+            c1 += q * x[v, 1]
+            c2 += q * x[v, 2]
+        w = weight[k]
+        energy += 0.5 * w * (c0 * c0 + c1 * c1 + c2 * c2)
+        for a in range(verts.shape[1]):
+            r = row[verts[k, a]]
+            if r >= 0:
+                f = w * coef[k, a]
+                force[r, 0] -= f * c0
+                force[r, 1] -= f * c1
+                force[r, 2] -= f * c2
+    return energy
 
 
 @nb.njit(cache=True)

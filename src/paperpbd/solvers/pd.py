@@ -3,20 +3,25 @@
 A step: every link is projected on its constraint set (local step, numba) and the
 positions that fit the projections best in least squares come from one
 back-substitution with a fixed matrix M (global step).  M is the graph Laplacian of
-the stretch links plus the rows of linear kinds (glue): it depends only on the grab
-set and the row scales, so it is factored once per Control version (16 ms at 10k
-vertices in SuperLU) and a step costs about 2 ms at 10k.  Bend links and non-linear
-row kinds (creases) enter the right-hand side as gradient terms, so a step is
-x <- x - M^-1 grad E_PD, which lowers E_PD while M dominates their Hessian (bend
-weight 1e-3 << 1).  For the creases M gains their Gram (the trace of their Gauss-
-Newton blocks, and G x on the right: same fixed point), remade every GRAM_FRAMES
-frames, so that a fold can be weighted as stiff as stretch and still converge
-(GRADIENT_ROW_WEIGHT).  These steps move the whole sheet at once -- the global error
-local sweeps cannot remove -- and follow large rotations exactly, but converge only
-linearly; Anderson acceleration (Peng et al. 2018, "Anderson acceleration for geometry
-optimization and physics simulation") mixes the last ``anderson_depth`` steps and is
-kept only when it lowers the PD energy, else the plain step is taken, halved while it
-raises the energy (so the PD energy never rises).
+the stretch links plus the rows of linear kinds (glue, the isometric energy): it
+depends only on the grab set and the row scales, so it is factored once per Control
+version (16 ms at 10k vertices in SuperLU) and a step costs about 2 ms at 10k.  The
+step is written as x <- x + M^-1 f, f = -grad E_PD(x) in the free rows (the
+projections' pull w (p - d) on each link, the rows' gradients, -Q x of the linear
+rows): in exact arithmetic the same as solving for the positions, but its fixed point
+is E_PD's stationary point whatever the solve's rounding, so that the factor can be
+kept in single precision (factor.py; solving for the positions with it, PD stalled at
+strain 1-2e-4 on the 1k and 10k relax, against 6e-6 to 9e-6).  Bend links and
+non-linear row kinds (creases) have no part in M, which is a descent step while M
+dominates their Hessian (bend weight 1e-3 << 1).  For the creases M gains their Gram
+(the trace of their Gauss-Newton blocks), remade every GRAM_FRAMES frames, so that a
+fold can be weighted as stiff as stretch and still converge (GRADIENT_ROW_WEIGHT).
+These steps move the whole sheet at once -- the global error local sweeps cannot
+remove -- and follow large rotations exactly, but converge only linearly; Anderson
+acceleration (Peng et al. 2018, "Anderson acceleration for geometry optimization and
+physics simulation") mixes the last ``anderson_depth`` steps and is kept only when it
+lowers the PD energy, else the plain step is taken, halved while it raises the energy
+(so the PD energy never rises).
 """
 
 from __future__ import annotations
@@ -205,7 +210,7 @@ class LocalStep:
     """The local step's results at one iterate."""
 
     energy: float  # PD energy
-    rhs: np.ndarray  # (F, 3) right-hand side of its global step
+    force: np.ndarray  # (F, 3) -grad of the PD energy in the free rows: M^-1 of it is the step
     strain: float  # max edge strain
 
 
@@ -306,23 +311,15 @@ class ProjectiveDynamics(Solver):
                 self.capped_rows = self.capped_rows or bool((w > GRADIENT_ROW_WEIGHT).any())
         self._scale_folds()
         lap = sum(parts[1:], parts[0]).tocsr()
-        self._fixed = np.flatnonzero(~free)
-        held = lap[free][:, ~free].tocsr()
-        rows = np.flatnonzero(np.diff(held.indptr))
-        # (its nonempty rows, their CSR pointers, held vertices, values): the Laplacian's
-        # columns of the grabbed vertices, which move the free rows' right-hand side
-        self._lap_held = (rows, np.concatenate([[0], np.cumsum(np.diff(held.indptr)[rows])]),
-                          self._fixed[held.indices], held.data)
         self._rhs = np.zeros((int(free.sum()), 3))
         self._matrix = self._factor = None
-        self._prox = 0.0
         if free.any():
             # a piece with no grabbed vertex leaves the Laplacian singular (it may
             # translate freely): a proximal term eps |x - x_k|^2 pins that mode to the
             # current position without moving the fixed points of the step
             a = lap[free][:, free].tocsc()
-            self._prox = PROXIMAL * float(a.diagonal().mean())
-            a = (a + self._prox * sp.identity(a.shape[0], format="csc")).tocsc()
+            prox = PROXIMAL * float(a.diagonal().mean())
+            a = (a + prox * sp.identity(a.shape[0], format="csc")).tocsc()
             self._base_matrix = self._matrix = a
         self._row_gram = None
         self._frames_since_gram = 0
@@ -404,9 +401,9 @@ class ProjectiveDynamics(Solver):
 
     def _refresh_gram(self, x: np.ndarray, control: Control) -> None:
         """M + G at x, G the scalar Gram sum_rows w g_a . g_b of the gradient rows (the
-        trace of their Gauss-Newton blocks; rhs gains G x, so the step's fixed point is
-        the same): M then dominates their Hessian, and their weight need not be capped
-        low."""
+        trace of their Gauss-Newton blocks; the step solves for the force, so its fixed
+        point is the same): M then dominates their Hessian, and their weight need not
+        be capped low."""
         nf = len(self.free_index)
         dof = np.where(self.row >= 0, 3 * self.row, -1).astype(np.int64)
         parts = []
@@ -444,28 +441,22 @@ class ProjectiveDynamics(Solver):
     # ------------------------------------------------------------------ steps
 
     def local_step(self, x: np.ndarray, control: Control) -> LocalStep:
-        rhs = np.zeros_like(self._rhs)
-        energy, strain = self.model.links.pd_rhs(x, self.link_weight, self.row, rhs)
+        force = np.zeros_like(self._rhs)
+        energy, strain = self.model.links.pd_rhs(x, self.link_weight, self.row, force)
         for kind, w in self._gradient_rows:
-            energy += kind.pd_rhs(x, w, self.row, rhs, row_target(kind, control))
-        for kind, w in self._linear_rows:
-            energy += kind.energy(x, w)
-        self._add_matrix_terms(rhs, x)
-        return LocalStep(float(energy), rhs, float(strain))
+            energy += kind.pd_rhs(x, w, self.row, force, row_target(kind, control))
+        energy += self._linear_force(x, force)
+        return LocalStep(float(energy), force, float(strain))
 
-    def _add_matrix_terms(self, rhs: np.ndarray, x: np.ndarray) -> None:
-        """rhs += what the global step's matrix makes of x: the grabbed vertices'
-        Laplacian columns (at x's grabbed rows), the proximal term and the linear
-        rows' Gram matrix (at its free rows)."""
-        if self._fixed.size:
-            kernels.subtract_held_rows(rhs, x, *self._lap_held)
-        kernels.add_free_rows(rhs, x, self.free_index, self._prox)
-        if self._row_gram is not None:
-            rhs += self._row_gram @ x[self.free_index]
+    def _linear_force(self, x: np.ndarray, force: np.ndarray) -> float:
+        """force -= Q x in the free rows, Q the linear rows' Gram matrix (glue, the
+        isometric energy: constant, in M too); returns their energy 0.5 x^T Q x."""
+        return sum(kernels.linear_rows_force(kind.verts, kind.coef, w, x, self.row, force)
+                   for kind, w in self._linear_rows)
 
     def pd_step(self, x: np.ndarray, control: Control) -> None:
         """One plain local-global step on x (N, 3), in place."""
-        x[self.free_index] = self._lu.solve(self.local_step(x, control).rhs)
+        x[self.free_index] += self._lu.solve(self.local_step(x, control).force)
         self._count_step()
 
     def anderson_step(self, x: np.ndarray, control: Control, restart: bool = True) -> None:
@@ -485,7 +476,7 @@ class ProjectiveDynamics(Solver):
             self.local = self.local_step(x, control)
         e_x = self.local.energy
         g, cand = self._g, self._cand
-        kernels.scatter_free_rows(x, self._lu.solve(self.local.rhs), self.free_index, g)
+        kernels.step_free_rows(x, self._lu.solve(self.local.force), self.free_index, g)
         self._count_step()
         if kernels.anderson_mix(x.reshape(-1), g.reshape(-1), self._last, self._d_g,
                                 self._d_f, self._gram, self._anderson_state,
@@ -594,16 +585,17 @@ class ProjectiveDynamics(Solver):
         if not float(now @ last) > PREDICT_MIN_COSINE * n_last * n_now:
             return False  # the drag turned or reversed: the last motion says nothing
         alpha = min(n_now / n_last, PREDICT_MAX_ALPHA)
-        rhs = np.zeros_like(self._rhs)
-        n_e = self.sheet.n_edges
-        turn = extrapolated_projections(prev, x, self.sheet.edges, self.sheet.edge_rest_length,
-                                        self.link_weight[:n_e], self.row, alpha, rhs)
-        if not turn <= PREDICT_MAX_TURN:
-            return False
         y = x.copy()
         y[self._grabbed] = held
-        self._add_matrix_terms(rhs, y)  # y's free rows are x's
-        y[self.free_index] = self._lu.solve(rhs)
+        force = np.zeros_like(self._rhs)
+        n_e = self.sheet.n_edges
+        turn = extrapolated_projections(prev, x, y, self.sheet.edges,
+                                        self.sheet.edge_rest_length, self.link_weight[:n_e],
+                                        self.row, alpha, force)
+        if not turn <= PREDICT_MAX_TURN:
+            return False
+        self._linear_force(y, force)
+        y[self.free_index] += self._lu.solve(force)
         if not np.isfinite(y).all():
             return False
         x[:] = y
