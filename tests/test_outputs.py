@@ -179,6 +179,77 @@ def test_outputs_commit_renames_every_staged_file(tmp_path):
     assert not (tmp_path / "new").exists()  # the folder made for staging is gone too
 
 
+def test_outputs_write_through_links_and_pipes(tmp_path):
+    """A symbolic link keeps its link and its target gets the file; a named pipe (as
+    /dev/stdout or /dev/full would be) is written to, not replaced by a file."""
+    import stat
+    import threading
+
+    (tmp_path / "real.json").write_text("old")
+    (tmp_path / "link.json").symlink_to(tmp_path / "real.json")
+    (tmp_path / "dangling.json").symlink_to(tmp_path / "made.json")
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    got = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_text()), daemon=True)
+    reader.start()
+    with Outputs() as outs:
+        outs.path(tmp_path / "link.json").write_text("new")
+        outs.path(tmp_path / "dangling.json").write_text("made")
+        outs.path(fifo).write_text("through the pipe")
+    reader.join(timeout=10)
+    assert (tmp_path / "link.json").is_symlink() and (tmp_path / "real.json").read_text() == "new"
+    assert (tmp_path / "dangling.json").is_symlink()
+    assert (tmp_path / "made.json").read_text() == "made"
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode) and got == ["through the pipe"]
+
+
+def test_a_write_error_is_one_line(tmp_path, capsys, monkeypatch):
+    """An output that fails as it is written (no space left on a device) is an error
+    naming the file, not a traceback."""
+    import errno
+
+    def full(staged, final):  # what place() raises writing to /dev/full
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(final))
+
+    monkeypatch.setattr(paperpbd.cli.outputs, "place", full)
+    scene = {"pattern": {"generator": "rectangle", "width": 1, "height": 0.25, "nx": 4,
+                         "ny": 1}, "steps": [{"solve": {}}]}
+    (tmp_path / "s.json").write_text(json.dumps(scene))
+    assert main(["run", str(tmp_path / "s.json"), "-o", str(tmp_path / "o.vtu"), "-q"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"paperpbd: error: {tmp_path / 'o.vtu'}: No space left on device"]
+
+
+def test_mesh_keeps_a_png_beside_its_output_that_is_not_its_own(tmp_path, capsys):
+    """``mesh net.svg -o net.obj`` writes net.mtl and net.png beside the OBJ: a net.png
+    that is not that OBJ's texture from an earlier run is the user's, and is left
+    alone; the command's own files from an earlier run are replaced."""
+    import shutil
+
+    svg = tmp_path / "net.svg"
+    assets = Path(__file__).resolve().parents[1] / "assets"
+    shutil.copy(assets / "patterns" / "paper_strip.svg", svg)
+    (tmp_path / "net.png").write_bytes(b"the user's picture")
+    assert main(["mesh", str(svg), "-o", str(tmp_path / "net.obj"), "-q"]) == 2
+    assert "net.png: exists and is not net.obj's own" in capsys.readouterr().err
+    assert (tmp_path / "net.png").read_bytes() == b"the user's picture"
+    assert not (tmp_path / "net.obj").exists()
+    (tmp_path / "net.png").unlink()
+    for _ in range(2):  # a second run replaces the first run's files
+        assert main(["mesh", str(svg), "-o", str(tmp_path / "net.obj"), "-q"]) == 0
+    assert (tmp_path / "net.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_unfold_refuses_one_file_for_the_net_and_its_scene(tmp_path, capsys):
+    """``unfold -o n.obj --scene n.obj`` would write the scene over the net."""
+    assets = Path(__file__).resolve().parents[1] / "assets"
+    out = tmp_path / "n.obj"
+    assert main(["unfold", str(assets / "models" / "cube.obj"), "-o", str(out),
+                 "--scene", str(out)]) == 2
+    assert "--scene" in capsys.readouterr().err and not out.exists()
+
+
 def test_check_outputs_names_the_option(tmp_path):
     (tmp_path / "in.png").write_bytes(b"")
     with pytest.raises(OutputError, match=r"^--gif .*in\.png: refusing .*\(the image\)$"):

@@ -47,6 +47,14 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into head: stop quietly
         sys.stderr.close()
         return 141
+    except OSError as exc:  # a file that could not be read or written (no space left, ...)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"paperpbd: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except MemoryError as exc:
+        print(f"paperpbd: error: out of memory ({exc or 'allocation failed'}); try a "
+              "smaller pattern, a coarser spacing or a smaller image", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("paperpbd: interrupted; nothing was written (earlier outputs are as they were)",
               file=sys.stderr)

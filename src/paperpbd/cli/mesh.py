@@ -74,6 +74,31 @@ def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
 
 
+def _check_side_files(obj: Path, sides: list[Path | None]) -> None:
+    """The files written beside the OBJ (its MTL, its texture) were not named by the
+    user: one that exists is replaced only when it is this OBJ's own from an earlier
+    run (the OBJ names the MTL, the MTL the texture); any other file of that name is
+    the user's, and the command refuses rather than overwrite it."""
+    def names(path: Path, key: str) -> set[str]:
+        try:
+            text = path.read_text(errors="replace")
+        except OSError:
+            return set()
+        return {line.split(None, 1)[1].strip() for line in text.splitlines()
+                if line.startswith(key + " ") and len(line.split(None, 1)) == 2}
+
+    mtl = obj.with_suffix(".mtl")
+    owned = {mtl.name} & names(obj, "mtllib") if obj.is_file() else set()
+    if owned and mtl.is_file():
+        owned |= names(mtl, "map_Kd")
+    for side in sides:
+        if side is not None and side.exists() and side.name not in owned:
+            raise PaperpbdError(
+                f"{side}: exists and is not {obj.name}'s own from an earlier run (written "
+                f"beside -o {obj.name}, it would be overwritten); move it or give -o "
+                "another name")
+
+
 def run(args: argparse.Namespace) -> int:
     from paperpbd.cli.outputs import Out, Outputs, check_outputs
     from paperpbd.pattern.image import mesh_from_image, preview, read_points_csv, write_textured_obj
@@ -87,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
                    Out("-o (its material)", args.output.with_suffix(".mtl")),
                    Out("--preview", args.preview)],
                   [("the image", args.image), ("--points", args.points)])
+    _check_side_files(args.output, [args.output.with_suffix(".mtl")])
     width, units = args.width
     if width <= 0:
         raise PaperpbdError(f"--width must be > 0, got {width}")
@@ -136,6 +162,7 @@ def _mesh_drawing(args: argparse.Namespace) -> int:
                    Out("-o (its material)", args.output.with_suffix(".mtl")),
                    Out("-o (its texture, the drawing)", png)],
                   [("the drawing", args.image)])
+    _check_side_files(args.output, [args.output.with_suffix(".mtl"), png])
     opts = {} if args.spacing is None else {"spacing": args.spacing}
     texture = None
     with Outputs() as outs:  # the OBJ, its MTL and the drawing's picture, all or none

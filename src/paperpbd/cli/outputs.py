@@ -21,6 +21,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
+from paperpbd.core.files import place
 from paperpbd.errors import PaperpbdError
 
 
@@ -153,13 +154,11 @@ class Outputs:
         written = []
         for staged, final in self._files:
             if staged.exists():  # an output that turned out empty (a GIF of no frames)
-                os.replace(staged, final)
-                written.append(final)
+                written.append(place(staged, final))
         for staged, final in self._folders:
             final.mkdir(parents=True, exist_ok=True)
             for f in sorted(staged.iterdir()):
-                os.replace(f, final / f.name)
-                written.append(final / f.name)
+                written.append(place(f, final / f.name))
         self.discard()
         return written
 

@@ -10,8 +10,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from paperpbd.errors import PaperpbdError
-
 
 def add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("model", type=Path, help="closed triangle or polygon mesh (OBJ, PLY, STL, ...)")
@@ -21,11 +19,14 @@ def add_args(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from paperpbd.cli.outputs import Out, check_outputs
+    from paperpbd.pattern.marksfile import marks_path
     from paperpbd.pattern.unfold import read_model, unfold_mesh, write_net
 
-    for out in (args.output, args.scene):
-        if out is not None and out.exists() and out.resolve() == args.model.resolve():
-            raise PaperpbdError(f"{out}: refusing to overwrite the input model")
+    check_outputs([Out("-o", args.output),
+                   Out("-o (its creases and seams)", marks_path(args.output)),
+                   Out("--scene", args.scene)],
+                  [("the input model", args.model)])
     points, faces = read_model(args.model)
     net = unfold_mesh(points, faces, source=str(args.model))
     written = write_net(net, args.output, args.scene)
