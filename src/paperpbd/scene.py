@@ -54,6 +54,10 @@ NEAR_LIMIT = 0.05
 # ---------------------------------------------------------------------------- checking
 
 
+
+#: the largest count (frames, iterations, rings) a scene may ask for
+MAX_COUNT = 1_000_000
+
 class Checker:
     """Type checks that raise SceneError naming the file and key path."""
 
@@ -85,11 +89,16 @@ class Checker:
             self.fail(path, f"must be <= {hi}, got {v}")
         return float(v)
 
-    def integer(self, v: Any, path: str, lo: int = 0) -> int:
+    def integer(self, v: Any, path: str, lo: int = 0, hi: int | None = None) -> int:
+        """An integer in lo..hi (hi: MAX_COUNT, a count no scene needs: a drag of 1e12
+        frames ran on for ever)."""
+        hi = MAX_COUNT if hi is None else hi
         if isinstance(v, bool) or not isinstance(v, int):
             self.fail(path, f"expected an integer >= {lo}, got {json.dumps(v)}")
         if v < lo:
             self.fail(path, f"expected an integer >= {lo}, got {v}")
+        if v > hi:
+            self.fail(path, f"expected an integer <= {hi:,}, got {v:,}")
         return int(v)
 
     def string(self, v: Any, path: str, choices=None) -> str:

@@ -84,8 +84,8 @@ def parse_view(value: Any, c, path: str) -> View:
         ws = c.list(value["window_size"], f"{path}.window_size")
         if len(ws) != 2:
             c.fail(f"{path}.window_size", f"expected [width, height], got {ws}")
-        size = (c.integer(ws[0], f"{path}.window_size[0]", 16),
-                c.integer(ws[1], f"{path}.window_size[1]", 16))
+        size = (c.integer(ws[0], f"{path}.window_size[0]", 16, 8192),
+                c.integer(ws[1], f"{path}.window_size[1]", 16, 8192))
     strain = value.get("strain", False)
     if not isinstance(strain, bool):
         c.fail(f"{path}.strain", f"expected true or false, got {strain!r}")

@@ -41,6 +41,18 @@ def run(args: argparse.Namespace) -> int:
     from bench import report
     from bench.runner import run_bench
 
+    from paperpbd.cli.outputs import Out, check_outputs
+    from paperpbd.solvers import METHOD_NAMES
+
+    known = {*METHOD_NAMES, "jacobi", "scipy-lsq", "pypbd"}
+    unknown = [m for m in args.methods or () if m not in known]
+    if unknown:
+        raise PaperpbdError(f"--methods: unknown {', '.join(unknown)} (valid: "
+                            f"{', '.join(sorted(known))})")
+    if args.relax_cap is not None and not args.relax_cap > 0:
+        raise PaperpbdError(f"--relax-cap must be a number of seconds > 0, got {args.relax_cap}")
+    check_outputs([Out("--out", args.out, folder=True)], [])
+
     results = run_bench(quick=args.quick, methods=args.methods, sizes=args.sizes,
                         cases_wanted=args.cases, relax_cap=args.relax_cap,
                         log=lambda line: print(line, flush=True))

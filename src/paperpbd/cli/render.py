@@ -9,31 +9,35 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 from pathlib import Path
 
 from paperpbd.cli.outputs import Out, Outputs, check_outputs
 from paperpbd.errors import PaperpbdError
 
+#: the largest image side (VTK's off-screen buffers; 100000 x 100000 aborted the process)
+MAX_SIDE = 8192
+
 
 def _size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(t) for t in text.lower().split("x"))
-        if w < 16 or h < 16:
+        if not (16 <= w <= MAX_SIDE and 16 <= h <= MAX_SIDE):
             raise ValueError
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT like 800x600, got {text!r}")\
-            from None
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT like 800x600, each 16 to "
+                                         f"{MAX_SIDE} pixels, got {text!r}") from None
     return w, h
 
 
 def _vec3(text: str) -> tuple[float, float, float]:
     try:
         v = tuple(float(t) for t in text.split(","))
-        if len(v) != 3 or not any(v):
+        if len(v) != 3 or not any(v) or not all(math.isfinite(t) for t in v):
             raise ValueError
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a non-zero vector dx,dy,dz, got {text!r}")\
-            from None
+        raise argparse.ArgumentTypeError(f"expected a finite non-zero vector dx,dy,dz, "
+                                         f"got {text!r}") from None
     return v
 
 

@@ -7,6 +7,8 @@ rays from the apex for a sector), so the exact shapes are reachable with zero st
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from paperpbd.errors import PatternError
@@ -25,11 +27,21 @@ def _grid_triangles(nx: int, ny: int) -> np.ndarray:
     return np.concatenate([t1, t2]).astype(np.int64)
 
 
+#: the most cells a generator makes (its counts' product): the triangulated drawings'
+#: limit (triangulate.py MAX_TRIANGLES); nx = ny = 100000 asked numpy for 75 GiB
+MAX_CELLS = 2.5e6
+
+
 def _check_counts(**counts: int) -> None:
     for name, value in counts.items():
         if not isinstance(value, (int, np.integer)) or value < 1:
             raise PatternError(f"generator parameter '{name}' must be a positive integer, "
                                f"got {value!r}")
+    cells = math.prod(int(v) for v in counts.values())
+    if cells > MAX_CELLS:
+        given = ", ".join(f"{k}={v}" for k, v in counts.items())
+        raise PatternError(f"generator parameters {given}: {cells:.3g} cells, more than "
+                           f"{MAX_CELLS:g}")
 
 
 def _check_positive(**values: float) -> None:
@@ -116,6 +128,9 @@ def slit_rectangle(width: float = 1.0, height: float = 1.0, nx: int = 24, ny: in
             x, y0, y1 = (float(s) for s in slit)
         except (TypeError, ValueError):
             raise PatternError(f"slit {k} must be [x, y0, y1], got {slit!r}") from None
+        if not all(math.isfinite(v) for v in (x, y0, y1)):
+            raise PatternError(f"slit {k} must be three finite numbers [x, y0, y1], got "
+                               f"{slit!r}")
         i = int(round(x / hx))
         j0, j1 = sorted((int(round(y0 / hy)), int(round(y1 / hy))))
         if not 0 < i < nx or j1 == j0 or j0 < 0 or j1 > ny:

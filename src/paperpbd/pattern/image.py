@@ -259,6 +259,19 @@ def _extend_to_outline(seg: np.ndarray, polys: list[np.ndarray], reach: float,
     return out
 
 
+#: the most mesh points an image's spacing may ask for (about twice as many triangles:
+#: the drawings' limit, triangulate.py MAX_TRIANGLES); a 64 x 64 image at 0.001 px
+#: ran on for ever
+MAX_IMAGE_POINTS = 2.5e6
+
+
+def _check_point_count(image, area_px: float, spacing: float) -> None:
+    if area_px / spacing ** 2 > MAX_IMAGE_POINTS:
+        raise PatternError(f"{image}: a spacing of {spacing:g} px would place about "
+                           f"{area_px / spacing ** 2:.3g} points (more than "
+                           f"{MAX_IMAGE_POINTS:g}); give a larger --spacing")
+
+
 def _mesh_line_art(image, rgba, ink, paper, width_px, spacing, width, units, notes):
     """A line drawing as a pattern: the paper's outlines and the interior fold lines
     (unassigned creases: a drawing does not say which way) meshed by the constrained
@@ -268,6 +281,7 @@ def _mesh_line_art(image, rgba, ink, paper, width_px, spacing, width, units, not
     h, w = rgba.shape[:2]
     scale = float(width) / w
     spacing = float(spacing or max(h, w) / 24.0)
+    _check_point_count(image, float(h * w), spacing)
     polys = []
     for line in outline_polylines(paper):
         corners = simplify_closed(sharpen_corners(line), OUTLINE_TOLERANCE)
@@ -581,6 +595,7 @@ def mesh_from_image(image: str | Path, points: np.ndarray | None = None, delete=
         spacing = float(spacing or max(h, w) / 24.0)
         if spacing <= 0:
             raise PatternError(f"spacing must be > 0 pixels, got {spacing}")
+        _check_point_count(image, float(mask.sum()), spacing)
         points = auto_points(mask, spacing)
         notes.append(f"placed {len(points)} points automatically at a spacing of "
                      f"{spacing:g} px")

@@ -229,6 +229,22 @@ def _curve_points(seg, tol: float, depth: int = 14) -> list[tuple[float, float]]
     return out
 
 
+def _check_viewbox(text: str | None, path) -> None:
+    """A viewBox is four finite numbers, its width and height above 0 (svgelements
+    divides by them)."""
+    if text is None:
+        return
+    parts = text.replace(",", " ").split()
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        values = []
+    if len(values) != 4 or not all(math.isfinite(v) for v in values) \
+            or not (values[2] > 0 and values[3] > 0):
+        raise PatternError(f"{path}: the <svg> viewBox {text!r} is not four numbers "
+                           "x y width height with width and height above 0")
+
+
 def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = None,
              mountain: str = "dash-dot", valley: str = "dash",
              tolerance: float | None = None, fold_angle: float = 180.0) -> SvgDrawing:
@@ -269,6 +285,7 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
                            "not <svg>)")
     width = _length(root.get("width"), "width", path)
     height = _length(root.get("height"), "height", path)
+    _check_viewbox(root.get("viewBox"), path)
     physical = [w for w in (width, height) if w is not None and w[1] in MM_PER]
     try:
         svg = se.SVG.parse(_user_unit_source(path, root), reify=True)

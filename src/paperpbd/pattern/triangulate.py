@@ -41,6 +41,9 @@ CREASE_KINDS = ("M", "V", "U", "F")
 MIN_ANGLE = 20.0
 #: default end-point merge distance, as a fraction of the drawing's diagonal
 SNAP = 1e-5
+#: ... and at most this fraction of it, when given (a snap as large as the drawing
+#: merges every end point into one)
+MAX_SNAP = 0.1
 #: a crease end this close (fraction of the diagonal) to another line is a drawing slip
 JOIN = 2e-3
 #: refuse a spacing that would make more triangles than this (a typo, not a mesh)
@@ -394,6 +397,9 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
     if size == 0:
         raise PatternError(f"{source}: the drawing has no extent")
     tol = SNAP * size if snap is None else float(snap)
+    if not 0 <= tol < MAX_SNAP * size:
+        raise PatternError(f"{source}: snap must be a distance in [0, {MAX_SNAP} of the "
+                           f"drawing's size {size:.4g}), got {snap}")
     spacing = DEFAULT_SPACING_FRACTION * size if spacing is None else float(spacing)
     if not spacing > 0:
         raise PatternError(f"{source}: spacing must be > 0, got {spacing}")

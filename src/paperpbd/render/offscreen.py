@@ -728,13 +728,33 @@ def read_sheet_mesh(path: Path, texture: Path | None = None) -> SheetPicture:
         mesh = meshio.read(path)
     except Exception as exc:  # noqa: BLE001 - meshio raises many kinds; all mean unreadable
         raise RenderError(f"{path}: cannot read mesh ({type(exc).__name__}: {exc})") from None
-    tri = np.concatenate([c.data for c in mesh.cells if c.type == "triangle"]).astype(np.int64)
+    cells = [c.data for c in mesh.cells if c.type == "triangle"]
+    if not cells:
+        kinds = ", ".join(sorted({c.type for c in mesh.cells})) or "none"
+        raise RenderError(f"{path}: no triangles to render (its cells: {kinds}); "
+                          "triangulate it first")
+    tri = np.concatenate(cells).astype(np.int64)
     pts = np.asarray(mesh.points, dtype=np.float64)
     if pts.shape[1] == 2:
         pts = np.column_stack([pts, np.zeros(len(pts))])
     pd = mesh.point_data
     uv = pd.get("uv", pd.get("obj:vt"))
     rest = pd.get("rest")
+    n = len(pts)
+    for name, arr, cols in (("positions", pts, 3), ("point data 'rest'", rest, 2),
+                            ("texture coordinates", uv, 2)):
+        if arr is None:
+            continue
+        arr = np.asarray(arr)
+        if arr.ndim != 2 or arr.shape[0] != n or arr.shape[1] < cols:
+            raise RenderError(f"{path}: its {name} have shape {arr.shape}; expected "
+                              f"({n}, {cols})")
+        bad = np.flatnonzero(~np.isfinite(arr[:, :cols].astype(np.float64)).all(axis=1))
+        if bad.size:
+            raise RenderError(f"{path}: its {name} of vertex {bad[0]} are not finite "
+                              f"({bad.size} such vertices)")
+    if tri.min(initial=0) < 0 or tri.max(initial=-1) >= n:
+        raise RenderError(f"{path}: a triangle names a vertex outside 0..{n - 1}")
     if uv is None:
         from paperpbd.pattern.pattern import normalised_uv
 

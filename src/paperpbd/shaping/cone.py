@@ -478,7 +478,10 @@ def ring_region(sheet: SheetModel, vertex: int, rings: int) -> np.ndarray:
     e = np.asarray(sheet.edges, np.int64)
     for _ in range(int(rings)):
         hit = mask[e[:, 0]] | mask[e[:, 1]]
+        count = mask.sum()
         mask[e[hit].ravel()] = True
+        if mask.sum() == count:  # the vertex's whole piece: more rings add nothing
+            break
     return mask
 
 

@@ -1,0 +1,89 @@
+"""Bad input found by a probe of every command (2026-12-25): each is one line naming
+the problem and where it is, status 2, no traceback, and never a run without end."""
+
+import json
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+from PIL import Image
+
+import paperpbd as pp
+from paperpbd.cli.main import main
+
+SQUARE = '<path stroke="#000000" fill="none" d="M10,10 L90,10 L90,90 L10,90 Z"/>'
+
+
+def _svg(viewbox: str) -> str:
+    return (f'<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" '
+            f'viewBox="{viewbox}">{SQUARE}</svg>')
+
+
+@pytest.fixture
+def files(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    p = pp.patterns.rectangle(1, 0.25, 8, 2)
+    x = pp.SheetModel(p).flat_positions()
+    pp.write_mesh(tmp_path / "strip.obj", p, x)
+    Path("zero_viewbox.svg").write_text(_svg("0 0 0 0"))
+    Path("nan_viewbox.svg").write_text(_svg("0 0 NaN 100"))
+    Path("square.svg").write_text(_svg("0 0 100 100"))
+    quads = meshio.Mesh(np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
+                                  [1, 0, 1], [1, 1, 1.0]]),  # folded: not a flat pattern
+                        [("quad", np.array([[0, 1, 2, 3], [1, 4, 5, 2]]))])
+    meshio.write("quads.obj", quads)
+    n = p.n_vertices
+    for name, data in (("rest_1d.vtu", {"rest": p.rest[:, 0]}),
+                       ("inf.vtu", {"rest": p.rest})):
+        pts = x.copy()
+        if name == "inf.vtu":
+            pts[5, 0] = np.inf
+        meshio.write(name, meshio.Mesh(pts, [("triangle", p.triangles)], point_data=data))
+    assert n > 5
+    Image.fromarray(np.full((64, 64, 3), 255, np.uint8)).save("white.png")
+    img = np.full((64, 64, 3), 255, np.uint8)
+    img[16:48, 16:48] = 40
+    Image.fromarray(img).save("square.png")
+    grab = {"grab": [{"near": [0, 0.125]}, {"near": [1, 0.125]}]}
+    scenes = {
+        "snap.json": {"pattern": {"file": "square.svg", "snap": 1e9}, "steps": []},
+        "slit.json": {"pattern": {"generator": "slit_rectangle",
+                                  "slits": [[float("nan"), 0.3, 0.5]]}, "steps": []},
+        "huge_rect.json": {"pattern": {"generator": "rectangle", "nx": 100000,
+                                       "ny": 100000}, "steps": []},
+        "rings.json": {"pattern": "strip.obj", "steps": [grab, {"cone": {
+            "a": {"near": [0, 0.125]}, "b": {"near": [1, 0.125]},
+            "region": {"around": 0, "rings": 10 ** 9}}}]},
+        "frames.json": {"pattern": "strip.obj", "steps": [grab, {"drag": {
+            "vertex": {"near": [1, 0.125]}, "to": [0.5, 0.1, 0.3], "frames": 10 ** 12}}]},
+    }
+    for name, scene in scenes.items():
+        Path(name).write_text(json.dumps(scene))
+    return tmp_path
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["info", "zero_viewbox.svg"], "zero_viewbox.svg: the <svg> viewBox '0 0 0 0'"),
+    (["info", "nan_viewbox.svg"], "nan_viewbox.svg: the <svg> viewBox '0 0 NaN 100'"),
+    (["run", "snap.json", "-o", "o.vtu"], "snap must be a distance"),
+    (["run", "slit.json", "-o", "o.vtu"], "slit 0 must be three finite numbers"),
+    (["run", "huge_rect.json", "-o", "o.vtu"], "nx=100000, ny=100000: 1e+10 cells"),
+    (["run", "rings.json", "-o", "o.vtu"], "steps[1].cone.region.rings: expected an integer"),
+    (["run", "frames.json", "-o", "o.vtu"], "steps[1].drag.frames: expected an integer <="),
+    (["render", "quads.obj", "-o", "r.png"], "quads.obj: no triangles to render"),
+    (["render", "rest_1d.vtu", "-o", "r.png"], "point data 'rest' have shape"),
+    (["render", "inf.vtu", "-o", "r.png"], "inf.vtu: its positions of vertex 5 are not finite"),
+    (["render", "strip.obj", "-o", "r.png", "--size", "100000x100000"], "each 16 to"),
+    (["render", "strip.obj", "-o", "r.png", "--direction", "nan,0,1"], "finite non-zero"),
+    (["bench", "--quick", "--out", "strip.obj"], "--out strip.obj: is a file"),
+    (["bench", "--quick", "--methods", "nope"], "--methods: unknown nope"),
+    (["mesh", "square.png", "--spacing", "0.001", "-o", "m.obj"], "give a larger --spacing"),
+])
+def test_bad_input_is_one_line(files, capsys, argv, says):
+    before = {p.name: p.read_bytes() for p in files.iterdir() if p.is_file()}
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert says in err and "\n" not in err, err
+    after = {p.name: p.read_bytes() for p in files.iterdir() if p.is_file()}
+    assert after == before  # nothing written, nothing changed
