@@ -58,6 +58,24 @@ def files(tmp_path, monkeypatch):
         "frames.json": {"pattern": "strip.obj", "steps": [grab, {"drag": {
             "vertex": {"near": [1, 0.125]}, "to": [0.5, 0.1, 0.3], "frames": 10 ** 12}}]},
     }
+    Path("neg_width.svg").write_text(_svg("0 0 100 100").replace('width="100mm"',
+                                                                  'width="-100mm"'))
+    fold = {"file_spec": 1.1, "frame_classes": ["creasePattern"],
+            "vertices_coords": [[0, 0], [1, 0], [1, 1], [0, 1]],
+            "edges_vertices": [[0, 1], [1, 2], [2, 3], [3, 0], [3, 1]],
+            "edges_assignment": ["B", "B", "B", "B", "V"],
+            "faces_vertices": [[0, 1, 3], [1, 2, 3]]}
+    for name, angle in (("angle_720.fold", 720), ("angle_text.fold", "180")):
+        Path(name).write_text(json.dumps({**fold, "edges_foldAngle": [0, 0, 0, 0, angle]}))
+    Path("crease.svg").write_text(_svg("0 0 100 100").replace(
+        "</svg>", '<path stroke="#ff0000" fill="none" d="M10,50 L90,50"/></svg>'))
+    scenes.update({
+        "fold_far.json": {"pattern": "crease.svg", "steps": [
+            {"fold": {"creases": {"near": [500, 500]}, "fraction": 0.5, "frames": 2}}]},
+        "tolerance.json": {"pattern": {"file": "square.svg", "tolerance": -1}, "steps": []},
+        "flat_faces.json": {"pattern": {"file": "square.svg", "flat_faces": "yes"},
+                            "steps": []},
+    })
     for name, scene in scenes.items():
         Path(name).write_text(json.dumps(scene))
     return tmp_path
@@ -79,6 +97,12 @@ def files(tmp_path, monkeypatch):
     (["bench", "--quick", "--out", "strip.obj"], "--out strip.obj: is a file"),
     (["bench", "--quick", "--methods", "nope"], "--methods: unknown nope"),
     (["mesh", "square.png", "--spacing", "0.001", "-o", "m.obj"], "give a larger --spacing"),
+    (["info", "neg_width.svg"], "the document width '-100mm' must be above 0"),
+    (["info", "angle_720.fold"], "FOLD edge 4 has foldAngle 720; expected a number"),
+    (["info", "angle_text.fold"], "FOLD edge 4 has foldAngle '180'"),
+    (["run", "fold_far.json", "-o", "o.vtu"], "steps[0].fold.creases: no crease line near"),
+    (["run", "tolerance.json", "-o", "o.vtu"], "tolerance must be a distance > 0"),
+    (["run", "flat_faces.json", "-o", "o.vtu"], "flat_faces must be true or false"),
 ])
 def test_bad_input_is_one_line(files, capsys, argv, says):
     before = {p.name: p.read_bytes() for p in files.iterdir() if p.is_file()}
@@ -87,3 +111,32 @@ def test_bad_input_is_one_line(files, capsys, argv, says):
     assert says in err and "\n" not in err, err
     after = {p.name: p.read_bytes() for p in files.iterdir() if p.is_file()}
     assert after == before  # nothing written, nothing changed
+
+
+def test_an_unreadable_opacity_is_a_problem_info_names(files, capsys):
+    """SVG readers take an unreadable opacity as 1 and clamp one outside 0..1; here it
+    is a fold angle, so info says which element and what was taken."""
+    Path("op.svg").write_text(_svg("0 0 100 100").replace("</svg>", (
+        '<path stroke="#ff0000" stroke-opacity="-1" fill="none" d="M10,50 L90,50"/>'
+        '<path stroke="#0000ff" stroke-opacity="abc" fill="none" d="M50,10 L50,50"/></svg>')))
+    assert main(["info", "op.svg"]) == 0
+    out = capsys.readouterr().out
+    assert "<path> #2: stroke-opacity '-1' is not a number in 0..1 (taken as 0" in out
+    assert "<path> #3: stroke-opacity 'abc' is not a number in 0..1 (taken as 1" in out
+
+
+def test_run_warns_when_the_sheet_ends_stretched_with_no_solve(files, capsys):
+    """A scene whose last frames leave the paper stretched by percents, and no solve
+    step to say why, ends with a warning (the same fold with a solve names its crease)."""
+    from paperpbd.cli import run
+
+    Path("crossing.svg").write_text(_svg("0 0 100 100").replace("</svg>", (
+        '<path stroke="#ff0000" fill="none" d="M10,50 L90,50"/>'
+        '<path stroke="#0000ff" fill="none" d="M50,10 L50,90"/></svg>')))
+    scene = {"pattern": "crossing.svg", "steps": [{"grab": [{"near": [20, 20]}]},
+             {"fold": {"creases": "all", "fraction": 0.5, "frames": 3}}]}
+    Path("cross.json").write_text(json.dumps(scene))
+    assert main(["run", "cross.json", "-o", "o.vtu", "--metrics", "m.json"]) == 0
+    strain = json.loads(Path("m.json").read_text())["max_strain"]
+    out = capsys.readouterr().out
+    assert strain > run.STRETCHED and "warning: the sheet ends stretched" in out

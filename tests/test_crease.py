@@ -288,7 +288,7 @@ def test_the_side_of_a_crease_and_the_line_near_a_point():
     p0 = Pattern.from_arrays(rest, tri)
     creases = Creases([[1, 5], [2, 6]], ["V", "M"], [90.0, -45.0], [0, 1], ("x1", "x2"))
     p = Pattern(p0.rest, p0.triangles, p0.uv, creases=creases)
-    assert crease_line_near(p, [1.1, 0.5]) == 0 and crease_line_near(p, [2.6, 0.2]) == 1
+    assert crease_line_near(p, [1.1, 0.5])[0] == 0 and crease_line_near(p, [2.6, 0.2])[0] == 1
     # hinge 1 -> 5 is an edge of triangle (0, 1, 5): wing 0's side, without the hinge
     np.testing.assert_array_equal(crease_side(p, 0), [0, 4])
     np.testing.assert_array_equal(crease_side(p, 1), [0, 1, 4, 5])  # (1, 2, 6): wing 1

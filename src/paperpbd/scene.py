@@ -25,6 +25,7 @@ import numpy as np
 from paperpbd.errors import PaperpbdError, SceneError
 from paperpbd.pattern import GENERATORS, Pattern, load_pattern
 from paperpbd.pattern.io import check_texture
+from paperpbd.pattern.pattern import NEAR_LIMIT
 from paperpbd.scene_assembly import (
     parse_fold,
     parse_glue,
@@ -46,10 +47,6 @@ from paperpbd.scene_view import parse_view
 from paperpbd.sheet import SheetModel
 from paperpbd.simulator import BUCKLE_STARTS, Simulator
 from paperpbd.solvers import METHOD_NAMES
-
-#: a `near` point farther than this fraction of the sheet size from every vertex is an error
-NEAR_LIMIT = 0.05
-
 
 # ---------------------------------------------------------------------------- checking
 

@@ -38,6 +38,7 @@ from paperpbd.constraints.glue import (
 from paperpbd.core.geometry import rigid_align
 from paperpbd.errors import PaperpbdError, SceneError
 from paperpbd.pattern.marks import Seam
+from paperpbd.pattern.pattern import NEAR_LIMIT
 from paperpbd.shaping import rigid_fold
 from paperpbd.solvers.base import residual
 
@@ -71,7 +72,13 @@ def _crease_line(ref: Any, ctx, path: str) -> int:
     n_lines = int(creases.line.max()) + 1 if len(creases) else 0
     if isinstance(ref, dict):
         ctx.check.keys(ref, path, required=("near",))
-        return crease_line_near(ctx.pattern, ctx.check.vector(ref["near"], f"{path}.near", 2))
+        p = ctx.check.vector(ref["near"], f"{path}.near", 2)
+        line, d = crease_line_near(ctx.pattern, p)
+        if d > NEAR_LIMIT * ctx.pattern.size:
+            ctx.check.fail(path, f"no crease line near {p.tolist()}: the nearest (line "
+                           f"{line}) passes {d:.3g} away, more than {NEAR_LIMIT:g} of the "
+                           f"sheet size {ctx.pattern.size:.3g}")
+        return line
     if isinstance(ref, bool) or not isinstance(ref, int) or not 0 <= ref < n_lines:
         ctx.check.fail(path, f"expected a crease line 0..{n_lines - 1} or {{\"near\": [x, y]}}, "
                        f"got {json.dumps(ref)}")

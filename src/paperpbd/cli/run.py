@@ -53,6 +53,11 @@ def print_pattern_notes(scene) -> None:
         print(f"  note: {scene.pattern.source}: {note}")
 
 
+#: a result stretched past this (max strain), with no solve step to say why, gets a
+#: warning: paper does not stretch by a percent
+STRETCHED = 1e-2
+
+
 def run(args: argparse.Namespace) -> int:
     from paperpbd.progress import FrameBar
 
@@ -101,6 +106,10 @@ def run(args: argparse.Namespace) -> int:
                 print(f"  warning: a solve stopped after {s['iterations']} iterations at "
                       f"{s['residual']:.3g}, above its tolerance {s['tolerance']:g}: "
                       f"{s['reason']}")
+        if metrics["max_strain"] > STRETCHED and not metrics["solves"]:
+            print(f"  warning: the sheet ends stretched (max strain {metrics['max_strain']:.3g}"
+                  f", more than {STRETCHED:g}): its last frames did not converge; end the "
+                  "scene with a solve step, which converges or says why not")
         for out in (args.output, args.state, args.metrics):
             if out is not None:
                 print(f"  wrote {out}")

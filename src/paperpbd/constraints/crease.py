@@ -230,9 +230,10 @@ def crease_constraints(pattern, creases: Creases | None = None,
         scale=np.where(lh > 0, lh, 1.0), kernels=CREASE_KERNELS)
 
 
-def crease_line_near(pattern, point, creases: Creases | None = None) -> int:
-    """Index of the drawn crease line nearest to a rest point (x, y): the line of the
-    crease edge whose segment passes closest (for ``{"creases": {"near": [x, y]}}``)."""
+def crease_line_near(pattern, point, creases: Creases | None = None) -> tuple[int, float]:
+    """(index, distance) of the drawn crease line nearest to a rest point (x, y): the
+    line of the crease edge whose segment passes closest (for ``{"creases": {"near":
+    [x, y]}}``)."""
     creases = pattern.creases if creases is None else creases
     if not len(creases):
         raise PatternError(f"{getattr(pattern, 'source', '<pattern>')}: the pattern has no "
@@ -243,7 +244,8 @@ def crease_line_near(pattern, point, creases: Creases | None = None) -> int:
     d = b - a
     u = np.clip(np.einsum("ij,ij->i", p - a, d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
     dist = np.linalg.norm(a + u[:, None] * d - p, axis=1)
-    return int(creases.line[int(np.argmin(dist))])
+    k = int(np.argmin(dist))
+    return int(creases.line[k]), float(dist[k])
 
 
 def crease_side(pattern, line: int, creases: Creases | None = None) -> np.ndarray:

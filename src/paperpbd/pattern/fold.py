@@ -117,11 +117,10 @@ def _angles(path: Path, data: dict, asg: list[str]) -> np.ndarray:
     for i, a in enumerate(fa):
         if a is None:
             continue
-        try:
-            out[i] = float(a)
-        except (TypeError, ValueError):
-            raise PatternError(f"{path}: FOLD edge {i} has a non-numeric foldAngle {a!r}") \
-                from None
+        if isinstance(a, bool) or not isinstance(a, (int, float)) or not -180 <= a <= 180:
+            raise PatternError(f"{path}: FOLD edge {i} has foldAngle {a!r}; expected a number "
+                               "of degrees in -180..180")
+        out[i] = float(a)
     # an M or V whose angle is missing or 0 (editors write 0 for "not set") folds flat
     for i, a in enumerate(asg):
         if a in ("M", "V", "U") and out[i] == 0:

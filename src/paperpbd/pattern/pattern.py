@@ -11,6 +11,10 @@ from paperpbd.core.arrays import frozen
 from paperpbd.pattern.marks import Creases, Seam
 from paperpbd.pattern.validate import cross2, validate_arrays
 
+#: a scene's `near` point farther than this fraction of the sheet size from every vertex
+#: (or crease line) is an error
+NEAR_LIMIT = 0.05
+
 
 @dataclass(frozen=True, eq=False)
 class Pattern:

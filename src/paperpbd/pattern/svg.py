@@ -121,6 +121,8 @@ def _length(text: str | None, what: str, path: Path) -> tuple[float, str] | None
     if unit not in ("", "px", "%") and unit not in MM_PER:
         raise PatternError(f"{path}: unknown units '{m.group(2)}' in the document {what} "
                            f"{text!r} (known: px, mm, cm, in, pt, pc, q, or none)")
+    if not float(m.group(1)) > 0:
+        raise PatternError(f"{path}: the document {what} {text!r} must be above 0")
     return float(m.group(1)), unit
 
 
@@ -273,6 +275,9 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
         fold_angle = math.nan
     if not 0 <= fold_angle <= 180:
         raise PatternError(f"{path}: fold_angle must be a number of degrees in 0..180")
+    if tolerance is not None and not (isinstance(tolerance, (int, float))
+                                      and math.isfinite(tolerance) and tolerance > 0):
+        raise PatternError(f"{path}: tolerance must be a distance > 0, got {tolerance!r}")
     if convention not in CONVENTIONS:
         raise PatternError(f"{path}: unknown SVG convention {convention!r} "
                            f"(valid: {', '.join(CONVENTIONS)})")
@@ -347,11 +352,21 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
             continue  # unstroked (filled) shapes are not lines
         if str(el.values.get("visibility", "visible")).strip() in ("hidden", "collapse"):
             continue
-        try:
-            op = float(el.values.get("opacity", 1) or 1) * float(
-                el.values.get("stroke-opacity", 1) or 1)
-        except ValueError:
-            op = 1.0
+        op = 1.0
+        for key in ("opacity", "stroke-opacity"):  # SVG: unreadable -> 1, clamped to 0..1
+            text = el.values.get(key)
+            if text is None or str(text).strip() == "":
+                continue
+            try:
+                value = float(text)
+            except ValueError:
+                value = math.nan
+            if not 0 <= value <= 1:
+                taken = 1.0 if not math.isfinite(value) else min(max(value, 0.0), 1.0)
+                problems.append(f"{name}: {key} {text!r} is not a number in 0..1 (taken as "
+                                f"{taken:g}, as SVG readers do); it sets the fold angle")
+                value = taken
+            op *= value
         dash = _dash_style(el.values)
         tol_px = (tolerance if tolerance is not None else 1e-3 * (diag or 1.0)) / (scale or 1.0)
         shape = se.Path(el)
@@ -464,6 +479,8 @@ def layout_svg(path: str | Path, spacing: float | None = None, convention: str =
 
     if tabs not in ("keep", "cut"):
         raise PatternError(f"{path}: tabs must be 'keep' or 'cut', got {tabs!r}")
+    if not isinstance(flat_faces, bool):
+        raise PatternError(f"{path}: flat_faces must be true or false, got {flat_faces!r}")
     drawing = read_svg(path, convention, colours, mountain, valley, tolerance, fold_angle)
     layout = mesh_lines(drawing.lines, spacing, min_angle, snap, str(path), drawing.units,
                         drawing.page, strict, cut_tabs=tabs == "cut",
