@@ -67,6 +67,14 @@ def files(tmp_path, monkeypatch):
             "faces_vertices": [[0, 1, 3], [1, 2, 3]]}
     for name, angle in (("angle_720.fold", 720), ("angle_text.fold", "180")):
         Path(name).write_text(json.dumps({**fold, "edges_foldAngle": [0, 0, 0, 0, angle]}))
+    Path("unit.fold").write_text(json.dumps({**fold, "frame_unit": "parsec"}))
+    Path("text_coord.fold").write_text(json.dumps(
+        {**fold, "vertices_coords": [[0, 0], [1, 0], [1, "1"], [0, 1]]}))
+    Path("float_face.fold").write_text(json.dumps(
+        {**fold, "faces_vertices": [[0, 1, 3.5], [1, 2, 3]]}))
+    pp.write_mesh(tmp_path / "marked.obj", p, x)
+    Path("marked.marks.json").write_text(json.dumps(
+        {"paperpbd_marks": 1, "vertices": p.n_vertices, "creases": 5}))
     Path("crease.svg").write_text(_svg("0 0 100 100").replace(
         "</svg>", '<path stroke="#ff0000" fill="none" d="M10,50 L90,50"/></svg>'))
     scenes.update({
@@ -75,6 +83,11 @@ def files(tmp_path, monkeypatch):
         "tolerance.json": {"pattern": {"file": "square.svg", "tolerance": -1}, "steps": []},
         "flat_faces.json": {"pattern": {"file": "square.svg", "flat_faces": "yes"},
                             "steps": []},
+        "style.json": {"pattern": {"file": "square.svg", "convention": "net",
+                                   "mountain": "zigzag"}, "steps": []},
+        "far.json": {"pattern": "square.svg", "steps": [
+            {"grab": [{"near": [10, 10]}]},
+            {"drag": {"vertex": {"near": [10, 10]}, "to": [1e300, 0, 0], "frames": 2}}]},
     })
     for name, scene in scenes.items():
         Path(name).write_text(json.dumps(scene))
@@ -103,6 +116,13 @@ def files(tmp_path, monkeypatch):
     (["run", "fold_far.json", "-o", "o.vtu"], "steps[0].fold.creases: no crease line near"),
     (["run", "tolerance.json", "-o", "o.vtu"], "tolerance must be a distance > 0"),
     (["run", "flat_faces.json", "-o", "o.vtu"], "flat_faces must be true or false"),
+    (["run", "style.json", "-o", "o.vtu"], "mountain style 'zigzag' is neither"),
+    (["run", "far.json", "-o", "o.vtu"], "steps[1].drag.to: [1e+300, 0.0, 0.0] is more than"),
+    (["info", "marked.obj"], "marked.marks.json: creases must be a list, got int"),
+    (["info", "unit.fold"], "frame_unit 'parsec' is not a FOLD unit"),
+    (["info", "text_coord.fold"], "vertex 2 has a coordinate that is not a number"),
+    (["info", "float_face.fold"], "FOLD face 0 is not a list of vertex indices"),
+    (["mesh", "square.png", "--width", "10parsec", "-o", "m.obj"], "unknown unit 'parsec'"),
 ])
 def test_bad_input_is_one_line(files, capsys, argv, says):
     before = {p.name: p.read_bytes() for p in files.iterdir() if p.is_file()}

@@ -201,7 +201,7 @@ def test_net_fold_direction_by_colour(tmp_path):
     got = {cr.line_names[k]: set(cr.assignment[cr.line == k]) for k in range(len(cr.line_names))}
     assert got == {'<path id="valley">': {"V"}, '<path id="mountain">': {"U"},
                    '<path id="red">': {"U"}}
-    with pytest.raises(PatternError, match=r"fold style 'wiggly' is neither"):
+    with pytest.raises(PatternError, match=r"style 'wiggly' is neither"):
         layout_svg(path, mountain="wiggly")
 
 

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from paperpbd.errors import PaperpbdError, SceneError
+from paperpbd.errors import PaperpbdError, SceneError, SolverError
 from paperpbd.pattern import GENERATORS, Pattern, load_pattern
 from paperpbd.pattern.io import check_texture
 from paperpbd.pattern.pattern import NEAR_LIMIT
@@ -51,6 +51,10 @@ from paperpbd.solvers import METHOD_NAMES
 # ---------------------------------------------------------------------------- checking
 
 
+
+#: a drag target farther than this many sheet sizes is an error (a target at 1e300
+#: overflowed the solver)
+FAR_TARGET = 1e4
 
 #: the largest count (frames, iterations, rings) a scene may ask for
 MAX_COUNT = 1_000_000
@@ -203,7 +207,12 @@ def _parse_drag(spec, ctx: Context, path: str) -> Drag:
     v = ctx.vertex(spec["vertex"], f"{path}.vertex")
     ctx.require_grabbed(v, f"{path}.vertex")
     it = spec.get("iterations")
-    return Drag(v, c.vector(spec["to"], f"{path}.to"), c.integer(spec["frames"], f"{path}.frames"),
+    to = c.vector(spec["to"], f"{path}.to")
+    far = FAR_TARGET * max(ctx.pattern.size, 1e-300)
+    if np.abs(to[:2] - ctx.pattern.rest.mean(0)).max(initial=0.0) > far or abs(to[2]) > far:
+        c.fail(f"{path}.to", f"{to.tolist()} is more than {FAR_TARGET:g} sheet sizes away "
+               f"(the sheet is {ctx.pattern.size:.3g} across)")
+    return Drag(v, to, c.integer(spec["frames"], f"{path}.frames"),
                 None if it is None else c.integer(it, f"{path}.iterations", 1),
                 parse_drag_shape(spec, ctx, path, v))
 
@@ -556,7 +565,10 @@ def run_scene(scene: Scene, on_frame: Callable[[Simulator], None] | None = None,
     run = SceneRun(scene, sim, on_frame)
     t0 = time.perf_counter()
     for i, (kind, step) in enumerate(scene.steps):
-        STEP_KINDS[kind].run(step, sim, run)
+        try:
+            STEP_KINDS[kind].run(step, sim, run)
+        except SolverError as exc:  # where it happened, for the one line the user reads
+            raise SolverError(f"{scene.source}: steps[{i}].{kind}: {exc}") from None
         if on_step is not None:
             on_step(i, kind, sim)
     run.wall_time = time.perf_counter() - t0

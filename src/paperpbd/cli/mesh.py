@@ -37,6 +37,11 @@ def _width(text: str) -> tuple[float, str]:
     m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*([A-Za-z]*)\s*", text)
     if not m:
         raise argparse.ArgumentTypeError(f"expected a width like 1.5 or 210mm, got {text!r}")
+    from paperpbd.pattern.pattern import LENGTH_UNITS
+
+    if m.group(2) and m.group(2) not in LENGTH_UNITS:
+        raise argparse.ArgumentTypeError(f"unknown unit {m.group(2)!r} in {text!r} (known: "
+                                         f"{', '.join(LENGTH_UNITS)}, or none)")
     return float(m.group(1)), m.group(2)
 
 

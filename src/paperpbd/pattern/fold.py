@@ -25,7 +25,7 @@ import numpy as np
 
 from paperpbd.errors import PatternError
 from paperpbd.pattern.marks import Creases
-from paperpbd.pattern.pattern import Pattern
+from paperpbd.pattern.pattern import LENGTH_UNITS, Pattern
 from paperpbd.pattern.triangulate import Layout, Line, _split_fans, mesh_lines
 
 ASSIGNMENTS = ("B", "M", "V", "F", "U", "C", "J")
@@ -59,6 +59,9 @@ def _coords(path: Path, data: dict) -> np.ndarray:
         width = {len(v) for v in raw}
         if len(width) != 1 or width.pop() not in (2, 3):
             raise ValueError("every vertex needs 2 or 3 coordinates")
+        for i, v in enumerate(raw):  # numbers, not strings numpy would read
+            if not all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in v):
+                raise ValueError(f"vertex {i} has a coordinate that is not a number: {v!r}")
         xyz = np.array(raw, np.float64)
     except (TypeError, ValueError) as exc:
         raise PatternError(f"{path}: bad {key} ({exc})") from None
@@ -200,7 +203,10 @@ def layout_fold(path: str | Path, spacing: float | None = None, faces_from_edges
     edges = _edges(path, data, n)
     asg = _assignments(path, data, len(edges))
     angle = _angles(path, data, asg)
-    unit = str(data.get("frame_unit", "") or "")
+    unit = data.get("frame_unit", "") or ""
+    if unit not in UNITLESS and unit not in LENGTH_UNITS:
+        raise PatternError(f"{path}: frame_unit {unit!r} is not a FOLD unit (known: "
+                           f"{', '.join((*UNITLESS[:1], *LENGTH_UNITS))})")
     units = "" if unit in UNITLESS else unit
     free = set(data.get("paperpbd:edges_free", []) or [])
     faces = data.get("faces_vertices")
@@ -224,11 +230,11 @@ def layout_fold(path: str | Path, spacing: float | None = None, faces_from_edges
                            "faces_from_edges, or a spacing, to mesh it from its edges)")
     tris = []
     for f, face in enumerate(faces):
-        try:
-            idx = [int(v) for v in face]
-        except (TypeError, ValueError):
-            raise PatternError(f"{path}: FOLD face {f} is not a list of vertex indices") \
-                from None
+        if not isinstance(face, list) or not all(
+                isinstance(v, int) and not isinstance(v, bool) for v in face):
+            raise PatternError(f"{path}: FOLD face {f} is not a list of vertex indices "
+                               f"(got {face!r})")
+        idx = list(face)
         if any(v < 0 or v >= n for v in idx):
             raise PatternError(f"{path}: FOLD face {f} refers to a vertex outside 0..{n - 1}")
         tris += _ear_clip(xy[idx], idx, path, f)

@@ -86,6 +86,10 @@ def read_marks(path: str | Path, n_vertices: int) -> tuple[Creases, tuple[Seam, 
             raise PatternError(f"{path}: {where}: vertex {v!r} is not in 0..{n_vertices - 1}")
         return v
 
+    for key in ("creases", "seams"):
+        if not isinstance(data.get(key, []), list):
+            raise PatternError(f"{path}: {key} must be a list, got "
+                               f"{type(data[key]).__name__}")
     edges, assign, angle, names = [], [], [], []
     for q, c in enumerate(data.get("creases", [])):
         where = f"creases[{q}]"

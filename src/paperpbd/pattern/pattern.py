@@ -14,6 +14,9 @@ from paperpbd.pattern.validate import cross2, validate_arrays
 #: a scene's `near` point farther than this fraction of the sheet size from every vertex
 #: (or crease line) is an error
 NEAR_LIMIT = 0.05
+#: the length units a pattern may be drawn in (a label kept with its coordinates): the
+#: FOLD format's frame_unit values and the SVG ones paperpbd reads
+LENGTH_UNITS = ("mm", "cm", "m", "in", "pt", "px", "um", "nm")
 
 
 @dataclass(frozen=True, eq=False)

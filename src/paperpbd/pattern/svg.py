@@ -275,6 +275,8 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
         fold_angle = math.nan
     if not 0 <= fold_angle <= 180:
         raise PatternError(f"{path}: fold_angle must be a number of degrees in 0..180")
+    for what, spec in (("mountain", mountain), ("valley", valley)):
+        _check_style(what, spec, path)
     if tolerance is not None and not (isinstance(tolerance, (int, float))
                                       and math.isfinite(tolerance) and tolerance > 0):
         raise PatternError(f"{path}: tolerance must be a distance > 0, got {tolerance!r}")
@@ -432,6 +434,22 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
             lines.append(Line(q, kind, closed, -fold_angle if kind == "M" else fold_angle,
                               name=name))
     return SvgDrawing(lines, labels, units, page, flip, convention, problems)
+
+
+def _check_style(what: str, spec, path) -> None:
+    """A fold style is "dash", "dash-dot", a dash array or a colour (``_matches``); said
+    at once, not only when a dashed line is met (a drawing of solid lines then failed
+    on its outlines)."""
+    if isinstance(spec, str) and (spec in ("dash", "dash-dot")
+                                  or re.fullmatch(r"[\d.\s,]+", spec)):
+        return
+    try:
+        ok = isinstance(spec, str) and _hex(_colour(spec)) is not None
+    except Exception:  # noqa: BLE001 - svgelements' colour parser raises several kinds
+        ok = False
+    if not ok:
+        raise PatternError(f"{path}: {what} style {spec!r} is neither 'dash', 'dash-dot', "
+                           "a dash array nor a colour")
 
 
 def _matches(spec: str, dash: tuple, stroke: str, path: Path) -> bool:
