@@ -91,6 +91,12 @@ def files(tmp_path, monkeypatch):
     })
     for name, scene in scenes.items():
         Path(name).write_text(json.dumps(scene))
+    for name, t in (("rotate.svg", "rotate(abc)"), ("nan_matrix.svg", "matrix(1 0 0 NaN 0 0)")):
+        Path(name).write_text(_svg("0 0 100 100").replace(SQUARE, f'<g transform="{t}">'
+                                                          f'{SQUARE}</g>'))
+    Path("bad_d.svg").write_text(_svg("0 0 100 100").replace(
+        "</svg>", '<path stroke="#ff0000" fill="none" d="M10,10 Q X Y"/></svg>'))
+    Path("huge.obj").write_text("v 0 0 0\nv 1e300 0 0\nv 0 1 0\nf 1 2 3\n")
     return tmp_path
 
 
@@ -123,6 +129,10 @@ def files(tmp_path, monkeypatch):
     (["info", "text_coord.fold"], "vertex 2 has a coordinate that is not a number"),
     (["info", "float_face.fold"], "FOLD face 0 is not a list of vertex indices"),
     (["mesh", "square.png", "--width", "10parsec", "-o", "m.obj"], "unknown unit 'parsec'"),
+    (["info", "rotate.svg"], "rotate.svg: <g> #1: unreadable transform 'rotate(abc)'"),
+    (["info", "nan_matrix.svg"], "<g> #1: unreadable transform 'matrix(1 0 0 NaN 0 0)'"),
+    (["info", "bad_d.svg"], "bad_d.svg: <path> #2: unreadable path data 'M10,10 Q X Y'"),
+    (["info", "huge.obj"], "huge.obj: vertex 1 has a coordinate beyond 1e+100"),
 ])
 def test_bad_input_is_one_line(files, capsys, argv, says):
     before = {p.name: p.read_bytes() for p in files.iterdir() if p.is_file()}

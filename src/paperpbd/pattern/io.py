@@ -242,6 +242,12 @@ def _flatten(points: np.ndarray, path: Path) -> np.ndarray:
     if bad.size:
         raise PatternError(f"{path}: vertex {bad[0]} has a non-finite coordinate "
                            f"{points[bad[0]].tolist()}")
+    from paperpbd.pattern.validate import MAX_COORDINATE
+
+    huge = np.flatnonzero((np.abs(points) > MAX_COORDINATE).any(axis=1))
+    if huge.size:
+        raise PatternError(f"{path}: vertex {huge[0]} has a coordinate beyond "
+                           f"{MAX_COORDINATE:g} {points[huge[0]].tolist()}; scale it down")
     if points.shape[1] == 2:
         return points
     size = float(np.linalg.norm(points.max(0) - points.min(0))) or 1.0

@@ -231,6 +231,35 @@ def _curve_points(seg, tol: float, depth: int = 14) -> list[tuple[float, float]]
     return out
 
 
+def _check_elements(root, path) -> None:
+    """Every transform and path data readable, named by element: svgelements reads the
+    whole document at once, and its errors name none ("list index out of range" for
+    rotate(abc)); path data it cannot read it drops, and the drawing then had "no
+    stroked lines"."""
+    import svgelements as se
+
+    counter: dict[str, int] = {}
+    for el in root.iter():
+        tag = el.tag.rsplit("}", 1)[-1]
+        counter[tag] = counter.get(tag, 0) + 1
+        name = f"<{tag} id=\"{el.get('id')}\">" if el.get("id") else f"<{tag}> #{counter[tag]}"
+        t = el.get("transform")
+        if t is not None:
+            try:
+                m = se.Matrix(t)
+                ok = all(math.isfinite(v) for v in (m.a, m.b, m.c, m.d, m.e, m.f))
+            except Exception:  # noqa: BLE001 - svgelements raises several kinds
+                ok = False
+            if not ok:
+                raise PatternError(f"{path}: {name}: unreadable transform {t!r}")
+        d = el.get("d") if tag == "path" else None
+        if d is not None:
+            try:
+                se.Path(d)
+            except Exception:  # noqa: BLE001
+                raise PatternError(f"{path}: {name}: unreadable path data {d!r}") from None
+
+
 def _check_viewbox(text: str | None, path) -> None:
     """A viewBox is four finite numbers, its width and height above 0 (svgelements
     divides by them)."""
@@ -293,6 +322,7 @@ def read_svg(path: str | Path, convention: str = "auto", colours: dict | None = 
     width = _length(root.get("width"), "width", path)
     height = _length(root.get("height"), "height", path)
     _check_viewbox(root.get("viewBox"), path)
+    _check_elements(root, path)
     physical = [w for w in (width, height) if w is not None and w[1] in MM_PER]
     try:
         svg = se.SVG.parse(_user_unit_source(path, root), reify=True)

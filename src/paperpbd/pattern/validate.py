@@ -11,6 +11,9 @@ import numpy as np
 from paperpbd.core.topology import edge_table, fans_per_vertex, triangle_pieces
 from paperpbd.errors import PatternError
 
+#: the largest coordinate a pattern may have (areas and lengths square it)
+MAX_COORDINATE = 1e100
+
 
 def cross2(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """z-component of the cross product of (..., 2) vectors."""
@@ -36,6 +39,10 @@ def validate_arrays(rest, triangles, uv, source: str):
     if bad.size:
         _fail(source, f"vertex {bad[0]} has a non-finite coordinate {rest[bad[0]].tolist()}"
               + (f" ({bad.size} such vertices)" if bad.size > 1 else ""))
+    huge = np.flatnonzero((np.abs(rest) > MAX_COORDINATE).any(axis=1))
+    if huge.size:  # their products overflow: every triangle read as of zero area
+        _fail(source, f"vertex {huge[0]} has a coordinate beyond {MAX_COORDINATE:g} "
+              f"{rest[huge[0]].tolist()}; scale the pattern down")
 
     tri = np.asarray(triangles)
     if tri.size == 0:
