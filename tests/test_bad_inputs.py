@@ -85,6 +85,10 @@ def files(tmp_path, monkeypatch):
                             "steps": []},
         "style.json": {"pattern": {"file": "square.svg", "convention": "net",
                                    "mountain": "zigzag"}, "steps": []},
+        "apex.json": {"pattern": "strip.obj", "steps": [grab, {"cone": {
+            "a": {"near": [0, 0.125]}, "b": {"near": [1, 0.125]},
+            "apex": {"near": [0, 0.125]}}}]},
+        "path.json": {"pattern": "strip.obj", "steps": [{"grab": {"path": [0]}}]},
         "far.json": {"pattern": "square.svg", "steps": [
             {"grab": [{"near": [10, 10]}]},
             {"drag": {"vertex": {"near": [10, 10]}, "to": [1e300, 0, 0], "frames": 2}}]},
@@ -133,6 +137,11 @@ def files(tmp_path, monkeypatch):
     (["info", "nan_matrix.svg"], "<g> #1: unreadable transform 'matrix(1 0 0 NaN 0 0)'"),
     (["info", "bad_d.svg"], "bad_d.svg: <path> #2: unreadable path data 'M10,10 Q X Y'"),
     (["info", "huge.obj"], "huge.obj: vertex 1 has a coordinate beyond 1e+100"),
+    # the step named once, not its prefix twice ("cone: cone: ...", "steps[0].grab: x.json:
+    # steps[0].grab.path: ...")
+    (["run", "apex.json", "-o", "o.vtu"], "apex.json: steps[1].cone: the apex 9 is a constraint"),
+    (["run", "path.json", "-o", "o.vtu"],
+     "path.json: steps[0].grab.path: expected at least 2 item(s)"),
 ])
 def test_bad_input_is_one_line(files, capsys, argv, says):
     before = {p.name: p.read_bytes() for p in files.iterdir() if p.is_file()}

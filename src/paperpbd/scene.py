@@ -569,6 +569,12 @@ def run_scene(scene: Scene, on_frame: Callable[[Simulator], None] | None = None,
             STEP_KINDS[kind].run(step, sim, run)
         except SolverError as exc:  # where it happened, for the one line the user reads
             raise SolverError(f"{scene.source}: steps[{i}].{kind}: {exc}") from None
+        except SceneError as exc:  # a step's own check at run time: name the step
+            head = f"{scene.source}: {kind}: "
+            if not str(exc).startswith(head):
+                raise
+            raise SceneError(f"{scene.source}: steps[{i}].{kind}: "
+                             f"{str(exc)[len(head):]}") from None
         if on_step is not None:
             on_step(i, kind, sim)
     run.wall_time = time.perf_counter() - t0

@@ -143,6 +143,8 @@ def parse_glue(spec, ctx, path: str) -> Glue:
                     seam = Seam(boundary_path(ctx.sheet, ends[0], f"{p}.a"),
                                 boundary_path(ctx.sheet, ends[1], f"{p}.b"), label=p)
                     seam_constraints(ctx.sheet, [seam])  # lengths, tearing: checked now
+                except SceneError:
+                    raise  # says its file and key already
                 except PaperpbdError as exc:
                     c.fail(p, str(exc))
                 ids.append(n_pattern + len(ctx.seams))
@@ -178,6 +180,8 @@ def parse_grab_set(spec: dict, ctx, path: str) -> list[int]:
             if merged is None:
                 raise
             return [int(v) for v in crease_side(ctx.pattern, line, merged)]
+    except SceneError:
+        raise  # says its file and key already
     except PaperpbdError as exc:
         c.fail(path, str(exc))
 

@@ -226,4 +226,6 @@ def _or_scene_error(run, kind, fn, errors=PaperpbdError):
     try:
         return fn()
     except errors as exc:
-        raise SceneError(f"{run.scene.source}: {kind}: {exc}") from None
+        msg = str(exc)
+        msg = msg[len(kind) + 2:] if msg.startswith(f"{kind}: ") else msg
+        raise SceneError(f"{run.scene.source}: {kind}: {msg}") from None
