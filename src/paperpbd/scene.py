@@ -567,14 +567,12 @@ def run_scene(scene: Scene, on_frame: Callable[[Simulator], None] | None = None,
     for i, (kind, step) in enumerate(scene.steps):
         try:
             STEP_KINDS[kind].run(step, sim, run)
-        except SolverError as exc:  # where it happened, for the one line the user reads
-            raise SolverError(f"{scene.source}: steps[{i}].{kind}: {exc}") from None
-        except SceneError as exc:  # a step's own check at run time: name the step
-            head = f"{scene.source}: {kind}: "
-            if not str(exc).startswith(head):
-                raise
-            raise SceneError(f"{scene.source}: steps[{i}].{kind}: "
-                             f"{str(exc)[len(head):]}") from None
+        except SceneError:
+            raise  # says its file and key already
+        except PaperpbdError as exc:  # a solver's or shaping's: name the scene and step
+            msg = str(exc).removeprefix(f"{kind}: ")
+            error = SolverError if isinstance(exc, SolverError) else SceneError
+            raise error(f"{scene.source}: steps[{i}].{kind}: {msg}") from None
         if on_step is not None:
             on_step(i, kind, sim)
     run.wall_time = time.perf_counter() - t0

@@ -24,11 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from paperpbd.errors import PaperpbdError, SceneError
 from paperpbd.shaping import (
     SIDES,
     VARIANTS,
-    ShapingError,
     choose_shape,
     shape_frames,
     shape_simulator,
@@ -141,10 +139,10 @@ def run_shape_step(step: ShapeStep, sim, run) -> None:
     """Run a ``cylinder`` or ``cone`` step."""
     if step.frames:
         return _run_frames(step, sim, run)
-    info = _or_scene_error(run, step.kind, lambda: shape_simulator(
+    info = shape_simulator(
         sim, step.kind, step.a, step.b, distance=step.distance, variant=step.variant,
         side=step.side, **({"apex": step.apex, "region": step.region}
-                           if step.kind == "cone" else {})))
+                           if step.kind == "cone" else {}))
     step.infos.append(info)
     _record(run, info)
 
@@ -216,16 +214,6 @@ def run_shaped_drag(step, sim, run) -> None:
 def _shape_frames(run, kind, a, b, variant, side, apex, frames, iterations,
                   targets_at) -> None:
     """``shaping.shape_frames`` on the run's simulator, each frame recorded."""
-    info = _or_scene_error(run, kind, lambda: shape_frames(
-        run.sim, kind, a, b, variant, side, apex, frames, iterations, targets_at,
-        on_frame=run.frame_done), ShapingError)
+    info = shape_frames(run.sim, kind, a, b, variant, side, apex, frames, iterations,
+                        targets_at, on_frame=run.frame_done)
     _record(run, info)
-
-
-def _or_scene_error(run, kind, fn, errors=PaperpbdError):
-    try:
-        return fn()
-    except errors as exc:
-        msg = str(exc)
-        msg = msg[len(kind) + 2:] if msg.startswith(f"{kind}: ") else msg
-        raise SceneError(f"{run.scene.source}: {kind}: {msg}") from None
