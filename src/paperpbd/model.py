@@ -4,7 +4,7 @@ The sheet's topology and rest state (``SheetModel``), the material, and the
 constraint kinds: the distance links (stretch edges and bend links, one table) and
 any row kinds (creases, glue, ...).  Every kind offers the solvers the same four
 operations -- ``project`` (position-based sweeps), ``assemble`` (Gauss-Newton
-residual and Jacobian rows), ``energy`` and ``pd_rhs`` (its part of a projective-
+residual and Jacobian rows), ``energy`` and ``pd_force`` (its part of a projective-
 dynamics step) -- so a solver loops over ``model.kinds`` and never names a kind.
 What a scene animates on a kind (targets, which rows are on) is in the Control.
 """
@@ -81,10 +81,11 @@ class Links:
     def energy(self, x, weight, target=None) -> float:
         return link_kernels.links_energy(x, self.verts, self.rest, self.is_bend, weight)
 
-    def pd_rhs(self, x, weight, row, rhs, target=None) -> tuple[float, float]:
-        """Projections of every link into ``rhs``; returns (PD energy, max edge strain)."""
+    def pd_force(self, x, weight, row, force, target=None) -> tuple[float, float]:
+        """Every link's pull toward its projection into ``force``; returns (PD energy,
+        max edge strain)."""
         return link_kernels.accumulate_projections(x, self.verts, self.rest, self.is_bend,
-                                                   weight, row, rhs)
+                                                   weight, row, force)
 
 
 def _link_slots(slots: np.ndarray) -> np.ndarray:

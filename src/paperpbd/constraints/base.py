@@ -107,13 +107,13 @@ class RowConstraints:
     def energy(self, x, weight, target=None) -> float:
         return self.measure(x, weight, target)[0]
 
-    def pd_rhs(self, x, weight, row, rhs, target=None) -> float:
-        """The kind's gradient term of a preconditioned PD step (its Gauss-Newton
-        gradient with the free rows as degrees of freedom); returns its energy."""
+    def pd_force(self, x, weight, row, force, target=None) -> float:
+        """force -= the kind's gradient in the free rows (its Gauss-Newton gradient
+        with them as degrees of freedom), for a PD step; returns its energy."""
         dof = np.where(row >= 0, 3 * row, -1).astype(np.int64)
-        grad = np.zeros(rhs.size)
+        grad = np.zeros(force.size)
         energy = self.assemble(x, weight, dof, rows.NO_SLOTS, rows.NO_DATA, grad, target)
-        rhs -= grad.reshape(rhs.shape)
+        force -= grad.reshape(force.shape)
         return energy
 
     @cached_property  # asked at every PD step (13 us over a 10k sheet's 30k hinges)

@@ -260,8 +260,8 @@ def _scatter_link(rhs, ri, rj, s, p0, p1, p2):
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
-    """Local step of projective dynamics: rhs[row[i]] += w q_k, rhs[row[j]] -= w q_k,
+def accumulate_projections(x, links, rest, is_bend, weight, row, force):
+    """Local step of projective dynamics: force[row[i]] += w q_k, force[row[j]] -= w q_k,
     q_k = p_k - d_k, the force -grad 0.5 w |d_k - p_k|^2 that PD's global step
     solves for (solvers/pd.py).
 
@@ -271,7 +271,7 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
     (row -1) adds to its free end only.
     x: (N, 3) float64.  links: (L, 2) int64.  rest, weight: (L,) float64.
     is_bend: (L,) bool.  row: (N,) int64 row of each free vertex, -1 if grabbed.
-    rhs: (F, 3) float64, accumulated into (zero it first).  Sequential: the
+    force: (F, 3) float64, accumulated into (zero it first).  Sequential: the
     scatter-add into shared vertices is not run in parallel.
     Returns the PD energy sum 0.5 w |d_k - p_k|^2 of x (its distance to the sets)
     and the max strain |C_k| / L_k over the stretch links, which the solver would
@@ -307,14 +307,14 @@ def accumulate_projections(x, links, rest, is_bend, weight, row, rhs):
             continue
         c = length - r
         energy += 0.5 * weight[k] * c * c
-        _scatter_link(rhs, row[i], row[j], weight[k] * s, d0, d1, d2)
+        _scatter_link(force, row[i], row[j], weight[k] * s, d0, d1, d2)
     if nan:
         return np.nan, np.nan
     return energy, worst
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def extrapolated_projections(x_prev, x, y, links, rest, weight, row, alpha, rhs):
+def extrapolated_projections(x_prev, x, y, links, rest, weight, row, alpha, force):
     """The force w (p_k - d_k(y)) of a PD global step (as ``accumulate_projections``)
     at y whose link targets continue each link's last rotation: p_k = L_k R_k^alpha
     v_k, where v_k is the unit link vector in ``x`` and R_k the smallest rotation that
@@ -326,7 +326,7 @@ def extrapolated_projections(x_prev, x, y, links, rest, weight, row, alpha, rhs)
 
     x_prev, x, y: (N, 3) float64.  links: (L, 2) int64.  rest, weight: (L,) float64.
     row: (N,) int64 row of each free vertex, -1 if grabbed.  alpha: float64, how much
-    of the last rotation to continue.  rhs: (F, 3) float64, accumulated.
+    of the last rotation to continue.  force: (F, 3) float64, accumulated.
     """
     steady = abs(alpha - 1.0) <= 1e-12
     most = 0.0  # the largest 1 - cos(theta)
@@ -364,6 +364,6 @@ def extrapolated_projections(x_prev, x, y, links, rest, weight, row, alpha, rhs)
                 p2 = cp * v2 + sp * (k0 * v1 - k1 * v0)
         s = rest[k] / np.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
         w = weight[k]
-        _scatter_link(rhs, row[i], row[j], w, s * p0 - (y[i, 0] - y[j, 0]),
+        _scatter_link(force, row[i], row[j], w, s * p0 - (y[i, 0] - y[j, 0]),
                       s * p1 - (y[i, 1] - y[j, 1]), s * p2 - (y[i, 2] - y[j, 2]))
     return np.arccos(max(-1.0, 1.0 - most))

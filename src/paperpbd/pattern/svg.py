@@ -532,7 +532,7 @@ def layout_svg(path: str | Path, spacing: float | None = None, convention: str =
     drawing = read_svg(path, convention, colours, mountain, valley, tolerance, fold_angle)
     layout = mesh_lines(drawing.lines, spacing, min_angle, snap, str(path), drawing.units,
                         drawing.page, strict, cut_tabs=tabs == "cut",
-                        flat_faces=bool(flat_faces))
+                        flat_faces=flat_faces)
     layout.problems[:0] = drawing.problems
     seams, seam_problems = _seams(layout, drawing)
     layout.problems += seam_problems

@@ -311,7 +311,6 @@ class ProjectiveDynamics(Solver):
                 self.capped_rows = self.capped_rows or bool((w > GRADIENT_ROW_WEIGHT).any())
         self._scale_folds()
         lap = sum(parts[1:], parts[0]).tocsr()
-        self._rhs = np.zeros((int(free.sum()), 3))
         self._matrix = self._factor = None
         if free.any():
             # a piece with no grabbed vertex leaves the Laplacian singular (it may
@@ -441,10 +440,10 @@ class ProjectiveDynamics(Solver):
     # ------------------------------------------------------------------ steps
 
     def local_step(self, x: np.ndarray, control: Control) -> LocalStep:
-        force = np.zeros_like(self._rhs)
-        energy, strain = self.model.links.pd_rhs(x, self.link_weight, self.row, force)
+        force = np.zeros((len(self.free_index), 3))
+        energy, strain = self.model.links.pd_force(x, self.link_weight, self.row, force)
         for kind, w in self._gradient_rows:
-            energy += kind.pd_rhs(x, w, self.row, force, row_target(kind, control))
+            energy += kind.pd_force(x, w, self.row, force, row_target(kind, control))
         energy += self._linear_force(x, force)
         return LocalStep(float(energy), force, float(strain))
 
@@ -587,7 +586,7 @@ class ProjectiveDynamics(Solver):
         alpha = min(n_now / n_last, PREDICT_MAX_ALPHA)
         y = x.copy()
         y[self._grabbed] = held
-        force = np.zeros_like(self._rhs)
+        force = np.zeros((len(self.free_index), 3))
         n_e = self.sheet.n_edges
         turn = extrapolated_projections(prev, x, y, self.sheet.edges,
                                         self.sheet.edge_rest_length, self.link_weight[:n_e],
