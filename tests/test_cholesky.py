@@ -97,17 +97,22 @@ def test_an_indefinite_matrix_is_refused_and_not_solved():
         SparseCholesky(a.indptr, a.indices, 8, block=3)
 
 
+def _compressed_strip():
+    """A jittered strip's Gauss-Newton solver, both short ends held 10% closer, and the
+    start (a sine arch): (solver, positions, control)."""
+    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 0.25, 30, 8))
+    r = sheet.rest
+    ends = np.flatnonzero((r[:, 0] < 1e-9) | (r[:, 0] > 1 - 1e-9))
+    x = np.column_stack([0.9 * r[:, 0], r[:, 1], 0.05 * np.sin(np.pi * r[:, 0])])
+    return GaussNewtonSolver(Model(sheet, 0.05)), x, Control(ends, x[ends].copy(), version=1)
+
+
 def test_newton_step_is_superlus():
     """newton factors with SparseCholesky, its analysis reused over the pattern; its
     step must be SuperLU's on the same matrix."""
     from scipy.sparse import csc_matrix
 
-    sheet = pp.SheetModel(cases.jittered_rectangle(1.0, 0.25, 30, 8))
-    r = sheet.rest
-    ends = np.flatnonzero((r[:, 0] < 1e-9) | (r[:, 0] > 1 - 1e-9))
-    x = np.column_stack([0.9 * r[:, 0], r[:, 1], 0.05 * np.sin(np.pi * r[:, 0])])
-    gn = GaussNewtonSolver(Model(sheet, 0.05))
-    control = Control(ends, x[ends].copy(), version=1)
+    gn, x, control = _compressed_strip()
     gn.step(State(x.copy()), control, 1)
     h = csc_matrix((gn._data, gn._indices, gn._indptr), shape=(gn.n_dof, gn.n_dof))
     b = np.random.default_rng(1).standard_normal(gn.n_dof)
@@ -118,6 +123,29 @@ def test_newton_step_is_superlus():
         got = gn._solve(h, b)[0]
         assert gn._cholesky is analysis  # made once per pattern
         assert np.abs(got - expected).max() <= 1e-8 * np.abs(expected).max()
+
+
+def test_a_solve_factors_without_the_bend_couplings_and_frames_keep_them():
+    """A solve's matrix drops the bend links' couplings (vertices two apart) and keeps
+    their diagonal blocks; frames keep the full matrix.  Each pattern and its analysis
+    is made once per grab set, however frames and solves take turns."""
+    gn, x, control = _compressed_strip()
+    sheet, ends = gn.sheet, control.grabbed
+    state = State(x.copy())
+    seen = {}
+    for solve in (False, True, False, True):
+        gn.step(state, control, 1, 1e-7 if solve else 1e-3)
+        seen.setdefault(solve, (gn._indices, gn._cholesky))
+        assert gn._indices is seen[solve][0] and gn._cholesky is seen[solve][1]
+    frame, solve = (len(seen[k][0]) for k in (False, True))
+    # couplings: the pairs a bend link joins that no stretch edge does (free vertices)
+    free = np.ones(sheet.n_vertices, bool)
+    free[ends] = False
+    edges = {tuple(sorted(e)) for e in sheet.edges.tolist()}
+    bend = gn.model.links.is_bend
+    pairs = {tuple(sorted(p)) for p in gn.model.links.verts[bend].tolist()
+             if free[p].all()} - edges
+    assert frame - solve == 2 * 9 * len(pairs) > 0
 
 
 def _jittered_block_matrix():

@@ -10,18 +10,19 @@ Gauss-Seidel sweeps remove what the penalty leaves (its strain floor, ~1e-7) and
 local error of very short or sliver edges, whose absolute length errors the
 least-squares energy barely sees.
 
-The sparsity pattern depends only on the grab set: it is built once per grab set
-and every iteration refills its values in place.  The matrix is factored by our
-supernodal Cholesky (solvers/cholesky.py) with its symbolic analysis made once per
-pattern (a 1.3k-vertex Delaunay cone's matrix: 4.8 ms against SuperLU's 32 ms; 10k:
-86 ms against 0.53 s, ``python bench/factorisations.py``); where a damped matrix is
-not numerically positive definite, by SuperLU's LU.  (A backtracking line search on a
-rejected step, instead of a new factorisation with more damping, was tried: the
-strip drag took 327 Gauss-Newton iterations instead of 141.)  A rejected step first
-gets its geodesic correction, one more back-substitution (CORRECTION_MAX); it covers
-the distance links, whose second-order stretch under large turns is what rejects
-steps, while the rows (creases, glue) enter linearly.  (Applying the correction to
-every step, not only rejected ones, halved a net's iterations but left the 1k drags'
+The sparsity pattern depends only on the grab set and on whether the call is a frame or
+a solve (a solve's matrix leaves out the bend links' couplings: ``_build_pattern``):
+each is built once per grab set and every iteration refills its values in place.  The
+matrix is factored by our supernodal Cholesky (solvers/cholesky.py) with its symbolic
+analysis made once per pattern (a 1.3k-vertex Delaunay cone's matrix: 4.8 ms against
+SuperLU's 32 ms; 10k: 86 ms against 0.53 s, ``python bench/factorisations.py``); where a
+damped matrix is not numerically positive definite, by SuperLU's LU. (A backtracking
+line search on a rejected step, instead of a new factorisation with more damping, was
+tried: the strip drag took 327 Gauss-Newton iterations instead of 141.)  A rejected step
+first gets its geodesic correction, one more back-substitution (CORRECTION_MAX); it
+covers the distance links, whose second-order stretch under large turns is what rejects
+steps, while the rows (creases, glue) enter linearly.  (Applying the correction to every
+step, not only rejected ones, halved a net's iterations but left the 1k drags'
 3-iteration frames more stretched: 5.9e-3 -> 1.8e-2.)
 
 The Levenberg-Marquardt damping is not the identity but mostly the graph Laplacian of
@@ -150,13 +151,16 @@ FLOOR_NEAR = 10.0
 #: leave its bending less settled than Gauss-Newton's next steps would (fig12a_twist.json:
 #: energy 8.2e-7 -> 1.5e-6, its shape error against the exact roll 3.22e-3 -> 3.17e-3;
 #: strip_edge_move.json and house_curve.json the same to 4 digits).  Only
-#: in solves, to tolerances below FINISH_BELOW: frames to 1e-4 (the 855-vertex point drag
-#: of bench/small_point_drag.py) ran no faster, and ended less far below their tolerance
-#: (two_pieces_placed.json's last frame 7.1e-5 against 1.8e-5)
-FINISH_BELOW = 1e-4
+#: in solves: frames to 1e-4 (the 855-vertex point drag of bench/small_point_drag.py) ran
+#: no faster, and ended less far below their tolerance (two_pieces_placed.json's last
+#: frame 7.1e-5 against 1.8e-5)
 FINISH_NEAR = 30.0
 FINISH_SWEEPS = 100
 FINISH_CHUNK = 10
+#: a call with a tolerance below this is a solve, not a frame (whose default tolerance,
+#: base.FRAME_TOLERANCE, it is): it gets the finishing sweeps (FINISH_NEAR) and a matrix
+#: without the bend links' couplings (``_build_pattern``)
+SOLVE_BELOW = 1e-4
 
 
 @dataclass
@@ -178,6 +182,11 @@ class Progress:
     flat: int = 0  # iterations in a row without progress
 
 
+#: what a sparsity pattern is made of (``_build_pattern``): kept per kind of call
+_PATTERN = ("_slots", "_diag_slot", "_node_keys", "_indptr", "_indices", "_data", "_grad",
+            "_metric_slot", "_metric", "_metric_matrix", "_cholesky")
+
+
 class GaussNewtonSolver(Solver):
     name = "newton"
 
@@ -197,7 +206,8 @@ class GaussNewtonSolver(Solver):
         self._polish_links = links.stretch_only()
         self._folds = any(not kind.linear for kind in model.rows)  # creases: SOFT_PENALTY
         self._edge_lam = np.zeros(self.sheet.n_edges)
-        self._slots = None
+        self._slots, self._patterns = None, {}  # the pattern in use, the other one
+        self._solve_pattern = False  # the pattern in use is a solve's
         self._progress = None  # a call with a tolerance: its Progress, for the next call
 
     def rebuild(self, control: Control) -> None:
@@ -205,14 +215,45 @@ class GaussNewtonSolver(Solver):
         self.dof = -np.ones(self.model.n_vertices, np.int64)
         self.dof[free] = 3 * np.arange(int(free.sum()))
         self.n_dof = 3 * int(free.sum())
-        self._slots = None  # the sparsity pattern, built at the first iteration that needs it
+        # the sparsity patterns, built at the first iteration that needs each
+        self._slots, self._patterns = None, {}
 
     def begin_frame(self) -> None:
         self._progress = None
 
+    def _use_pattern(self, solve: bool) -> None:
+        """The sparsity pattern (and its analysis) of a solve's matrix or a frame's, each
+        built once per grab set: a scene's frames and solves take turns."""
+        if self._slots is not None and self._solve_pattern == solve:
+            return
+        if self._slots is not None:
+            self._patterns[self._solve_pattern] = {a: getattr(self, a) for a in _PATTERN}
+        self._solve_pattern = solve
+        saved = self._patterns.pop(solve, None)
+        if saved is None:
+            self._build_pattern()
+        else:
+            for name, value in saved.items():
+                setattr(self, name, value)
+
     def _build_pattern(self) -> None:
         """CSR pattern of J^T J over every kind, and each kind's (K, A, A, 3, 3) slots (the
         links' in their kernel's (L, 4, 3, 3) layout, ii, jj, ij, ji).
+
+        In a solve's pattern (``_solve_pattern``) the bend links keep their diagonal
+        blocks (ii, jj) and lose their couplings (ij, ji): the step's matrix then has the
+        stretch edges' sparsity, while the energy and its gradient stay exact, so the
+        steps still go down the paper's energy and the acceptance test guards them.  In
+        a solve bending weighs 1e-7 of the stretch and the tolerance is on strain alone;
+        the couplings join vertices two apart and cost most of a factorisation (a
+        shaped 10k Delaunay cone: L's entries 3.36M -> 1.77M, its operations 7.8e8 ->
+        2.1e8).  Measured in one process, alternating, medians of 3
+        (bench/shape.py's solves to 1e-6, shaped): the 10k cone 1.05 -> 0.40 s, 10 -> 9
+        iterations, the 1.3k cone 58 -> 35 ms, the 10k cylinder 0.57 -> 0.36 s, the
+        same shape errors to 2 digits; the 100k cone 33.5 -> 14.6 s.  Not in frames:
+        their few iterations are where the couplings keep the sheet from folding next
+        to a grab (tests/test_converge.py's fuzzed cut sheets folded past 80 degrees,
+        four of twenty).
 
         Made on vertex pairs (the 3 x 3 blocks) and expanded: nine times fewer keys to
         sort than the unknowns' pairs (a 1.3k-vertex cone: 6 ms against 20 ms).  Block
@@ -228,6 +269,8 @@ class GaussNewtonSolver(Solver):
             else:  # (K, A, A)
                 bi, bj = np.broadcast_arrays(d[:, :, None], d[:, None, :])
             valid = (bi >= 0) & (bj >= 0)
+            if n_kind == 0 and self._solve_pattern:
+                valid[self.model.links.is_bend, 2:] = False  # the bend couplings
             pairs.append((bi * nv + bj)[valid])
             valid_of.append(valid)
         diag = np.arange(self.n_dof // 3)
@@ -298,8 +341,8 @@ class GaussNewtonSolver(Solver):
             return 0
         free = self.dof >= 0
         done = 0
-        if self._slots is None:
-            self._build_pattern()
+        solve = 0 < tolerance < SOLVE_BELOW
+        self._use_pattern(solve)
         p = self._progress
         if not (tolerance > 0 and p is not None and p.version == control.version):
             p = Progress(control.version, soft=tolerance > 0 and self._folds)
@@ -378,7 +421,7 @@ class GaussNewtonSolver(Solver):
                     > e1 + POLISH_GIVE_BACK * (e0 - e1):
                 x[:] = trial
             done += 1
-            if 0 < tolerance < FINISH_BELOW and accepted:
+            if solve and accepted:
                 self._finish(x, control, tolerance)
         return done
 
