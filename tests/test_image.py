@@ -207,6 +207,22 @@ def test_points_csv_header_comments_and_errors(tmp_path):
     f.write_text("1,2\n3,4\n")
     with pytest.raises(PatternError, match="at least 3 points"):
         read_points_csv(f)
+    f.write_text("1,2\n3,4\n5,6\n3.0, 4\n")
+    with pytest.raises(PatternError, match=r"p.csv:4: point '3.0, 4' repeats line 2"):
+        read_points_csv(f)
+    f.write_text("x,y\nleft,top\n")
+    with pytest.raises(PatternError, match=r"p.csv: no line is a point x,y \(line 1: 'x,y'\)"):
+        read_points_csv(f)
+
+
+def test_automatic_points_of_a_noise_image_lie_inside_it(tmp_path):
+    """Random pixels against a border colour: the outline runs along the image's border,
+    and its resampled points must not round outside it (they were at -3.6e-15)."""
+    for seed in (6, 12):  # 7 of seeds 0-29 rounded outside
+        rgb = np.random.default_rng(seed).integers(0, 256, (64, 64, 3)).astype(np.uint8)
+        Image.fromarray(rgb).save(tmp_path / "noise.png")
+        r = mesh_from_image(tmp_path / "noise.png")
+        assert r.pattern.n_triangles > 0 and r.points.min() >= 0 and r.points.max() <= 64
 
 
 def test_bad_points_are_named(square_png):

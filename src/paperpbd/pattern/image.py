@@ -326,7 +326,7 @@ def read_points_csv(path: str | Path) -> np.ndarray:
     path = Path(path)
     if not path.exists():
         raise PatternError(f"{path}: no such points file")
-    pts = []
+    pts, line_of, skipped = [], {}, None
     for lineno, line in enumerate(path.read_text().splitlines(), 1):
         s = line.split("#", 1)[0].strip()
         if not s:
@@ -339,11 +339,19 @@ def read_points_csv(path: str | Path) -> np.ndarray:
             x, y = float(cells[0]), float(cells[1])
         except ValueError as exc:
             if not pts and lineno == 1 or not pts and all(not _is_number(c) for c in cells):
+                skipped = skipped or (lineno, line.strip())
                 continue  # a header line
             raise PatternError(f"{path}:{lineno}: bad point {line.strip()!r} ({exc})") from None
         if not (np.isfinite(x) and np.isfinite(y)):
             raise PatternError(f"{path}:{lineno}: point {line.strip()!r} is not finite")
+        if (x, y) in line_of:
+            raise PatternError(f"{path}:{lineno}: point {line.strip()!r} repeats line "
+                               f"{line_of[(x, y)]}")
+        line_of[(x, y)] = lineno
         pts.append((x, y))
+    if not pts and skipped:
+        raise PatternError(f"{path}: no line is a point x,y (line {skipped[0]}: "
+                           f"{skipped[1]!r})")
     if len(pts) < 3:
         raise PatternError(f"{path}: need at least 3 points, got {len(pts)}")
     return np.array(pts, dtype=np.float64)
@@ -460,7 +468,8 @@ def resample_closed(corners: np.ndarray, spacing: float) -> np.ndarray:
 
 
 def outline_points(mask: np.ndarray, spacing: float) -> np.ndarray:
-    """(K, 2) float64 pixel points on every outline of the shape, about ``spacing`` apart."""
+    """(K, 2) float64 pixel points on every outline of the shape, about ``spacing`` apart,
+    within the image (a resampled outline along its border rounds to -4e-15)."""
     pts = []
     for line in outline_polylines(mask):
         corners = simplify_closed(sharpen_corners(line), OUTLINE_TOLERANCE)
@@ -470,7 +479,8 @@ def outline_points(mask: np.ndarray, spacing: float) -> np.ndarray:
         if perimeter.sum() < 3 * spacing:  # specks smaller than one triangle are dropped
             continue
         pts.append(resample_closed(corners, spacing))
-    return np.concatenate(pts) if pts else np.zeros((0, 2))
+    h, w = mask.shape
+    return np.clip(np.concatenate(pts), 0.0, [w, h]) if pts else np.zeros((0, 2))
 
 
 def interior_points(mask: np.ndarray, spacing: float) -> np.ndarray:
