@@ -101,6 +101,11 @@ def files(tmp_path, monkeypatch):
     Path("bad_d.svg").write_text(_svg("0 0 100 100").replace(
         "</svg>", '<path stroke="#ff0000" fill="none" d="M10,10 Q X Y"/></svg>'))
     Path("huge.obj").write_text("v 0 0 0\nv 1e300 0 0\nv 0 1 0\nf 1 2 3\n")
+    Path("no_mtl.obj").write_text("mtllib gone.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    Path("cut.ply").write_text("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                               "property float y\nproperty float z\nelement face 1\n"
+                               "property list uchar int vertex_indices\nend_header\n"
+                               "0 0 0\n1 0\n")
     return tmp_path
 
 
@@ -137,6 +142,10 @@ def files(tmp_path, monkeypatch):
     (["info", "nan_matrix.svg"], "<g> #1: unreadable transform 'matrix(1 0 0 NaN 0 0)'"),
     (["info", "bad_d.svg"], "bad_d.svg: <path> #2: unreadable path data 'M10,10 Q X Y'"),
     (["info", "huge.obj"], "huge.obj: vertex 1 has a coordinate beyond 1e+100"),
+    (["info", "no_mtl.obj"], "no_mtl.obj:1: material library gone.mtl not found"),
+    (["info", "cut.ply"], "cut.ply: cannot read mesh (Some errors were detected ! Line #2"),
+    (["unfold", "cut.ply", "-o", "n.obj"], "cut.ply: cannot read mesh"),
+    (["bench", "--quick", "--relax-cap", "inf"], "--relax-cap must be a finite number"),
     # the step named once, not its prefix twice ("cone: cone: ...", "steps[0].grab: x.json:
     # steps[0].grab.path: ...")
     (["run", "apex.json", "-o", "o.vtu"], "apex.json: steps[1].cone: the apex 9 is a constraint"),

@@ -49,8 +49,10 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         raise PaperpbdError(f"--methods: unknown {', '.join(unknown)} (valid: "
                             f"{', '.join(sorted(known))})")
-    if args.relax_cap is not None and not args.relax_cap > 0:
-        raise PaperpbdError(f"--relax-cap must be a number of seconds > 0, got {args.relax_cap}")
+    if args.relax_cap is not None and not 0 < args.relax_cap < float("inf"):
+        # inf: a method that stalls would run for ever
+        raise PaperpbdError(f"--relax-cap must be a finite number of seconds > 0, got "
+                            f"{args.relax_cap}")
     check_outputs([Out("--out", args.out, folder=True)], [])
 
     results = run_bench(quick=args.quick, methods=args.methods, sizes=args.sizes,

@@ -113,7 +113,8 @@ def check_texture(tex: Path, where: str) -> None:
         raise PatternError(f"{where}: texture {tex} is not a readable image ({exc})") from None
 
 
-def _read_meshio(path: Path):
+def read_meshio(path: Path):
+    """``meshio.read(path)``, or a PatternError of one line saying why it cannot."""
     import contextlib
     import io as _io
 
@@ -123,11 +124,17 @@ def _read_meshio(path: Path):
     try:
         # meshio prints and calls sys.exit on some unreadable files
         with contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter):
-            mesh = meshio.read(path)
+            return meshio.read(path)
     except (Exception, SystemExit) as exc:  # noqa: BLE001 - all of them mean unreadable
-        detail = str(exc) if not isinstance(exc, SystemExit) else \
-            " ".join(chatter.getvalue().split()) or "unknown format error"
+        detail = str(exc) if not isinstance(exc, SystemExit) else chatter.getvalue()
+        # numpy's loadtxt errors span lines (a truncated PLY: "Some errors were
+        # detected !\n    Line #2 (got 2 columns instead of 3)")
+        detail = " ".join(detail.split()) or "unknown format error"
         raise PatternError(f"{path}: cannot read mesh ({detail})") from None
+
+
+def _read_meshio(path: Path):
+    mesh = read_meshio(path)
     tris = [c.data for c in mesh.cells if c.type == "triangle"]
     others = sorted({c.type for c in mesh.cells} - {"triangle", "line", "vertex"})
     if not tris:
@@ -177,7 +184,14 @@ def _read_obj(path: Path):
                 for k in range(1, len(corners) - 1):
                     faces.append((corners[0], corners[k], corners[k + 1], lineno))
             elif parts[0] == "mtllib" and len(parts) > 1:
-                tex = _texture_from_mtl(path.parent / " ".join(parts[1:])) or tex
+                mtl = path.parent / " ".join(parts[1:])
+                if not mtl.is_file():
+                    # as a missing texture image is (check_texture): the pattern would
+                    # load without the design the user printed
+                    raise PatternError(f"{path}:{lineno}: material library {mtl} not found "
+                                       "(remove the mtllib line to load the mesh without "
+                                       "its texture)")
+                tex = _texture_from_mtl(mtl) or tex
         except ValueError as exc:
             raise PatternError(f"{path}:{lineno}: malformed OBJ line {line.strip()!r} ({exc})")\
                 from None
@@ -225,8 +239,6 @@ def _read_obj(path: Path):
 
 
 def _texture_from_mtl(mtl: Path) -> Path | None:
-    if not mtl.exists():
-        return None
     for line in mtl.read_text(errors="replace").splitlines():
         parts = line.split()
         if parts and parts[0] == "map_Kd" and len(parts) > 1:

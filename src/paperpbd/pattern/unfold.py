@@ -83,22 +83,12 @@ class Net:
 
 def read_model(path: str | Path) -> tuple[np.ndarray, list[np.ndarray]]:
     """(points (V, 3) float64, faces: list of (n_f,) int64 polygons) of any meshio file."""
-    import contextlib
-    import io as _io
-
-    import meshio
+    from paperpbd.pattern.io import read_meshio
 
     path = Path(path)
     if not path.exists():
         raise PatternError(f"{path}: no such file")
-    chatter = _io.StringIO()
-    try:
-        with contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter):
-            mesh = meshio.read(path)
-    except (Exception, SystemExit) as exc:  # noqa: BLE001 - any failure means unreadable
-        detail = str(exc) if not isinstance(exc, SystemExit) else \
-            " ".join(chatter.getvalue().split()) or "unknown format error"
-        raise PatternError(f"{path}: cannot read mesh ({detail})") from None
+    mesh = read_meshio(path)
     faces = []
     for block in mesh.cells:
         if block.type in ("triangle", "quad") or block.type.startswith("polygon"):
