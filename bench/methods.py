@@ -101,7 +101,10 @@ class PaperpbdMethod(Method):
             self.relax_chunk, self.relax_growth = 5, 1.5
             self.tolerance_runs = ((1000, 1e-3),)
         if method == "auto":  # and what a scene with no solver settings runs
-            self.tolerance_runs = (simulator_defaults(), *self.tolerance_runs)
+            # and 1e-2 every frame: the peers' drag rows sit at 7e-2 to 13 (pypbd's 10
+            # and 30 iterations, scipy's least squares), and the ratios are taken at
+            # equal strain (report.drag_ratios: our fastest row at least as low)
+            self.tolerance_runs = (simulator_defaults(), *self.tolerance_runs, (1000, 1e-2))
             # a short call is a frame to the hybrid solver (PD restarts its Anderson
             # history at a rejected step, and hands over to Gauss-Newton sooner), so
             # chunks of 5, 7, 11, ... steps were not the solve a user runs: the jittered
