@@ -111,3 +111,38 @@ def test_bad_parameters_one_line():
         triangulate([SQ], spacing=0.0)
     with pytest.raises(PatternError, match=r"min_angle must be in \(0, 33\]"):
         triangulate([SQ], min_angle=40)
+
+
+def test_parallel_lines_are_not_all_candidate_crossings():
+    """3000 horizontal segments 0.004 apart: their boxes are flat along y, so a grid of
+    one cell size for both axes (twice the median length) held them all in one cell,
+    4.5 million candidate pairs (20,000 lines: 2e8, minutes); per axis, a few thousand."""
+    from paperpbd.pattern.triangulate import _candidate_pairs
+
+    n = 3000
+    y = 0.004 * np.arange(n)
+    lo = np.column_stack([np.zeros(n), y])
+    hi = np.column_stack([np.full(n, 80.0), y])
+    i, j = _candidate_pairs(lo, hi)
+    assert len(i) < 5 * n
+    # boxes that overlap are still among the candidates: a vertical line across them all
+    lo, hi = np.vstack([lo, [40.0, 0.0]]), np.vstack([hi, [40.0, y[-1]]])
+    i, j = _candidate_pairs(lo, hi)
+    assert set(i[j == n].tolist()) == set(range(n))
+
+
+def test_lines_closer_than_any_mesh_allows_are_named(monkeypatch):
+    """Lines packed closer than the spacing need triangles as small as the gaps between
+    them, which the spacing's own triangle estimate does not see: Triangle stops at a
+    cap of points and the error says where the lines crowd."""
+    from paperpbd.pattern import triangulate as tri
+    from paperpbd.pattern.triangulate import Line, mesh_lines
+
+    monkeypatch.setattr(tri, "MAX_TRIANGLES", 2e4)
+    square = Line(np.array([[0, 0], [80, 0], [80, 80], [0, 80.0]]), "outline", closed=True)
+    creases = [Line(np.array([[0, 40 + 0.01 * k], [80, 40 + 0.01 * k]]), "M")
+               for k in range(1, 31)]
+    with pytest.raises(PatternError, match=r"x: lines as close as 0\.01 near \(.*, 40\.\d+\): "
+                                           r"the mesh would need more than 20000 triangles"):
+        mesh_lines([square, *creases], spacing=4.0, source="x")
+    assert mesh_lines([square, *creases[::10]], spacing=4.0, source="x").pattern.n_triangles

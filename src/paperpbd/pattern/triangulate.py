@@ -272,13 +272,15 @@ def _node(segs: np.ndarray, tol: float):
 
 def _candidate_pairs(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Pairs (i < j) of boxes (S, 2) lo/hi that share a cell of a uniform grid (cells of
-    about twice the median box size): every overlapping pair is among them."""
+    about twice the median box size along each axis): every overlapping pair is among
+    them.  One size for both axes put 20,000 parallel lines 0.004 apart into one cell,
+    2e8 pairs (minutes, gigabytes); along y their boxes are flat."""
     s = len(lo)
     if s < 2:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
     ext = hi - lo
     span = float(np.max(hi.max(0) - lo.min(0)))
-    h = max(2.0 * float(np.median(ext.max(1))), span / 4096.0, 1e-300)
+    h = np.maximum(2.0 * np.median(ext, axis=0), max(span / 4096.0, 1e-300))
     c0 = np.floor((lo - lo.min(0)) / h).astype(np.int64)
     c1 = np.floor((hi - lo.min(0)) / h).astype(np.int64)
     w = c1[:, 0] - c0[:, 0] + 1
@@ -328,6 +330,14 @@ def _tri_edges(tri: np.ndarray):
     a = tri[:, [1, 2, 0]].T.ravel()
     b = tri[:, [2, 0, 1]].T.ravel()
     return a, b
+
+
+def _closest_lines(v: np.ndarray, tri: np.ndarray) -> str:
+    """Where a mesh's shortest edge is: 'lines as close as d near (x, y)'."""
+    a, b = _tri_edges(tri)
+    length = np.linalg.norm(v[a] - v[b], axis=1)
+    k = int(np.argmin(length))
+    return f"lines as close as {length[k]:.3g} near {_fmt(0.5 * (v[a[k]] + v[b[k]]))}"
 
 
 def _triangulate(vertices, segments, markers, opts, source: str, holes=None) -> dict:
@@ -589,8 +599,18 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
     for face in tab_faces:
         sel = np.flatnonzero(face)
         holes.append(incentre[sel[np.argmax(inradius[sel])]])
-    t2 = _triangulate(verts, seg2, mark2 + 2, f"pq{min_angle:g}a{area:.17g}Q", source, holes)
+    # Triangle adds at most `cap` points: lines closer than the spacing need triangles
+    # as small as their distance between them, which the area estimate above does not
+    # see (20,000 lines 0.004 apart across an 80 x 80 square: hundreds of millions)
+    cap = int(MAX_TRIANGLES // 2)
+    t2 = _triangulate(verts, seg2, mark2 + 2, f"pq{min_angle:g}a{area:.17g}S{cap}Q", source,
+                      holes)
     v2, tri2 = t2["vertices"], t2["triangles"].astype(np.int64)
+    if len(v2) - len(verts) >= cap or len(tri2) > MAX_TRIANGLES:
+        raise PatternError(f"{source}: {_closest_lines(v2, tri2)}: the mesh would need more "
+                           f"than {MAX_TRIANGLES:g} triangles (a quality mesh has triangles "
+                           "no larger than the distance between lines); draw fewer lines "
+                           "there or move them apart")
     s2 = t2["segments"].astype(np.int64)
     sm2 = t2["segment_markers"].ravel().astype(np.int64) - 2
     n2 = len(v2)
