@@ -128,13 +128,17 @@ def test_newton_step_is_superlus():
 def test_a_solve_factors_without_the_bend_couplings_and_frames_keep_them():
     """A solve's matrix drops the bend links' couplings (vertices two apart) and keeps
     their diagonal blocks; frames keep the full matrix.  Each pattern and its analysis
-    is made once per grab set, however frames and solves take turns."""
+    is made once per grab set, however frames and solves take turns, and only solves
+    get the finishing sweeps."""
     gn, x, control = _compressed_strip()
     sheet, ends = gn.sheet, control.grabbed
     state = State(x.copy())
-    seen = {}
+    seen, finished = {}, []
+    gn._finish = lambda *args: finished.append(args)  # solves' own sweeps, not frames'
     for solve in (False, True, False, True):
+        before = len(finished)
         gn.step(state, control, 1, 1e-7 if solve else 1e-3)
+        assert (len(finished) > before) == solve
         seen.setdefault(solve, (gn._indices, gn._cholesky))
         assert gn._indices is seen[solve][0] and gn._cholesky is seen[solve][1]
     frame, solve = (len(seen[k][0]) for k in (False, True))

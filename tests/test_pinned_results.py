@@ -12,7 +12,7 @@ rounding and factorisation backends pass, a changed method does not (the point-g
 weights moved these scenes by 4e-2). A change meant to move a result re-pins with
 ``python tests/test_pinned_results.py`` and says so in its commit (last: a solve's
 Gauss-Newton matrix without the bend links' couplings (solvers/newton.py), which moved
-the two chaotic scenes with a solve by 3.1e-2 and 3.6e-2 of the size to states as
+the two scenes that end with a solve by 4.6e-4 and 3.7e-4 of the size to states as
 converged: fig11_compress strain 9.90e-7 -> 9.86e-7, energy 3.54e-3 -> 3.53e-3, max
 dihedral 160.9 -> 160.8 degrees, and the hybrid strip drag strain 4.9e-7 -> 9.9e-7,
 energy 3.5e-8 -> 4.1e-8, max dihedral 8.7 -> 8.7 degrees; before it PD's steps

@@ -341,8 +341,8 @@ class GaussNewtonSolver(Solver):
             return 0
         free = self.dof >= 0
         done = 0
-        solve = 0 < tolerance < SOLVE_BELOW
-        self._use_pattern(solve)
+        in_solve = 0 < tolerance < SOLVE_BELOW
+        self._use_pattern(in_solve)
         p = self._progress
         if not (tolerance > 0 and p is not None and p.version == control.version):
             p = Progress(control.version, soft=tolerance > 0 and self._folds)
@@ -421,7 +421,7 @@ class GaussNewtonSolver(Solver):
                     > e1 + POLISH_GIVE_BACK * (e0 - e1):
                 x[:] = trial
             done += 1
-            if solve and accepted:
+            if in_solve and accepted:
                 self._finish(x, control, tolerance)
         return done
 
