@@ -67,9 +67,13 @@ def _big_scene(tmp_path):
 
 
 #: the child's meshio.write: write the real file aside, copy its first half into the
-#: destination, tell the parent (a marker file) and wait there: a kill lands mid-write
+#: destination, tell the parent (a marker file) and wait there: a kill lands mid-write.
+#: The child takes Ctrl-C as a terminal gives it: a suite run as a background job of a
+#: shell without job control starts its children with SIGINT ignored, and Python keeps
+#: that (the SIGINT case then timed out: nothing interrupted the wait)
 HALF_WRITER = """
-import sys, time, shutil, pathlib, meshio
+import signal, sys, time, shutil, pathlib, meshio
+signal.signal(signal.SIGINT, signal.default_int_handler)
 real = meshio.write
 def half_write(path, mesh, *a, **k):
     path = pathlib.Path(path)
