@@ -475,7 +475,9 @@ class HybridSolver(Solver):
 
     def _factorisation_work(self) -> float:
         """One Gauss-Newton factorisation of the whole sheet, in estimated seconds of
-        work: its own where it was analysed, else from PD's factor (GN_PER_PD_OPERATION)."""
+        work: its own where it was analysed, else from PD's factor (GN_PER_PD_OPERATION).
+        In a solve this prices the frames' pattern, 2-4 times the solve's own (newton
+        ``_build_pattern``: no bend couplings); GN_WORTH was measured at that price."""
         ch = self.gn._cholesky
         if ch is not None:
             return _gn_seconds(ch.path_operations, ch.path_entries)

@@ -16,7 +16,7 @@ each is built once per grab set and every iteration refills its values in place.
 matrix is factored by our supernodal Cholesky (solvers/cholesky.py) with its symbolic
 analysis made once per pattern (a 1.3k-vertex Delaunay cone's matrix: 4.8 ms against
 SuperLU's 32 ms; 10k: 86 ms against 0.53 s, ``python bench/factorisations.py``); where a
-damped matrix is not numerically positive definite, by SuperLU's LU. (A backtracking
+damped matrix is not numerically positive definite, by SuperLU's LU.  (A backtracking
 line search on a rejected step, instead of a new factorisation with more damping, was
 tried: the strip drag took 327 Gauss-Newton iterations instead of 141.)  A rejected step
 first gets its geodesic correction, one more back-substitution (CORRECTION_MAX); it
