@@ -475,9 +475,10 @@ class HybridSolver(Solver):
 
     def _factorisation_work(self) -> float:
         """One Gauss-Newton factorisation of the whole sheet, in estimated seconds of
-        work: its own where it was analysed, else from PD's factor (GN_PER_PD_OPERATION).
-        In a solve this prices the frames' pattern, 2-4 times the solve's own (newton
-        ``_build_pattern``: no bend couplings); GN_WORTH was measured at that price."""
+        work: the analysis of the pattern Gauss-Newton used last (a frame's or a solve's),
+        else from PD's factor (GN_PER_PD_OPERATION), which prices a frame's pattern: 2-4
+        times a solve's (newton ``_build_pattern``: no bend couplings).  GN_WORTH was
+        measured at a frame's price, so a solve's first hand-over is judged on it."""
         ch = self.gn._cholesky
         if ch is not None:
             return _gn_seconds(ch.path_operations, ch.path_entries)
