@@ -335,11 +335,22 @@ def _set(obj, pid: int, value: int) -> None:
     obj.setValueUInt(pid, int(value))
 
 
+#: the peers the benchmark runs beside paperpbd's own methods
+PEERS = ("jacobi", "scipy-lsq", "pypbd")
+
+
+def method_names() -> list[str]:
+    """Every method the benchmark knows: paperpbd's solvers, then the peers."""
+    from paperpbd.solvers import METHOD_NAMES
+
+    return [*METHOD_NAMES, *PEERS]
+
+
 def all_methods(names: list[str] | None = None) -> tuple[list[Method], list[str]]:
     """The methods to run and the lines saying which were skipped and why."""
     from paperpbd.solvers import METHOD_NAMES
 
-    wanted = names or [*METHOD_NAMES, "jacobi", "scipy-lsq", "pypbd"]
+    wanted = names or method_names()
     methods, skipped = [], []
     for name in wanted:
         if name in METHOD_NAMES:

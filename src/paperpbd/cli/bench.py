@@ -39,12 +39,12 @@ def run(args: argparse.Namespace) -> int:
     if str(REPO_ROOT) not in sys.path:
         sys.path.insert(0, str(REPO_ROOT))
     from bench import report
+    from bench.methods import method_names
     from bench.runner import run_bench
 
     from paperpbd.cli.outputs import Out, check_outputs
-    from paperpbd.solvers import METHOD_NAMES
 
-    known = {*METHOD_NAMES, "jacobi", "scipy-lsq", "pypbd"}
+    known = set(method_names())
     unknown = [m for m in args.methods or () if m not in known]
     if unknown:
         raise PaperpbdError(f"--methods: unknown {', '.join(unknown)} (valid: "
