@@ -1,5 +1,5 @@
 """Fill-reducing orders of Gauss-Newton's matrix: minimum degree (SuperLU's) against
-nested dissection (METIS, pymetis), which solvers/cholesky.py compares from
+nested dissection (METIS, pymetis), which solvers/cholesky.py takes from
 DISSECTION_FROM nodes on.  For each sheet: the node graph newton factors (its edges
 and bend links, two point grabs), the operations of each order's factorisation (sum of
 the squared column counts of L) and the nonzeros of L, and the order kept.
@@ -56,7 +56,7 @@ def row(case: str) -> str:
     mmd = ch._min_degree_order(ptr, idx, n)
     nd = ch.dissection_order(ptr, idx, n)
     ops = [ch.order_operations(o, keys, n) for o in (mmd, nd)]
-    kept = ch._fill_order(ptr, idx, keys, n)
+    kept = ch._fill_order(ptr, idx, n)
     name = "dissection" if np.array_equal(kept, nd) and not np.array_equal(kept, mmd) \
         else "minimum degree"
     return (f"| {case} | {nv} | {ops[0]:.3g} | {ops[1]:.3g} | {ops[1] / ops[0] - 1:+.0%} "

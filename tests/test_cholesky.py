@@ -216,20 +216,20 @@ def _square_node_graph(cells):
 
 
 def test_a_large_sheet_is_ordered_by_nested_dissection_where_it_costs_less():
-    """From DISSECTION_FROM nodes on the order is the cheaper of minimum degree and
-    nested dissection (on a 10k square, dissection: 30% fewer operations on newton's
-    node graph, bench/orderings.py); below, and with no pymetis, minimum degree."""
+    """From DISSECTION_FROM nodes on the order is nested dissection's (on a 10k square,
+    30% fewer operations than minimum degree on newton's node graph,
+    bench/orderings.py); below, and with no pymetis, minimum degree's."""
     from paperpbd.solvers import cholesky as ch
 
     ptr, idx, keys, n = _square_node_graph(100)
     assert n >= ch.DISSECTION_FROM
     mmd, nd = ch._min_degree_order(ptr, idx, n), ch.dissection_order(ptr, idx, n)
     assert np.array_equal(np.sort(nd), np.arange(n))
-    kept = ch._fill_order(ptr, idx, keys, n)
+    kept = ch._fill_order(ptr, idx, n)
     assert ch.order_operations(nd, keys, n) < 0.9 * ch.order_operations(mmd, keys, n)
     assert np.array_equal(kept, nd)
-    ptr_s, idx_s, keys_s, n_s = _square_node_graph(30)
-    assert np.array_equal(ch._fill_order(ptr_s, idx_s, keys_s, n_s),
+    ptr_s, idx_s, _, n_s = _square_node_graph(30)
+    assert np.array_equal(ch._fill_order(ptr_s, idx_s, n_s),
                           ch._min_degree_order(ptr_s, idx_s, n_s))
 
 
@@ -256,7 +256,7 @@ def test_with_no_pymetis_the_order_is_minimum_degree(monkeypatch):
 
     ptr, idx, keys, n = _square_node_graph(100)
     monkeypatch.setattr(ch, "pymetis", None)
-    assert np.array_equal(ch._fill_order(ptr, idx, keys, n), ch._min_degree_order(ptr, idx, n))
+    assert np.array_equal(ch._fill_order(ptr, idx, n), ch._min_degree_order(ptr, idx, n))
 
 
 def test_a_dissection_ordered_factorisation_solves():

@@ -12,8 +12,9 @@ and SuperLU (scipy's) has no Cholesky, no dense kernels and no reuse of its anal
 ``block`` is the number of unknowns per node (3 for a vertex's x, y, z): the order
 and the supernodes are made on the node graph, which is block^2 times smaller.  The
 order is SuperLU's minimum degree on that graph (scipy exposes no ordering on its
-own), or METIS's nested dissection (pymetis) where that needs fewer operations
-(``_fill_order``).  Amalgamation follows CHOLMOD's default relaxation rule.
+own), or from DISSECTION_FROM nodes on METIS's nested dissection (pymetis), which
+needs fewer operations there (``_fill_order``).  Amalgamation follows CHOLMOD's
+default relaxation rule.
 
 A large factorisation runs on two threads (``_split``): two sets of whole subtrees
 of the elimination tree side by side, each panel's BLAS on one thread, then the
@@ -63,14 +64,16 @@ _dgemm = types.ExternalFunction("paperpbd_dgemm", types.void(*[_vp] * 13))
 RELAX_ALWAYS = 4
 RELAX_RULES = ((16, 0.8), (48, 0.1))
 RELAX_ANY_SIZE = 0.05
-#: from this many nodes on, nested dissection is tried beside minimum degree and the
-#: order whose factorisation costs fewer operations is kept.  Operations (the sum of
-#: the squared column counts of L) of nested dissection against minimum degree on
-#: Gauss-Newton's node graphs (edges and bend links) of jittered Delaunay sheets
-#: (``python bench/orderings.py``): 1 x 0.25 strips of 1k, 2k, 4k, 6k, 10k vertices
-#: +38%, +32%, +22%, +5%, 0%, of 20k, 30k, 50k -12%, -22%, -25%; the shaped cones
-#: of 1.3k and 9.9k +11% and -16%, the squares of 1.1k and 10.2k +5% and -30%.  The
-#: comparison costs an order and a symbolic pass more (0.06 s at 10k, 0.4 s at 50k)
+#: from this many nodes on, the order is nested dissection's, below minimum degree's.
+#: Operations (the sum of the squared column counts of L) of nested dissection against
+#: minimum degree on Gauss-Newton's node graphs (edges and bend links) of jittered
+#: Delaunay sheets (``python bench/orderings.py``): 1 x 0.25 strips of 1k, 2k, 4k, 6k,
+#: 10k vertices +38%, +32%, +22%, +5%, 0%, of 20k, 30k, 50k -12%, -22%, -25%; the
+#: shaped cones of 1.3k and 9.9k +11% and -16%, the squares of 1.1k and 10.2k +5% and
+#: -30%; a solve's graph (edges alone) of the shaped 98k cone -42%.  Both orders were
+#: made and the cheaper kept until 2026-12-25: above 8000 nodes dissection won or tied
+#: on every graph measured, and minimum degree with the comparison cost 0.3-0.4 s at
+#: 100k
 DISSECTION_FROM = 8000
 #: a factorisation of at least this many operations runs on two threads: two sets of
 #: whole subtrees of the elimination tree side by side, then the panels above them
@@ -105,7 +108,7 @@ class SparseCholesky:
         keys = _node_pairs(indptr, indices, row_of, block, nodes) if node_keys is None \
             else np.asarray(node_keys, np.int64)
         graph_ptr, graph_idx = _csr(keys // nodes, keys % nodes, nodes)
-        order = _fill_order(graph_ptr, graph_idx, keys, nodes)
+        order = _fill_order(graph_ptr, graph_idx, nodes)
         # the order postordered by its elimination tree (same fill, panels contiguous)
         inv = np.empty(nodes, np.int64)
         inv[order] = np.arange(nodes)
@@ -317,13 +320,12 @@ def _csr(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, np.nda
     return ptr.astype(np.int64), (key % n).astype(np.int64)
 
 
-def _fill_order(ptr: np.ndarray, idx: np.ndarray, keys: np.ndarray, n: int) -> np.ndarray:
-    """Old node at each new position: minimum degree, or from DISSECTION_FROM nodes on
-    nested dissection where its factorisation costs fewer operations."""
-    order = _min_degree_order(ptr, idx, n)
+def _fill_order(ptr: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
+    """Old node at each new position: minimum degree, from DISSECTION_FROM nodes on
+    nested dissection (where pymetis is installed)."""
     if n < DISSECTION_FROM or pymetis is None:
-        return order
-    return min((order, dissection_order(ptr, idx, n)), key=lambda o: order_operations(o, keys, n))
+        return _min_degree_order(ptr, idx, n)
+    return dissection_order(ptr, idx, n)
 
 
 def dissection_order(ptr: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
