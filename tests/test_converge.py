@@ -166,6 +166,28 @@ def test_the_geodesic_correction_saves_factorisations(monkeypatch):
     assert counts[0] < counts[1], counts
 
 
+def test_a_solves_tail_picks_by_strain(monkeypatch):
+    """Within TAIL_NEAR of its tolerance a solve keeps an accepted step's geodesic
+    correction, and the hard sweeps after a step, only where they lower the strain:
+    the buckled square of the paper's Fig. 11 (assets/scenes/fig11_compress.json,
+    newton) ends its solve, after frames to 1e-4, in fewer iterations than with the
+    tail off (measured 2026-12-25: 1 against 15; the shaped 98k cone of bench/shape.py
+    13 against 20)."""
+    from pathlib import Path
+
+    from paperpbd.scene import load_scene, run_scene
+    from paperpbd.solvers import newton
+
+    scene = load_scene(Path(__file__).resolve().parents[1] / "assets/scenes/fig11_compress.json")
+    runs = []
+    for near in (newton.TAIL_NEAR, 0.0):  # 0: no residual is in the tail
+        monkeypatch.setattr(newton, "TAIL_NEAR", near)
+        solve = run_scene(scene).solves[-1]
+        assert solve["converged"], solve
+        runs.append(solve["iterations"])
+    assert 2 * runs[0] <= runs[1], runs
+
+
 @pytest.mark.parametrize("residuals, reached, chunks", [
     # measured on the 10k square's solve to 1e-5: the sweeps slow to 0.93 a chunk
     ([2.70e-4, 1.83e-4, 1.71e-4, 1.66e-4, 1.63e-4], False, 2),

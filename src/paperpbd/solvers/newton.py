@@ -157,6 +157,20 @@ FLOOR_NEAR = 10.0
 FINISH_NEAR = 30.0
 FINISH_SWEEPS = 100
 FINISH_CHUNK = 10
+#: a solve whose residual is within TAIL_NEAR times its tolerance (its tail) picks by
+#: strain, which its tolerance is on, where the energy allows: an accepted step also
+#: gets its geodesic correction (one more back-substitution), kept if it lowers the
+#: strain and the energy stays below the step's start, and the hard sweeps after it are
+#: kept only if they lower the strain.  There the strain left is a few edges' second
+#: order stretch, the edges a step turns most: the shaped 98k-vertex Delaunay cone's
+#: ring of edges about the apex (0.003 of the mean edge) bounced between 1e-5 and 3e-4
+#: for its last ten steps, and the sweeps undid what a correction had removed (7.3e-7
+#: -> 1.3e-6).  Its solve to 1e-6 (bench/shape.py): 20 -> 13 steps; the 10k cylinder 4
+#: -> 3, the 1.3k and 10k cones 7 and 9 as before; fig11_compress.json's solve after
+#: its frames 15 -> 1 (energy 3.53e-3 -> 3.62e-3: it stops sooner).  Within 30 times:
+#: the 98k cone 20 steps; 300 and 1000: 13; in every step of a solve: the 10k cone 9
+#: -> 21 (far from the solution the strain is not what a step should lower)
+TAIL_NEAR = 100.0
 #: a call with a tolerance below this is a solve, not a frame (whose default tolerance,
 #: base.FRAME_TOLERANCE, it is): it gets the finishing sweeps (FINISH_NEAR) and a matrix
 #: without the bend links' couplings (``_build_pattern``)
@@ -349,10 +363,12 @@ class GaussNewtonSolver(Solver):
         self._progress = p if tolerance > 0 else None
         weights = self._weights(control, p.penalty)
         while done < int(iterations):  # the boost below takes no iteration of the budget
+            tail = False
             if tolerance > 0:
                 r = residual(self, x, control)
                 if r < tolerance:
                     break
+                tail = in_solve and r < TAIL_NEAR * tolerance
                 if p.soft and not r > SOFT_ABOVE:
                     p.soft = False
                 if (SOFT_PENALTY if p.soft else p.boost) != p.penalty:
@@ -394,6 +410,8 @@ class GaussNewtonSolver(Solver):
                 trial[free] += step.reshape(-1, 3)
                 e1 = self.energy(trial, control, weights)
                 if e1 <= e0:
+                    if tail:
+                        trial, e1 = self._straighter(x, trial, e0, e1, solve, control, weights)
                     x[:] = trial
                     self.damping = max(self.damping / DAMPING_DOWN, DAMPING_MIN)
                     accepted = True
@@ -416,7 +434,11 @@ class GaussNewtonSolver(Solver):
             # at the penalty's floor Gauss-Newton cannot lower the energy any more; the
             # hard sweeps still lower the strain, so they run either way (within
             # POLISH_GIVE_BACK of the step's gain)
+            if tail:
+                unpolished, r_unpolished = x.copy(), residual(self, x, control)
             self._polish(x, POLISH_SWEEPS if accepted else STALLED_SWEEPS)
+            if tail and residual(self, x, control) > r_unpolished:
+                x[:] = unpolished
             if accepted and self.energy(x, control, weights) \
                     > e1 + POLISH_GIVE_BACK * (e0 - e1):
                 x[:] = trial
@@ -445,6 +467,18 @@ class GaussNewtonSolver(Solver):
                 break
             r = after
         x[:] = start
+
+    def _straighter(self, x: np.ndarray, trial: np.ndarray, e0: float, e1: float, solve,
+                    control: Control, weights: list) -> tuple[np.ndarray, float]:
+        """(position, energy): an accepted step's ``trial``, or its geodesic correction
+        where that lowers the strain and keeps the energy below ``e0`` (TAIL_NEAR)."""
+        corrected = trial.copy()
+        corrected[self.dof >= 0] -= solve(self._second_order(x, trial, weights)).reshape(-1, 3)
+        if residual(self, corrected, control) < residual(self, trial, control):
+            e2 = self.energy(corrected, control, weights)
+            if e2 <= e0:
+                return corrected, e2
+        return trial, e1
 
     def _second_order(self, x: np.ndarray, trial: np.ndarray, weights: list) -> np.ndarray:
         """J^T W r2 of the links at x, r2 what the step to ``trial`` changes in their
