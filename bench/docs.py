@@ -2,7 +2,7 @@
 
     python bench/docs.py                  # everything (a few minutes on 2 shared cores)
     python bench/docs.py --only pictures  # one part: shaping, strain, pictures, speed, bench,
-                                          # meshes, large
+                                          # meshes, large, large-shape
 
 Each generated part of a markdown file sits between ``<!-- docs.py:begin NAME -->`` and
 ``<!-- docs.py:end NAME -->`` and is rewritten whole, ending with a line that names
@@ -297,8 +297,14 @@ def large() -> None:
     _table_part("large_solve", "large-solve", "large")
 
 
+def large_shape() -> None:
+    """docs/benchmarks.md: the shaped 98k-vertex cone's solve to 1e-6, three runs, and
+    its target (bench/shape.py)."""
+    _table_part("shape", "large-shape", "large-shape")
+
+
 PARTS = {"shaping": shaping, "strain": strain, "pictures": pictures, "speed": speed,
-         "bench": bench, "meshes": meshes, "large": large}
+         "bench": bench, "meshes": meshes, "large": large, "large-shape": large_shape}
 
 
 def main(argv=None) -> int:

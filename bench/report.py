@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bench.shape import TARGET_S as SHAPE_TARGETS
 from paperpbd.pattern.io import atomic_write
 
 #: the issue's targets: drag median frame time per size (s) at max strain 1e-3
@@ -238,9 +239,11 @@ CASE_TITLES = {
 }
 #: the issue's point-grab drag target: median frame per size (s), every frame < 1e-3
 POINT_DRAG_TARGET_S = {"10k": 0.010, "100k": 0.100}
-#: the issue's shaped solve to 1e-6: (shape, mesh, size) -> seconds
-SHAPE_TARGET_S = {("cone", "delaunay", "1k"): 0.1, ("cone", "delaunay", "10k"): 0.5,
-                  ("cylinder", "delaunay", "10k"): 0.5}
+#: the issue's shaped solve to 1e-6: (shape, mesh, size) -> seconds (bench/shape.py's
+#: TARGET_S; the 100k cone's is shown by ``python bench/shape.py``, not in this report)
+SHAPE_TARGET_S = {("cone", "delaunay", "1k"): SHAPE_TARGETS["1k"],
+                  ("cone", "delaunay", "10k"): SHAPE_TARGETS["10k"],
+                  ("cylinder", "delaunay", "10k"): SHAPE_TARGETS["10k"]}
 
 
 def _drag_target(results: dict, ours: str, case: str, size: str, limit: float) -> str | None:

@@ -1,8 +1,12 @@
 """The shape case: a strip rolled to a closed cylinder, a sector closed to a cone.
 
     python bench/shape.py [--kind cone] [--size 100k] [--mesh delaunay] [--method auto]
+                          [--repeats 3]
 
-runs one of them (the benchmark runs them all through ``python -m paperpbd bench``).
+runs one of them ``--repeats`` times and prints a markdown table: each run, and the
+issue's target for the size where it has one (TARGET_S; bench/docs.py puts the 100k
+cone's in docs/benchmarks.md).  The benchmark runs the 1k and 10k ones through
+``python -m paperpbd bench``.
 
 Each is shaped by ``paperpbd.shaping.shape_simulator`` (the developable initial
 shape, distance 0) and, in the full run, also left unshaped (B's target simply set
@@ -42,6 +46,9 @@ DELAUNAY_SPACING = {"warmup": 0.12, "1k": 0.0274, "10k": 0.0098, "100k": 0.0031}
 #: radius of the ray-aligned fan of points about the Delaunay sector's apex
 APEX_FAN = 0.1
 TOLERANCE = 1e-6
+#: the issue's time to TOLERANCE for a shaped Delaunay pattern, seconds, by size (the
+#: 1k and 10k ones are also bench/report.py's SHAPE_TARGET_S)
+TARGET_S = {"1k": 0.1, "10k": 0.5, "100k": 10.0}
 #: solve chunks: first max_iterations and growth (a chunk ends at the tolerance)
 CHUNK = {"gs": 100, "newton": 5, "hybrid": 20, "auto": 20}
 CHUNK_GROWTH = 2.0
@@ -179,7 +186,25 @@ def run_shape(kind: str, size: str, method: str, shaped: bool, cap: float,
             "converged": bool(strain < TOLERANCE), **err}
 
 
-def main(argv=None) -> dict:
+def table(rows: list[dict], target: float | None) -> str:
+    """Markdown: a row per run, then the target against the median run's time."""
+    out = ["| run | shape, mesh, vertices | method | time to 1e-6 | iterations | max strain | "
+           "shape error rms / max |", "|---|---|---|---|---|---|---|"]
+    for i, r in enumerate(rows, 1):
+        out.append(f"| {i} | {r['shape']}, {r['mesh']}, {r['n_vertices']} | {r['method']} | "
+                   f"{r['time_s']:.2f} s{'' if r['converged'] else ' (not reached)'} | "
+                   f"{r['iterations']} | {r['max_strain']:.1e} | "
+                   f"{r['rms_shape_error']:.1e} / {r['max_shape_error']:.1e} |")
+    median = float(np.median([r["time_s"] for r in rows]))
+    if target is not None:
+        met = all(r["converged"] for r in rows) and median < target
+        out += ["", f"Target: the shaped {rows[0]['size']} pattern solved to 1e-6 within "
+                f"{target:g} s: median {median:.2f} s over {len(rows)} runs, "
+                f"**{'met' if met else 'missed'}**."]
+    return "\n".join(out)
+
+
+def main(argv=None) -> str:
     import argparse
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -188,14 +213,14 @@ def main(argv=None) -> dict:
     ap.add_argument("--mesh", default="delaunay", choices=("grid", "delaunay"))
     ap.add_argument("--method", default="auto")
     ap.add_argument("--cap", type=float, default=300.0, help="seconds")
+    ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args(argv)
     run_shape(a.kind, "warmup", a.method, True, 5.0, a.mesh)  # kernels compiled
-    r = run_shape(a.kind, a.size, a.method, True, a.cap, a.mesh)
-    print(f"{a.kind} {a.mesh} {a.size} ({r['n_vertices']} vertices) {a.method}: "
-          f"{r['time_s']:.2f} s ({r['iterations']} iterations), max strain "
-          f"{r['max_strain']:.1e}, shape error rms {r['rms_shape_error']:.1e} max "
-          f"{r['max_shape_error']:.1e}")
-    return r
+    rows = [run_shape(a.kind, a.size, a.method, True, a.cap, a.mesh)
+            for _ in range(max(a.repeats, 1))]
+    text = table(rows, TARGET_S.get(a.size) if a.mesh == "delaunay" else None)
+    print(text)
+    return text
 
 
 if __name__ == "__main__":
