@@ -150,6 +150,31 @@ def test_an_unconverged_solve_says_why(tmp_path):
     assert s["reason"].endswith("no straight lines of edges to bend along)")
 
 
+def test_a_solve_that_leaves_the_paper_stretched_says_by_how_much_and_where(tmp_path):
+    """A solve that ends with an edge stretched 1% or more (scene.VISIBLE_STRETCH) says
+    so, with the worst edge's place on the pattern: paper would tear there (hypar.svg
+    with flat faces folded to 0.9 ended at 258% with only the generic cause).  Here a
+    strip's end jumps to where the paper reaches, and one Gauss-Seidel sweep of a
+    capped solve leaves it stretched (a grab held short is not: the grab gives)."""
+    sim_run = pp.run_scene(pp.scene.parse_scene({
+        "pattern": {"generator": "rectangle", "width": 1.0, "height": 0.25, "nx": 20, "ny": 4},
+        "solver": {"method": "gs", "iterations": 1},
+        "steps": [{"grab": [{"near": [0, 0.125]}, {"near": [1, 0.125]}]},
+                  {"drag": {"vertex": {"near": [1, 0.125]}, "to": [0.3, 0.125, 0.5],
+                            "frames": 1}},
+                  {"solve": {"tolerance": 1e-6, "max_iterations": 1}}]}, "s.json", tmp_path))
+    s = sim_run.solves[0]
+    assert not s["converged"] and s["max_strain"] >= pp.scene.VISIBLE_STRETCH, s
+    m = re.search(r'the paper is stretched by up to ([\d.e+-]+)% \((\d+) edges? over 1%\), '
+                  r'the most near \{"near": \[([-\d.e]+), ([-\d.e]+)\]\}: real paper would '
+                  r'tear or crumple there$', s["reason"])
+    assert m and s["reason"].startswith("the iteration cap (1) was reached; the paper"), s
+    assert float(m.group(1)) == pytest.approx(100 * s["max_strain"], rel=1e-2)
+    assert int(m.group(2)) >= 1
+    x, y = float(m.group(3)), float(m.group(4))
+    assert 0 <= x <= 1 and 0 <= y <= 0.25  # a point of the pattern
+
+
 def test_a_solve_whose_creases_fight_names_the_crease(tmp_path):
     from tests.test_rigid_fold import MAP_FOLD_SVG
 

@@ -275,8 +275,31 @@ def _run_solve(step: Solve, sim: Simulator, run: SceneRun) -> None:
             if done >= step.max_iterations else
             f"the solver stopped making progress after {done} iterations at residual "
             f"{residual:.1e}: " + (_row_cause(sim, strain) or _GENERIC_CAUSE))
+        if strain >= VISIBLE_STRETCH:
+            record["reason"] += _stretch_note(sim)
     run.solves.append(record)
     run.frame_done(sim)
+
+
+#: a solve that ends with an edge stretched this much (1%) says so and where: paper
+#: tears or crumples long before, so the model on screen is not what the pattern gives
+#: (hypar.svg with flat faces folded to 0.9: 258%, told only "the model's equilibrium is
+#: not within the tolerance here")
+VISIBLE_STRETCH = 1e-2
+
+
+def _stretch_note(sim: Simulator) -> str:
+    """'; the paper is stretched by up to ...': the worst edge's place on the pattern
+    and how many edges are over VISIBLE_STRETCH."""
+    from paperpbd import metrics
+
+    strain = metrics.edge_strain(sim.sheet, sim.positions)
+    k = int(np.nanargmax(strain))
+    at = ", ".join(f"{v:.6g}" for v in sim.sheet.rest[sim.sheet.edges[k]].mean(axis=0))
+    over = int((strain >= VISIBLE_STRETCH).sum())
+    return (f"; the paper is stretched by up to {100 * strain[k]:.3g}% ({over} "
+            f"edge{'s' if over != 1 else ''} over {100 * VISIBLE_STRETCH:g}%), the most "
+            f"near {{\"near\": [{at}]}}: real paper would tear or crumple there")
 
 
 def _row_cause(sim: Simulator, strain: float) -> str | None:
