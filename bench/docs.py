@@ -2,7 +2,7 @@
 
     python bench/docs.py                  # everything (a few minutes on 2 shared cores)
     python bench/docs.py --only pictures  # one part: shaping, strain, pictures, speed, bench,
-                                          # meshes, large, large-shape
+                                          # meshes, large, large-shape, large-drag
 
 Each generated part of a markdown file sits between ``<!-- docs.py:begin NAME -->`` and
 ``<!-- docs.py:end NAME -->`` and is rewritten whole, ending with a line that names
@@ -272,16 +272,16 @@ times up to 2x longer; ratios within the run hold).  The report and its JSON:
 {provenance(COMMAND + " --only bench")}""")
 
 
-def _table_part(module, block: str, part: str) -> None:
-    """docs/benchmarks.md's ``block``: the table ``bench/<module>.py`` prints at its
-    defaults, its wall time and the provenance of ``--only part``."""
+def _table_part(module, block: str, part: str, argv: tuple[str, ...] = ()) -> None:
+    """docs/benchmarks.md's ``block``: the table ``bench/<module>.py`` prints with
+    ``argv`` (its defaults), its wall time and the provenance of ``--only part``."""
     import importlib
     import time
 
     run = importlib.import_module(f"bench.{module}")
     t = time.perf_counter()
     with contextlib.redirect_stdout(io.StringIO()):
-        text = run.main([])
+        text = run.main(list(argv))
     replace_block(DOCS / "benchmarks.md", block, f"""{text}
 
 {time.perf_counter() - t:.0f} s wall.  {provenance(COMMAND + " --only " + part)}""")
@@ -297,6 +297,15 @@ def large() -> None:
     _table_part("large_solve", "large-solve", "large")
 
 
+def large_drag() -> None:
+    """docs/benchmarks.md: the 100k point drag on the benchmark's mesh, every frame to
+    1e-3, and its target (bench/meshes.py)."""
+    from bench.cases import JITTER_SEED
+
+    _table_part("meshes", "large-drag", "large-drag",
+                ("--size", "100k", "--seeds", str(JITTER_SEED), "--cases", "point-drag"))
+
+
 def large_shape() -> None:
     """docs/benchmarks.md: the shaped 98k-vertex cone's solve to 1e-6, three runs, and
     its target (bench/shape.py)."""
@@ -304,7 +313,8 @@ def large_shape() -> None:
 
 
 PARTS = {"shaping": shaping, "strain": strain, "pictures": pictures, "speed": speed,
-         "bench": bench, "meshes": meshes, "large": large, "large-shape": large_shape}
+         "bench": bench, "meshes": meshes, "large": large, "large-shape": large_shape,
+         "large-drag": large_drag}
 
 
 def main(argv=None) -> int:

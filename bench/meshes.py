@@ -8,8 +8,10 @@ the worst frame's strain, the steps, and the largest angle between neighbouring 
 over the frames (a fold where paper should bend).
 
     python bench/meshes.py [--size 10k] [--seeds 20261215,0,1,2] [--frames 120]
+                           [--cases point-drag,point-drag-isometric,drag-irregular]
 
-Prints a markdown table (bench/docs.py puts it in docs/benchmarks.md).
+Prints a markdown table, each row against the issue's target for its size (bench/docs.py
+puts the 10k one in docs/benchmarks.md, and the 100k point drag on the benchmark's mesh).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from bench import cases, runner  # noqa: E402
 from bench.methods import PaperpbdMethod  # noqa: E402
+from bench.report import DRAG_TARGET_S, POINT_DRAG_TARGET_S  # noqa: E402
 
 CASES = ("point-drag", "point-drag-isometric", "drag-irregular")
 SEEDS = (cases.JITTER_SEED, 0, 1, 2)
@@ -38,23 +41,34 @@ def run(case: str, size: str, seed: int, frames: int) -> dict:
     r = runner.run_drag(m, p, BUDGET, math.inf, TOLERANCE,
                         on_frame=lambda x: angles.append(runner.max_dihedral_deg(p, x)))
     solver = m.sim.solver
-    return {**r, "seed": seed, "n_vertices": p.sheet.n_vertices,
+    return {**r, "case": case, "size": size, "seed": seed, "n_vertices": p.sheet.n_vertices,
             "total_s": float(sum(r["frame_s"])), "pd_steps": solver.pd_steps,
             "gn_steps": solver.gn_steps + solver.patch_steps,
             "worst_angle_deg": float(max(angles))}
+
+
+def target(r: dict) -> str:
+    """The issue's target for the row's case and size (the edge drag's for the jittered
+    edge drag), met or missed: a median frame under it, every frame under 1e-3."""
+    limits = DRAG_TARGET_S if r["case"] == "drag-irregular" else POINT_DRAG_TARGET_S
+    limit = limits.get(r["size"])
+    if limit is None:
+        return "-"
+    met = r["frames_over"] == 0 and r["median_frame_s"] < limit
+    return f"< {1e3 * limit:.0f} ms: {'met' if met else 'missed'}"
 
 
 def table(rows: list[dict]) -> str:
     def ms(s):
         return f"{1e3 * s:.1f} ms" if s < 1 else f"{s:.2f} s"
     out = ["| case | mesh seed (vertices) | frame p50 / p90 / max | all frames | worst max "
-           "strain, frames over 1e-3 | PD / Gauss-Newton steps | worst angle between faces |",
-           "|---|---|---|---|---|---|---|"]
+           "strain, frames over 1e-3 | PD / Gauss-Newton steps | worst angle between faces "
+           "| target |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out.append(f"| {r['case']} | {r['seed']} ({r['n_vertices']}) | {ms(r['median_frame_s'])}"
                    f" / {ms(r['p90_frame_s'])} / {ms(r['max_frame_s'])} | {ms(r['total_s'])} | "
                    f"{r['max_strain']:.1e}, {r['frames_over']} | {r['pd_steps']} / "
-                   f"{r['gn_steps']} | {r['worst_angle_deg']:.0f} deg |")
+                   f"{r['gn_steps']} | {r['worst_angle_deg']:.0f} deg | {target(r)} |")
     return "\n".join(out)
 
 
