@@ -411,7 +411,7 @@ class GaussNewtonSolver(Solver):
                 e1 = self.energy(trial, control, weights)
                 if e1 <= e0:
                     if tail:
-                        trial, e1 = self._straighter(x, trial, e0, e1, solve, control, weights)
+                        trial, e1 = self._less_strained(x, trial, e0, e1, solve, control, weights)
                     x[:] = trial
                     self.damping = max(self.damping / DAMPING_DOWN, DAMPING_MIN)
                     accepted = True
@@ -468,8 +468,8 @@ class GaussNewtonSolver(Solver):
             r = after
         x[:] = start
 
-    def _straighter(self, x: np.ndarray, trial: np.ndarray, e0: float, e1: float, solve,
-                    control: Control, weights: list) -> tuple[np.ndarray, float]:
+    def _less_strained(self, x: np.ndarray, trial: np.ndarray, e0: float, e1: float, solve,
+                       control: Control, weights: list) -> tuple[np.ndarray, float]:
         """(position, energy): an accepted step's ``trial``, or its geodesic correction
         where that lowers the strain and keeps the energy below ``e0`` (TAIL_NEAR)."""
         corrected = trial.copy()
