@@ -96,6 +96,30 @@ def test_targets_say_met_and_missed_from_the_figures():
     assert f"N^{np.log(10) / np.log(10):.2f}" in growth and growth.endswith("met |")
 
 
+def test_the_100k_tables_say_met_and_missed_from_the_figures():
+    """bench/shape.py's table judges its median run against TARGET_S (all runs
+    converged), bench/meshes.py's rows their median frame and frames over 1e-3."""
+    from bench import meshes, shape
+
+    run = {"shape": "cone", "mesh": "delaunay", "size": "100k", "n_vertices": 97672,
+           "method": "auto", "converged": True, "iterations": 13, "max_strain": 7e-7,
+           "rms_shape_error": 1e-5, "max_shape_error": 9e-5}
+    times = [{**run, "time_s": t} for t in (8.3, 12.0, 9.9)]
+    assert shape.table(times, shape.TARGET_S["100k"]).endswith(
+        "median 9.90 s over 3 runs, **met**.")
+    slow = [{**run, "time_s": t} for t in (8.3, 12.0, 10.1)]
+    assert "median 10.10 s over 3 runs, **missed**." in shape.table(slow, 10.0)
+    unconverged = [{**times[0], "converged": False}, *times[1:]]
+    assert "**missed**" in shape.table(unconverged, 10.0)
+    assert "Target" not in shape.table(times, None)
+    row = {"case": "point-drag", "size": "100k", "median_frame_s": 0.09, "frames_over": 0}
+    assert meshes.target(row) == "< 100 ms: met"
+    assert meshes.target({**row, "frames_over": 1}) == "< 100 ms: missed"
+    assert meshes.target({**row, "median_frame_s": 0.3}) == "< 100 ms: missed"
+    assert meshes.target({**row, "case": "drag-irregular", "size": "10k"}) == "< 10 ms: missed"
+    assert meshes.target({**row, "size": "1k"}) == "-"
+
+
 def test_results_json_is_compacted():
     traj = [(0.001 * k, k, 1.0 / (k + 1)) for k in range(5000)]
     results = {"drag": [], "relax": [{"method": "hybrid", "trajectory": traj,
