@@ -165,9 +165,9 @@ def test_a_solve_that_leaves_the_paper_stretched_says_by_how_much_and_where(tmp_
                   {"solve": {"tolerance": 1e-6, "max_iterations": 1}}]}, "s.json", tmp_path))
     s = sim_run.solves[0]
     assert not s["converged"] and s["max_strain"] >= pp.scene.VISIBLE_STRETCH, s
-    m = re.search(r'the paper is stretched by up to ([\d.e+-]+)% \((\d+) edges? over 1%\), '
-                  r'the most near \{"near": \[([-\d.e]+), ([-\d.e]+)\]\}: real paper would '
-                  r'tear or crumple there$', s["reason"])
+    m = re.search(r'the paper is (?:stretched|squeezed) by up to ([\d.e+-]+)% \((\d+) edges? '
+                  r'off by 1% or more\), the most near \{"near": \[([-\d.e]+), ([-\d.e]+)\]\}: '
+                  r'real paper would tear or crumple there$', s["reason"])
     assert m and s["reason"].startswith("the iteration cap (1) was reached; the paper"), s
     assert float(m.group(1)) == pytest.approx(100 * s["max_strain"], rel=1e-2)
     assert int(m.group(2)) >= 1

@@ -289,17 +289,19 @@ VISIBLE_STRETCH = 1e-2
 
 
 def _stretch_note(sim: Simulator) -> str:
-    """'; the paper is stretched by up to ...': the worst edge's place on the pattern
-    and how many edges are over VISIBLE_STRETCH."""
-    from paperpbd import metrics
-
-    strain = metrics.edge_strain(sim.sheet, sim.positions)
-    k = int(np.nanargmax(strain))
-    at = ", ".join(f"{v:.6g}" for v in sim.sheet.rest[sim.sheet.edges[k]].mean(axis=0))
-    over = int((strain >= VISIBLE_STRETCH).sum())
-    return (f"; the paper is stretched by up to {100 * strain[k]:.3g}% ({over} "
-            f"edge{'s' if over != 1 else ''} over {100 * VISIBLE_STRETCH:g}%), the most "
-            f"near {{\"near\": [{at}]}}: real paper would tear or crumple there")
+    """'; the paper is stretched by up to ...' (or squeezed, where the worst edge is
+    shorter than drawn): the worst edge's place on the pattern and how many edges are
+    off their length by VISIBLE_STRETCH or more."""
+    sheet, x = sim.sheet, sim.positions
+    i, j = sheet.edges[:, 0], sheet.edges[:, 1]
+    change = np.linalg.norm(x[i] - x[j], axis=1) / sheet.edge_rest_length - 1.0
+    k = int(np.nanargmax(np.abs(change)))
+    at = ", ".join(f"{v:.6g}" for v in sheet.rest[sheet.edges[k]].mean(axis=0))
+    over = int((np.abs(change) >= VISIBLE_STRETCH).sum())
+    how = "stretched" if change[k] > 0 else "squeezed"
+    return (f"; the paper is {how} by up to {100 * abs(change[k]):.3g}% ({over} "
+            f"edge{'s' if over != 1 else ''} off by {100 * VISIBLE_STRETCH:g}% or more), the "
+            f"most near {{\"near\": [{at}]}}: real paper would tear or crumple there")
 
 
 def _row_cause(sim: Simulator, strain: float) -> str | None:
