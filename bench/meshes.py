@@ -41,7 +41,7 @@ def run(case: str, size: str, seed: int, frames: int) -> dict:
     r = runner.run_drag(m, p, BUDGET, math.inf, TOLERANCE,
                         on_frame=lambda x: angles.append(runner.max_dihedral_deg(p, x)))
     solver = m.sim.solver
-    return {**r, "case": case, "size": size, "seed": seed, "n_vertices": p.sheet.n_vertices,
+    return {**r, "size": size, "seed": seed, "n_vertices": p.sheet.n_vertices,
             "total_s": float(sum(r["frame_s"])), "pd_steps": solver.pd_steps,
             "gn_steps": solver.gn_steps + solver.patch_steps,
             "worst_angle_deg": float(max(angles))}

@@ -292,9 +292,10 @@ def _stretch_note(sim: Simulator) -> str:
     """'; the paper is stretched by up to ...' (or squeezed, where the worst edge is
     shorter than drawn): the worst edge's place on the pattern and how many edges are
     off their length by VISIBLE_STRETCH or more."""
-    sheet, x = sim.sheet, sim.positions
-    i, j = sheet.edges[:, 0], sheet.edges[:, 1]
-    change = np.linalg.norm(x[i] - x[j], axis=1) / sheet.edge_rest_length - 1.0
+    from paperpbd.core.geometry import edge_lengths
+
+    sheet = sim.sheet
+    change = edge_lengths(sim.positions, sheet.edges) / sheet.edge_rest_length - 1.0
     k = int(np.nanargmax(np.abs(change)))
     at = ", ".join(f"{v:.6g}" for v in sheet.rest[sheet.edges[k]].mean(axis=0))
     over = int((np.abs(change) >= VISIBLE_STRETCH).sum())
