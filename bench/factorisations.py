@@ -49,14 +49,14 @@ def main() -> None:
     solver.step(State(x0.copy()), control, 1)  # pattern built, kernels compiled
 
     # the matrix of one iteration, damped as newton damps it
-    solver._data[:] = 0.0
-    solver._grad[:] = 0.0
-    for kind, slots in zip(solver.model.kinds, solver._slots, strict=True):
-        kind.assemble(x0, solver.link_weight, solver.dof, slots, solver._data, solver._grad)
-    diag = solver._data[solver._diag_slot]
-    solver._data[solver._diag_slot] = diag + 1e-6 * diag.mean()
-    h = csc_matrix((solver._data, solver._indices, solver._indptr),
-                   shape=(solver.n_dof, solver.n_dof))
+    pat = solver.pattern
+    pat.data[:] = 0.0
+    pat.grad[:] = 0.0
+    for kind, slots in zip(solver.model.kinds, pat.slots, strict=True):
+        kind.assemble(x0, solver.link_weight, solver.dof, slots, pat.data, pat.grad)
+    diag = pat.data[pat.diag_slot]
+    pat.data[pat.diag_slot] = diag + 1e-6 * diag.mean()
+    h = csc_matrix((pat.data, pat.indices, pat.indptr), shape=(solver.n_dof, solver.n_dof))
 
     def median(f):
         ts = []
@@ -70,21 +70,21 @@ def main() -> None:
     lu = symmetric_lu(h)
     t_lu = median(lambda: symmetric_lu(h))
     print(f"SuperLU factorisation: {t_lu:.3f} s (L: {lu.L.nnz} nonzeros), "
-          f"solve {median(lambda: lu.solve(-solver._grad)):.4f} s")
+          f"solve {median(lambda: lu.solve(-pat.grad)):.4f} s")
     t = time.perf_counter()
     ours = SparseCholesky(h.indptr, h.indices, h.shape[0], block=3)
     t_an = time.perf_counter() - t
     t_ours = median(lambda: ours.factor(h.data))
     print(f"supernodal Cholesky (solvers/cholesky.py): analysis {t_an:.3f} s once, "
           f"factorisation {t_ours:.3f} s ({t_ours / t_lu:.2f} x SuperLU's; L: {ours.nnz} "
-          f"nonzeros), solve {median(lambda: ours.solve(-solver._grad)):.4f} s")
+          f"nonzeros), solve {median(lambda: ours.solve(-pat.grad)):.4f} s")
     cholesky.PARALLEL_FROM, split_from = np.inf, cholesky.PARALLEL_FROM
     alone = SparseCholesky(h.indptr, h.indices, h.shape[0], block=3)
     cholesky.PARALLEL_FROM = split_from
     t_alone = median(lambda: alone.factor(h.data))
     print(f"  ... its tree not split between two threads: factorisation {t_alone:.3f} s "
           f"({t_alone / t_ours:.2f} x split), solve "
-          f"{median(lambda: alone.solve(-solver._grad)):.4f} s")
+          f"{median(lambda: alone.solve(-pat.grad)):.4f} s")
     try:
         import cholespy
     except ImportError:
@@ -109,7 +109,7 @@ def main() -> None:
         t_full = median(lambda: analyze(h, mode="supernodal").cholesky(h))
         print(f"CHOLMOD: analysis {t_an:.3f} s once, numeric refactorisation {t_num:.3f} s "
               f"({t_num / t_lu:.3f} x SuperLU's), analysis + factorisation {t_full:.3f} s, "
-              f"solve {median(lambda: factor(-solver._grad)):.4f} s")
+              f"solve {median(lambda: factor(-pat.grad)):.4f} s")
 
     def iteration():
         solver.step(State(x0.copy()), control, 1)

@@ -44,8 +44,7 @@ def node_graph(case: str):
     sim.grab(grabbed)
     gn = sim.solver
     gn.refresh(sim.control)
-    gn._build_pattern()
-    return gn._node_keys, gn.n_dof // 3, sheet.n_vertices
+    return gn._build_pattern(False).node_keys, gn.n_dof // 3, sheet.n_vertices
 
 
 def row(case: str) -> str:

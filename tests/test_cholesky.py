@@ -114,14 +114,15 @@ def test_newton_step_is_superlus():
 
     gn, x, control = _compressed_strip()
     gn.step(State(x.copy()), control, 1)
-    h = csc_matrix((gn._data, gn._indices, gn._indptr), shape=(gn.n_dof, gn.n_dof))
+    pat = gn.pattern
+    h = csc_matrix((pat.data, pat.indices, pat.indptr), shape=(gn.n_dof, gn.n_dof))
     b = np.random.default_rng(1).standard_normal(gn.n_dof)
     expected = splu(h).solve(b)
-    analysis = gn._cholesky
+    analysis = pat.cholesky
     assert analysis is not None
     for _ in range(2):
         got = gn._solve(h, b)[0]
-        assert gn._cholesky is analysis  # made once per pattern
+        assert gn.pattern.cholesky is analysis  # made once per pattern
         assert np.abs(got - expected).max() <= 1e-8 * np.abs(expected).max()
 
 
@@ -139,8 +140,8 @@ def test_a_solve_factors_without_the_bend_couplings_and_frames_keep_them():
         before = len(finished)
         gn.step(state, control, 1, 1e-7 if solve else 1e-3)
         assert (len(finished) > before) == solve
-        seen.setdefault(solve, (gn._indices, gn._cholesky))
-        assert gn._indices is seen[solve][0] and gn._cholesky is seen[solve][1]
+        seen.setdefault(solve, (gn.pattern.indices, gn.pattern.cholesky))
+        assert gn.pattern.indices is seen[solve][0] and gn.pattern.cholesky is seen[solve][1]
     frame, solve = (len(seen[k][0]) for k in (False, True))
     # couplings: the pairs a bend link joins that no stretch edge does (free vertices)
     free = np.ones(sheet.n_vertices, bool)

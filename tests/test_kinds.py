@@ -73,16 +73,13 @@ def _assembled(kind_index, model, x, weight, target=None):
     nothing grabbed, as a dense gradient and matrix."""
     solver = GaussNewtonSolver(model)
     solver.refresh(Control())
-    solver._build_pattern()
+    pat = solver._build_pattern(False)
     kind = model.kinds[kind_index]
-    solver._data[:] = 0.0
-    solver._grad[:] = 0.0
-    kind.assemble(x, weight, solver.dof, solver._slots[kind_index], solver._data,
-                  solver._grad, target)
+    kind.assemble(x, weight, solver.dof, pat.slots[kind_index], pat.data, pat.grad, target)
     import scipy.sparse as sp
 
-    h = sp.csr_matrix((solver._data, solver._indices, solver._indptr)).toarray()
-    return solver._grad.copy(), h
+    h = sp.csr_matrix((pat.data, pat.indices, pat.indptr)).toarray()
+    return pat.grad.copy(), h
 
 
 def test_links_rows_match_numpy(rng):

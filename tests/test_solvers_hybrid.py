@@ -413,7 +413,7 @@ def test_a_slowing_pd_keeps_a_solve_it_finishes_for_less_than_gauss_newtons_work
 
     solver, x = _compressed_square_in_a_solve()
     work = solver._factorisation_work()
-    assert solver.gn._cholesky is None and work > 0
+    assert solver.gn.pattern is None and work > 0
     best, tolerance = 1.05e-3, 1e-3
     rate = np.log(best / tolerance) / (share * GN_WORTH * work)
     f = FramePhase(pd=True, started=True, pd_rate=rate, pd_best=best)

@@ -479,7 +479,7 @@ class HybridSolver(Solver):
         else from PD's factor (GN_PER_PD_OPERATION), which prices a frame's pattern: 2-4
         times a solve's (newton ``_build_pattern``: no bend couplings).  GN_WORTH was
         measured at a frame's price, so a solve's first hand-over is judged on it."""
-        ch = self.gn._cholesky
+        ch = self.gn.pattern.cholesky if self.gn.pattern is not None else None
         if ch is not None:
             return _gn_seconds(ch.path_operations, ch.path_entries)
         return _gn_seconds(GN_PER_PD_OPERATION * self.pd._lu.operations, 0)

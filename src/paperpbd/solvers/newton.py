@@ -196,9 +196,24 @@ class Progress:
     flat: int = 0  # iterations in a row without progress
 
 
-#: what a sparsity pattern is made of (``_build_pattern``): kept per kind of call
-_PATTERN = ("_slots", "_diag_slot", "_node_keys", "_indptr", "_indices", "_data", "_grad",
-            "_metric_slot", "_metric", "_metric_matrix", "_cholesky")
+@dataclass
+class Pattern:
+    """The sparsity pattern of a Gauss-Newton matrix and what is made on it once per grab
+    set (``GaussNewtonSolver._build_pattern``); every iteration refills ``data`` and
+    ``grad`` in place."""
+
+    solve: bool  # a solve's pattern (no bend couplings), else a frame's
+    slots: list  # each kind's (K, A, A, 3, 3) entry slots (the links' (L, 4, 3, 3))
+    diag_slot: np.ndarray  # the diagonal's entries
+    node_keys: np.ndarray  # the vertex pairs' keys, row * n + column, sorted
+    indptr: np.ndarray  # CSR of the unknowns (int32)
+    indices: np.ndarray
+    data: np.ndarray  # the matrix's values
+    grad: np.ndarray  # the energy's gradient
+    metric_slot: np.ndarray  # the damping metric's nonzero entries in ``data``
+    metric: np.ndarray  # ... their values
+    metric_matrix: csc_matrix  # the metric as a matrix
+    cholesky: SparseCholesky | None = None  # its analysis, made at the first factorisation
 
 
 class GaussNewtonSolver(Solver):
@@ -216,12 +231,11 @@ class GaussNewtonSolver(Solver):
         # what the factorisations tried so far cost (hybrid's clock), each at its own
         # pattern's price: their operations, and their factors' entries (a solve each)
         self.work_operations, self.work_entries = 0.0, 0
-        self._cholesky = None  # the pattern's SparseCholesky (_build_pattern, _solve)
         self._polish_links = links.stretch_only()
         self._folds = any(not kind.linear for kind in model.rows)  # creases: SOFT_PENALTY
         self._edge_lam = np.zeros(self.sheet.n_edges)
-        self._slots, self._patterns = None, {}  # the pattern in use, the other one
-        self._solve_pattern = False  # the pattern in use is a solve's
+        self.pattern: Pattern | None = None  # the pattern in use
+        self._patterns: dict[bool, Pattern] = {}  # a solve's and a frame's, once made
         self._progress = None  # a call with a tolerance: its Progress, for the next call
 
     def rebuild(self, control: Control) -> None:
@@ -230,31 +244,24 @@ class GaussNewtonSolver(Solver):
         self.dof[free] = 3 * np.arange(int(free.sum()))
         self.n_dof = 3 * int(free.sum())
         # the sparsity patterns, built at the first iteration that needs each
-        self._slots, self._patterns = None, {}
+        self.pattern, self._patterns = None, {}
 
     def begin_frame(self) -> None:
         self._progress = None
 
-    def _use_pattern(self, solve: bool) -> None:
+    def _use_pattern(self, solve: bool) -> Pattern:
         """The sparsity pattern (and its analysis) of a solve's matrix or a frame's, each
         built once per grab set: a scene's frames and solves take turns."""
-        if self._slots is not None and self._solve_pattern == solve:
-            return
-        if self._slots is not None:
-            self._patterns[self._solve_pattern] = {a: getattr(self, a) for a in _PATTERN}
-        self._solve_pattern = solve
-        saved = self._patterns.pop(solve, None)
-        if saved is None:
-            self._build_pattern()
-        else:
-            for name, value in saved.items():
-                setattr(self, name, value)
+        if solve not in self._patterns:
+            self._patterns[solve] = self._build_pattern(solve)
+        self.pattern = self._patterns[solve]
+        return self.pattern
 
-    def _build_pattern(self) -> None:
+    def _build_pattern(self, solve: bool) -> Pattern:
         """CSR pattern of J^T J over every kind, and each kind's (K, A, A, 3, 3) slots (the
         links' in their kernel's (L, 4, 3, 3) layout, ii, jj, ij, ji).
 
-        In a solve's pattern (``_solve_pattern``) the bend links keep their diagonal
+        In a solve's pattern (``solve``) the bend links keep their diagonal
         blocks (ii, jj) and lose their couplings (ij, ji): the step's matrix then has the
         stretch edges' sparsity, while the energy and its gradient stay exact, so the
         steps still go down the paper's energy and the acceptance test guards them.  In
@@ -283,7 +290,7 @@ class GaussNewtonSolver(Solver):
             else:  # (K, A, A)
                 bi, bj = np.broadcast_arrays(d[:, :, None], d[:, None, :])
             valid = (bi >= 0) & (bj >= 0)
-            if n_kind == 0 and self._solve_pattern:
+            if n_kind == 0 and solve:
                 valid[self.model.links.is_bend, 2:] = False  # the bend couplings
             pairs.append((bi * nv + bj)[valid])
             valid_of.append(valid)
@@ -297,30 +304,24 @@ class GaussNewtonSolver(Solver):
         r3 = np.arange(3)
         block_slot = (9 * bptr[brow] + 3 * (np.arange(len(uniq)) - bptr[brow]))[:, None, None] \
             + 3 * r3[None, :, None] * deg[brow][:, None, None] + r3[None, None, :]
-        self._slots, at = [], 0
+        slots, at = [], 0
         for valid in valid_of:
             n = int(valid.sum())
-            self._slots.append(entry_slots(valid.ravel(), block_slot, inv[at: at + n])
-                               .reshape(valid.shape + (3, 3)))
+            slots.append(entry_slots(valid.ravel(), block_slot, inv[at: at + n])
+                         .reshape(valid.shape + (3, 3)))
             at += n
-        self._diag_slot = block_slot[inv[at:]][:, r3, r3].ravel()
-        self._node_keys = uniq
+        diag_slot = block_slot[inv[at:]][:, r3, r3].ravel()
         indptr, indices = block_csr(bptr, uniq % nv, 3)
-        self._indptr, self._indices = indptr.astype(np.int32), indices.astype(np.int32)
-        self._data = np.zeros(9 * len(uniq))
-        self._grad = np.zeros(self.n_dof)
-        self._metric_slot, self._metric, self._metric_matrix = self._damping_metric()
-        self._cholesky = None  # its analysis, made at the first factorisation
-
-    def _damping_metric(self) -> tuple[np.ndarray, np.ndarray, csc_matrix]:
-        """(slots, values, matrix): the nonzero entries of the damping's metric
-        (DAMPING_METRIC) in the matrix's data, and the metric as a matrix."""
-        metric = stretch_laplacian(self._slots[0], self.model.links.is_bend, len(self._data))
-        metric /= float(metric[self._diag_slot].mean())  # every free vertex has an edge
-        metric[self._diag_slot] += DAMPING_METRIC
-        slot = np.flatnonzero(metric)
-        matrix = csc_matrix((metric, self._indices, self._indptr), shape=(self.n_dof, self.n_dof))
-        return slot, metric[slot], matrix
+        indptr, indices = indptr.astype(np.int32), indices.astype(np.int32)
+        size = 9 * len(uniq)
+        # the damping's metric (DAMPING_METRIC): its nonzero entries in the data
+        metric = stretch_laplacian(slots[0], self.model.links.is_bend, size)
+        metric /= float(metric[diag_slot].mean())  # every free vertex has an edge
+        metric[diag_slot] += DAMPING_METRIC
+        metric_slot = np.flatnonzero(metric)
+        metric_matrix = csc_matrix((metric, indices, indptr), shape=(self.n_dof, self.n_dof))
+        return Pattern(solve, slots, diag_slot, uniq, indptr, indices, np.zeros(size),
+                       np.zeros(self.n_dof), metric_slot, metric[metric_slot], metric_matrix)
 
     def _weights(self, control: Control, scale: float = 1.0) -> list:
         """Every kind's weights, the stretch penalty (and hard rows) times ``scale``."""
@@ -356,7 +357,7 @@ class GaussNewtonSolver(Solver):
         free = self.dof >= 0
         done = 0
         in_solve = 0 < tolerance < SOLVE_BELOW
-        self._use_pattern(in_solve)
+        pat = self._use_pattern(in_solve)
         p = self._progress
         if not (tolerance > 0 and p is not None and p.version == control.version):
             p = Progress(control.version, soft=tolerance > 0 and self._folds)
@@ -375,11 +376,11 @@ class GaussNewtonSolver(Solver):
                     p.penalty = SOFT_PENALTY if p.soft else p.boost
                     weights = self._weights(control, p.penalty)
                     p.best_energy = np.inf  # another energy
-            self._data[:] = 0.0
-            self._grad[:] = 0.0
+            pat.data[:] = 0.0
+            pat.grad[:] = 0.0
             e0 = 0.0
-            for kind, slots, (w, t) in zip(self.model.kinds, self._slots, weights, strict=True):
-                e0 += kind.assemble(x, w, self.dof, slots, self._data, self._grad, t)
+            for kind, slots, (w, t) in zip(self.model.kinds, pat.slots, weights, strict=True):
+                e0 += kind.assemble(x, w, self.dof, slots, pat.data, pat.grad, t)
             if p.soft:
                 # the soft energy's floor: the stiff penalty from here on
                 p.soft_flat = 0 if e0 < PROGRESS * p.last_soft else p.soft_flat + 1
@@ -394,18 +395,18 @@ class GaussNewtonSolver(Solver):
                         continue
                     break  # the energy's floor: more iterations will not reach it
             if self.damping > GEOMETRIC_DAMPING:
-                self.model.links.add_geometric_stiffness(x, weights[0][0], self._slots[0],
-                                                         self._data)
-            diag = self._data[self._diag_slot]
+                self.model.links.add_geometric_stiffness(x, weights[0][0], pat.slots[0],
+                                                         pat.data)
+            diag = pat.data[pat.diag_slot]
             scale = float(diag.mean()) if diag.size else 1.0
-            undamped = self._data[self._metric_slot]
+            undamped = pat.data[pat.metric_slot]
             accepted = False
             for _attempt in range(MAX_FACTORISATIONS):
                 damping = self.damping
-                self._data[self._metric_slot] = undamped + damping * scale * self._metric
-                h = csc_matrix((self._data, self._indices, self._indptr),
+                pat.data[pat.metric_slot] = undamped + damping * scale * pat.metric
+                h = csc_matrix((pat.data, pat.indices, pat.indptr),
                                shape=(self.n_dof, self.n_dof))
-                step, solve = self._solve(h, -self._grad)
+                step, solve = self._solve(h, -pat.grad)
                 trial = x.copy()
                 trial[free] += step.reshape(-1, 3)
                 e1 = self.energy(trial, control, weights)
@@ -425,8 +426,8 @@ class GaussNewtonSolver(Solver):
                 trial[free] -= correction.reshape(-1, 3)
                 e1 = self.energy(trial, control, weights)
                 # the model's predicted gain of the step, 0.5 (-g.s + damping s.D.s)
-                predicted = 0.5 * (float(-self._grad @ step) + damping * scale
-                                   * float(step @ (self._metric_matrix @ step)))
+                predicted = 0.5 * (float(-pat.grad @ step) + damping * scale
+                                   * float(step @ (pat.metric_matrix @ step)))
                 if e0 - e1 >= ACCEPT_RATIO * predicted:
                     x[:] = trial
                     accepted = True
@@ -489,14 +490,15 @@ class GaussNewtonSolver(Solver):
 
     def _solve(self, h: csc_matrix, b: np.ndarray):
         """(h^-1 b, the solve of this factorisation for other right-hand sides)."""
-        if self._cholesky is None:
-            self._cholesky = SparseCholesky(self._indptr, self._indices, self.n_dof, block=3,
-                                            node_keys=self._node_keys)
-        self.work_operations += self._cholesky.path_operations
-        self.work_entries += self._cholesky.path_entries
+        pat = self.pattern
+        if pat.cholesky is None:
+            pat.cholesky = SparseCholesky(pat.indptr, pat.indices, self.n_dof, block=3,
+                                          node_keys=pat.node_keys)
+        self.work_operations += pat.cholesky.path_operations
+        self.work_entries += pat.cholesky.path_entries
         try:
-            self._cholesky.factor(self._data)
-            solve = self._cholesky.solve
+            pat.cholesky.factor(pat.data)
+            solve = pat.cholesky.solve
         except NotPositiveDefinite:
             solve = symmetric_lu(h).solve  # LU takes an indefinite matrix
         return solve(b), solve
