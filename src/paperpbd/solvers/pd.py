@@ -105,9 +105,10 @@ PD_SHORT_LENGTH_POWER = 1.5
 #: relax to 1e-4 in 0.72 s instead of 1.31 s; weight 10 helped the drag more and
 #: slowed the relax)
 PD_BOUNDARY_WEIGHT = 3.0
-#: PD weight of the edges about a point grab: 1 + POINT_GRAB_WEIGHT * h / d at rest
-#: distance d from it (h: the mean edge length).  A point pulls the sheet through the
-#: few edges around it: in a membrane the stress falls off as 1 / d, so with uniform
+#: PD weight of the edges about a point grab: 1 + R / d at rest distance d from it, R =
+#: POINT_GRAB_WEIGHT * h (h: the mean edge length; or more, POINT_GRAB_REACH).  A point
+#: pulls the sheet through the few edges around it: in a membrane the stress falls off
+#: as 1 / d, so with uniform
 #: weights PD's max strain sat on the grabbed vertex's own edges and the sheet folded
 #: there.  Measured (auto, Simulator defaults: 30 steps, 1e-4), 10k jittered strip
 #: point drag, 40 frames: worst frame 5.0e-2 -> 3.5e-3, final max dihedral 91 -> 16
@@ -115,6 +116,19 @@ PD_BOUNDARY_WEIGHT = 3.0
 #: weight, max(1, 10 h / d), folded that scene at the cut-off ring (154 degrees, 9.5 h
 #: from the grab); 3 helped less (8.6e-3), 20 folded more (93 against 64 degrees)
 POINT_GRAB_WEIGHT = 10.0
+#: ... R is at least POINT_GRAB_REACH of the sheet's size (its bounding box's diagonal):
+#: the stress about a point falls off with distance on the sheet, not in edges, and with
+#: 10 h alone a finer mesh held less of it (R = 10 h is 0.054 of the size on the
+#: benchmark's 10k strip, which this leaves as it was, 0.017 at 100k).  The point drag
+#: of bench/meshes.py (120 frames to 1e-3) on jittered strips of 30k, 50k and 100k
+#: vertices (seeds 20261215, 0, 1 / 20261215, 0 / 20261215, 0), R = 10 h against 0.05
+#: of the size (16 h, 21 h, 29 h): PD steps 1618 / 2655 / 1752 against 1451 / 1599 /
+#: 1772; 3148 / 2105 against 1687 / 2443; 3129 / 6140 against 2431 / 2333 (-20%, -21%,
+#: -49%); frames over 1e-3: 3 of the last mesh's against none; the worst angles between
+#: faces 46-48 / 38 against 34-47, 32-49 against 38-53, 34-45 against 30-44 degrees;
+#: the median frames within the machine's noise.  Its isometric twin at 30k (seeds
+#: 20261215, 0): 1054 / 869 PD and 12 / 3 Gauss-Newton steps against 1040 / 976 and 5 / 3
+POINT_GRAB_REACH = 0.05
 #: PD weight of the rows of a linear kind (glue) in the matrix: a stretch link's
 LINEAR_ROW_WEIGHT = 1.0
 #: PD weight cap of a linear energy kind (isometric bending, whose rows are no
@@ -263,16 +277,17 @@ class ProjectiveDynamics(Solver):
         return np.flatnonzero(held & ~touching)
 
     def _grab_weight(self, points: np.ndarray) -> np.ndarray:
-        """(E,) PD weight factor of each edge for this grab set: 1 + POINT_GRAB_WEIGHT
-        * h / d, d the rest distance from the edge's midpoint to the nearest point grab
-        (``points``), h the mean edge length."""
+        """(E,) PD weight factor of each edge for this grab set: 1 + R / d, d the rest
+        distance from the edge's midpoint to the nearest point grab (``points``), R the
+        larger of POINT_GRAB_WEIGHT mean edges and POINT_GRAB_REACH of the sheet's size."""
         e = self.sheet.edges
         if points.size == 0:
             return np.ones(self.sheet.n_edges)
         rest = self.sheet.rest
         d, _ = cKDTree(rest[points]).query(0.5 * (rest[e[:, 0]] + rest[e[:, 1]]))
         h = float(self.sheet.edge_rest_length.mean())
-        return 1.0 + POINT_GRAB_WEIGHT * h / np.maximum(d, 0.1 * h)
+        reach = max(POINT_GRAB_WEIGHT * h, POINT_GRAB_REACH * self.sheet.size)
+        return 1.0 + reach / np.maximum(d, 0.1 * h)
 
     # ------------------------------------------------------------------ factorisation
 
