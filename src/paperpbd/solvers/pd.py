@@ -128,6 +128,9 @@ POINT_GRAB_WEIGHT = 10.0
 #: faces 46-48 / 38 against 34-47, 32-49 against 38-53, 34-45 against 30-44 degrees;
 #: the median frames within the machine's noise.  Its isometric twin at 30k (seeds
 #: 20261215, 0): 1054 / 869 PD and 12 / 3 Gauss-Newton steps against 1040 / 976 and 5 / 3
+#: A larger reach on the 10k strip (its four meshes, seeds 20261215, 0, 1, 2): 0.08 and
+#: 0.12 of the size took 5071 and 5497 PD steps against 4283, worst angles 38-49 and
+#: 31-47 against 31-44 degrees
 POINT_GRAB_REACH = 0.05
 #: PD weight of the rows of a linear kind (glue) in the matrix: a stretch link's
 LINEAR_ROW_WEIGHT = 1.0
