@@ -157,6 +157,32 @@ def test_point_drag_frames_stay_near_paper():
     assert np.median(near) > 1.5 * h
 
 
+@pytest.mark.parametrize("cells, by_size", [((40, 10), False), ((400, 20), True)])
+def test_a_point_grabs_pd_weight_reaches_ten_edges_or_a_twentieth_of_the_sheet(
+        cells, by_size):
+    """The PD weight 1 + R / d of an edge at rest distance d from a point grab: R is 10
+    mean edges (POINT_GRAB_WEIGHT) on a coarse sheet, and 0.05 of the sheet's size
+    (POINT_GRAB_REACH) where that is more: a finer mesh's weight reaches as far."""
+    from paperpbd.solvers.pd import POINT_GRAB_REACH, POINT_GRAB_WEIGHT
+
+    sheet = SheetModel(rectangle(4.0, 0.2, *cells))
+    sim = Simulator(sheet, method="pd")
+    grab = sheet.pattern.nearest_vertex([2.0, 0.1])[0]
+    sim.grab([grab])
+    pd = sim.solver
+    pd.refresh(sim.control)
+    h = float(sheet.edge_rest_length.mean())
+    in_edges, of_size = POINT_GRAB_WEIGHT * h, POINT_GRAB_REACH * sheet.size
+    assert (of_size > in_edges) == by_size
+    reach = of_size if by_size else in_edges
+    e = sheet.edges
+    d = np.linalg.norm(0.5 * (sheet.rest[e[:, 0]] + sheet.rest[e[:, 1]]) - sheet.rest[grab],
+                       axis=1)
+    far = d > 0.1 * h
+    got = pd.link_weight[: sheet.n_edges][far] / pd._base_weight[: sheet.n_edges][far]
+    np.testing.assert_allclose(got, 1.0 + reach / d[far], rtol=1e-12)
+
+
 def _worst_frames(m: PaperpbdMethod, p: cases.Problem) -> tuple[float, float]:
     """Run the problem's frames; (worst max strain, worst max dihedral in degrees)."""
     worst_angle = worst_strain = 0.0
