@@ -48,8 +48,12 @@ def test_shared_svg_counts(path):
     layout, drawing = layout_svg(path)
     assert drawing.convention == "origami" and drawing.units == "px"
     got = layout.crease_counts()
+    # a stub (a crease from a free end to its first junction, at most 2e-3 of the
+    # diagonal) is left out with a note: housePopup.svg's one 4.9 px valley line
+    stubs = sum("is a stub" in m for m in layout.problems)
+    assert stubs == (path.name == "housePopup.svg")
     assert got["mountain"] == want["mountain"]
-    assert got["valley"] == want["valley"]
+    assert got["valley"] == want["valley"] - stubs
     assert got["free"] == got["unassigned"] == want["undriven"]
     assert got["facet"] == want["facet"]
     assert len(layout.slit_lines) == want["cut"]
@@ -253,6 +257,37 @@ def test_bad_drawings_one_line(tmp_path, body, match):
     with pytest.raises(PatternError, match=match) as err:
         load_pattern(path)
     assert "\n" not in str(err.value) and str(path) in str(err.value)
+
+
+def test_a_crease_stub_is_left_out_and_a_longer_dangling_end_is_an_error(tmp_path):
+    """A crease from a free end to its first junction no longer than 2e-3 of the
+    drawing's diagonal (a stub: the drawing program's slip) is left out, with a note
+    naming it: it cannot fold, the paper on both its sides being one face.  Here a
+    valley stub out of the middle of a mountain line, and a valley line that overshoots
+    the mountain line by as little: its part past the mountain line goes, the rest
+    stays.  A longer dangling end is still an error."""
+    def svg(stub):
+        path = tmp_path / "stub.svg"
+        path.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="10mm" height="10mm" '
+                        f'viewBox="0 0 10 10">{SHEET}'
+                        '<path id="m" d="M0,5 L10,5" stroke="#f00"/>'
+                        f'<path id="stub" d="M5,5 L5,{5 - stub}" stroke="#00f"/>'
+                        '<path id="over" d="M3,10 L3,4.98" stroke="#00f"/></svg>')
+        return path
+
+    layout, _ = layout_svg(svg(0.01), spacing=1.0)
+    notes = [m for m in layout.problems if "is a stub" in m]
+    assert len(notes) == 2
+    assert any('<path id="stub"> is a stub of 0.01 with a free end at (5, 5.01)' in m
+               for m in notes)
+    assert any('<path id="over"> is a stub of 0.02' in m for m in notes)
+    p = layout.pattern
+    valley = p.creases.edges[p.creases.assignment == "V"]
+    y = p.rest[valley.ravel(), 1]  # y up: the drawing's y = 10 - y
+    x = p.rest[valley.ravel(), 0]
+    assert len(valley) > 0 and np.allclose(x, 3.0) and y.max() <= 5.0 + 1e-12
+    with pytest.raises(PatternError, match=r'fold line <path id="stub"> ends inside the paper'):
+        layout_svg(svg(0.5), spacing=1.0)
 
 
 def test_unreadable_svg_and_unknown_units(tmp_path):

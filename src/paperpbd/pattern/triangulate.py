@@ -536,8 +536,11 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
             probs.add(f"{lines[li].kind} line {_name(lines[li], li)} lies outside the paper "
                       "(ignored)", fatal=False)
     # dangling fold lines: a crease end that meets nothing else inside the paper.  Drawn
-    # crease patterns often miss a junction by a hair (or carry a stub): an end within
-    # JOIN x diagonal of another line is only reported; farther away it is an error
+    # crease patterns often miss a junction by a hair (or carry a stub): a stub, the
+    # crease from a free end to its first junction, no longer than JOIN x diagonal, is
+    # left out (it cannot fold: the paper on both its sides is one face); another end
+    # within JOIN x diagonal of another line is only reported; farther away it is an error
+    keep = _drop_stubs(keep, edges, nodes, ekind, seg_line[parent], lines, JOIN * size, probs)
     ke = edges[keep]
     deg = np.bincount(ke.ravel(), minlength=nn)
     crease_e = np.flatnonzero(keep & np.isin(ekind, CREASE_KINDS))
@@ -781,6 +784,43 @@ def _tabs(tri, owner, other, eidx, ekind, paper_tri, v, area, edge_line) -> list
         if depth <= TAB_DEPTH * length:
             out.append(mask)
     return out
+
+
+def _drop_stubs(keep: np.ndarray, edges: np.ndarray, nodes: np.ndarray, ekind: np.ndarray,
+                line_of: np.ndarray, lines: list, longest: float, probs) -> np.ndarray:
+    """``keep`` less every stub: the crease edges of one drawn line from a free end (a
+    node no other kept edge meets) along that line to the first node where other edges
+    meet, at most ``longest`` long; each stub noted.  Origami Simulator's housePopup.svg
+    has a 4.9 px valley line out of a junction beside a facet line: kept, the fold named
+    it as the crease furthest from its target (0 degrees against 90), and no other
+    crease was more than 0.03 degrees off."""
+    crease = keep & np.isin(ekind, CREASE_KINDS)
+    if not crease.any():
+        return keep
+    kept = np.flatnonzero(keep)
+    deg = np.bincount(edges[kept].ravel(), minlength=len(nodes))
+    inc = [[] for _ in range(len(nodes))]  # kept crease edges at each node
+    for q in np.flatnonzero(crease):
+        inc[edges[q, 0]].append(q)
+        inc[edges[q, 1]].append(q)
+    drop = np.zeros_like(keep)
+    for start in np.flatnonzero((deg == 1) & np.array([len(e) == 1 for e in inc])):
+        chain, v, q = [], int(start), inc[start][0]
+        length = 0.0
+        while True:
+            chain.append(q)
+            w = int(edges[q, 0] + edges[q, 1] - v)
+            length += float(np.linalg.norm(nodes[w] - nodes[v]))
+            nxt = [r for r in inc[w] if r != q and line_of[r] == line_of[q]]
+            if deg[w] != 2 or len(nxt) != 1 or length > longest:
+                break
+            v, q = w, nxt[0]
+        if length <= longest and not drop[chain].any():
+            drop[chain] = True
+            li = int(line_of[chain[0]])
+            probs.add(f"fold line {_name(lines[li], li)} is a stub of {length:.3g} with a free "
+                      f"end at {_fmt(nodes[start])} (left out)", fatal=False)
+    return keep & ~drop
 
 
 def _point_segments_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
