@@ -797,14 +797,14 @@ def _drop_stubs(keep: np.ndarray, edges: np.ndarray, nodes: np.ndarray, ekind: n
     crease = keep & np.isin(ekind, CREASE_KINDS)
     if not crease.any():
         return keep
-    kept = np.flatnonzero(keep)
-    deg = np.bincount(edges[kept].ravel(), minlength=len(nodes))
+    deg = np.bincount(edges[keep].ravel(), minlength=len(nodes))
+    crease_deg = np.bincount(edges[crease].ravel(), minlength=len(nodes))
     inc = [[] for _ in range(len(nodes))]  # kept crease edges at each node
     for q in np.flatnonzero(crease):
         inc[edges[q, 0]].append(q)
         inc[edges[q, 1]].append(q)
     drop = np.zeros_like(keep)
-    for start in np.flatnonzero((deg == 1) & np.array([len(e) == 1 for e in inc])):
+    for start in np.flatnonzero((deg == 1) & (crease_deg == 1)):
         chain, v, q = [], int(start), inc[start][0]
         length = 0.0
         while True:

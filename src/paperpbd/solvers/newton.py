@@ -199,10 +199,9 @@ class Progress:
 @dataclass
 class Pattern:
     """The sparsity pattern of a Gauss-Newton matrix and what is made on it once per grab
-    set (``GaussNewtonSolver._build_pattern``); every iteration refills ``data`` and
-    ``grad`` in place."""
+    set (``GaussNewtonSolver._build_pattern``, a solve's or a frame's); every iteration
+    refills ``data`` and ``grad`` in place."""
 
-    solve: bool  # a solve's pattern (no bend couplings), else a frame's
     slots: list  # each kind's (K, A, A, 3, 3) entry slots (the links' (L, 4, 3, 3))
     diag_slot: np.ndarray  # the diagonal's entries
     node_keys: np.ndarray  # the vertex pairs' keys, row * n + column, sorted
@@ -320,7 +319,7 @@ class GaussNewtonSolver(Solver):
         metric[diag_slot] += DAMPING_METRIC
         metric_slot = np.flatnonzero(metric)
         metric_matrix = csc_matrix((metric, indices, indptr), shape=(self.n_dof, self.n_dof))
-        return Pattern(solve, slots, diag_slot, uniq, indptr, indices, np.zeros(size),
+        return Pattern(slots, diag_slot, uniq, indptr, indices, np.zeros(size),
                        np.zeros(self.n_dof), metric_slot, metric[metric_slot], metric_matrix)
 
     def _weights(self, control: Control, scale: float = 1.0) -> list:

@@ -108,13 +108,13 @@ PD_BOUNDARY_WEIGHT = 3.0
 #: PD weight of the edges about a point grab: 1 + R / d at rest distance d from it, R =
 #: POINT_GRAB_WEIGHT * h (h: the mean edge length; or more, POINT_GRAB_REACH).  A point
 #: pulls the sheet through the few edges around it: in a membrane the stress falls off
-#: as 1 / d, so with uniform
-#: weights PD's max strain sat on the grabbed vertex's own edges and the sheet folded
-#: there.  Measured (auto, Simulator defaults: 30 steps, 1e-4), 10k jittered strip
-#: point drag, 40 frames: worst frame 5.0e-2 -> 3.5e-3, final max dihedral 91 -> 16
-#: degrees; assets/scenes/rect10k_drag60.json: final strain 2.1e-3 -> 1.4e-3.  A cut-off
-#: weight, max(1, 10 h / d), folded that scene at the cut-off ring (154 degrees, 9.5 h
-#: from the grab); 3 helped less (8.6e-3), 20 folded more (93 against 64 degrees)
+#: as 1 / d, so with uniform weights PD's max strain sat on the grabbed vertex's own
+#: edges and the sheet folded there.  Measured (auto, Simulator defaults: 30 steps,
+#: 1e-4), 10k jittered strip point drag, 40 frames: worst frame 5.0e-2 -> 3.5e-3, final
+#: max dihedral 91 -> 16 degrees; assets/scenes/rect10k_drag60.json: final strain 2.1e-3
+#: -> 1.4e-3.  A cut-off weight, max(1, 10 h / d), folded that scene at the cut-off ring
+#: (154 degrees, 9.5 h from the grab); 3 helped less (8.6e-3), 20 folded more (93
+#: against 64 degrees)
 POINT_GRAB_WEIGHT = 10.0
 #: ... R is at least POINT_GRAB_REACH of the sheet's size (its bounding box's diagonal):
 #: the stress about a point falls off with distance on the sheet, not in edges, and with
@@ -127,8 +127,8 @@ POINT_GRAB_WEIGHT = 10.0
 #: -49%); frames over 1e-3: 3 of the last mesh's against none; the worst angles between
 #: faces 46-48 / 38 against 34-47, 32-49 against 38-53, 34-45 against 30-44 degrees;
 #: the median frames within the machine's noise.  Its isometric twin at 30k (seeds
-#: 20261215, 0): 1054 / 869 PD and 12 / 3 Gauss-Newton steps against 1040 / 976 and 5 / 3
-#: A larger reach on the 10k strip (its four meshes, seeds 20261215, 0, 1, 2): 0.08 and
+#: 20261215, 0): 1054 / 869 PD and 12 / 3 Gauss-Newton steps against 1040 / 976 and
+#: 5 / 3.  A larger reach on the 10k strip (its four meshes, seeds 20261215, 0, 1, 2): 0.08 and
 #: 0.12 of the size took 5071 and 5497 PD steps against 4283, worst angles 38-49 and
 #: 31-47 against 31-44 degrees
 POINT_GRAB_REACH = 0.05
