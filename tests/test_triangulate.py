@@ -146,3 +146,17 @@ def test_lines_closer_than_any_mesh_allows_are_named(monkeypatch):
                                            r"the mesh would need more than 20000 triangles"):
         mesh_lines([square, *creases], spacing=4.0, source="x")
     assert mesh_lines([square, *creases[::10]], spacing=4.0, source="x").pattern.n_triangles
+
+
+@pytest.mark.parametrize("scale", [1e-3, 1e-1])
+def test_a_pattern_meshes_the_same_in_any_unit(scale):
+    """A triangle's area bound under 1e-4 came out in exponent notation, whose
+    exponent Triangle's switch parser drops ('a6.2e-05' is an area of 6.2): a unit
+    square at spacing 0.012 had 1,366 vertices where 0.02 had 13,005."""
+    ref = triangulate([SQ], spacing=0.25)
+    small = triangulate([SQ * scale], spacing=0.25 * scale)
+    # the same to Triangle's rounding (2,968 against 2,960 vertices at 1e-1)
+    assert abs(len(small.rest) - len(ref.rest)) <= 0.02 * len(ref.rest)
+    e = np.array(sorted(edge_set(small)))
+    longest = np.linalg.norm(small.rest[e[:, 0]] - small.rest[e[:, 1]], axis=1).max()
+    assert longest <= 2 * 0.25 * scale

@@ -606,8 +606,12 @@ def mesh_lines(lines: list[Line], spacing: float | None = None, min_angle: float
     # as small as their distance between them, which the area estimate above does not
     # see (20,000 lines 0.004 apart across an 80 x 80 square: hundreds of millions)
     cap = int(MAX_TRIANGLES // 2)
-    t2 = _triangulate(verts, seg2, mark2 + 2, f"pq{min_angle:g}a{area:.17g}S{cap}Q", source,
-                      holes)
+    # the switches positional: Triangle reads a number's digits and points only, so
+    # 'a6.2e-05' bounds the area by 6.2 (a unit square at spacing 0.012 had 1,366
+    # vertices, at 0.02 13,005)
+    bound = np.format_float_positional(area, precision=17, unique=True, trim="-")
+    angle = np.format_float_positional(min_angle, precision=17, unique=True, trim="-")
+    t2 = _triangulate(verts, seg2, mark2 + 2, f"pq{angle}a{bound}S{cap}Q", source, holes)
     v2, tri2 = t2["vertices"], t2["triangles"].astype(np.int64)
     if len(v2) - len(verts) >= cap or len(tri2) > MAX_TRIANGLES:
         raise PatternError(f"{source}: {_closest_lines(v2, tri2)}: the mesh would need more "
