@@ -8,7 +8,10 @@ Cases: ``drag`` (a regular strip carried by its whole end edges), ``drag-irregul
 one vertex at each short end, one of them carried: the paper's constraint points),
 ``point-drag-isometric`` (the same point drag of a sheet of 80 g/m2 paper 10 cm long,
 bent by the isometric energy instead of the paper's bend links), ``relax`` and
-``relax-irregular`` (a square compressed by 20%, regular and Delaunay).
+``relax-irregular`` (a square compressed by 20%, regular and Delaunay), and
+``point-drag-L``, ``point-drag-star``, ``point-drag-disk`` (pieces of the shapes of
+PIECES, quality-meshed by Triangle as a pattern file is, two points grabbed where the
+seed says and one carried: ``piece_drag``).
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import numpy as np
 from paperpbd.material import PRESETS
 from paperpbd.pattern.generate import rectangle
 from paperpbd.pattern.pattern import Pattern
+from paperpbd.pattern.triangulate import triangulate
 from paperpbd.sheet import SheetModel
 
 #: size label -> (nx, ny) cells of the 1 x 0.25 drag strip
@@ -43,6 +47,33 @@ JITTER = 0.35
 #: point-drag-isometric: the paper preset and the strip's length in metres (1 unit)
 ISOMETRIC_PAPER = "paper-80"
 ISOMETRIC_STRIP_METRES = 0.1
+
+
+def _star(points: int = 5, outer: float = 1.0, inner: float = 0.5) -> np.ndarray:
+    a = np.linspace(0.0, 2.0 * np.pi, 2 * points, endpoint=False) + np.pi / 2
+    r = np.where(np.arange(2 * points) % 2 == 0, outer, inner)
+    return np.column_stack([r * np.cos(a), r * np.sin(a)])
+
+
+def _circle(r: float, n: int, centre=(0.0, 0.0)) -> np.ndarray:
+    a = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    return np.column_stack([centre[0] + r * np.cos(a), centre[1] + r * np.sin(a)])
+
+
+#: point-drag-<piece>: outline and holes of each piece: a re-entrant corner, sharp
+#: tips, a hole (what a net's pieces have and a strip has not)
+PIECES = {
+    "L": ([np.array([[0, 0], [2, 0], [2, 0.6], [0.6, 0.6], [0.6, 2], [0, 2]], float)], []),
+    "star": ([_star()], []),
+    "disk": ([_circle(1.0, 64)], [_circle(0.3, 32, (0.2, 0.1))]),
+}
+#: size label -> vertices of a piece, about (Triangle's quality mesh at the spacing
+#: whose equilateral triangles would tile the piece with that many: it makes about
+#: 0.8 of them)
+PIECE_VERTICES = {"warmup": 300, "1k": 1000, "10k": 10000, "100k": 100000}
+#: the carried grab moves this fraction of the way to the held one, rises this
+#: fraction of the piece's size, and swings sideways by up to this fraction of it
+PIECE_APPROACH, PIECE_RISE, PIECE_SWING = 0.35, 0.25, 0.1
 
 
 @dataclass
@@ -158,6 +189,54 @@ def drag(size: str, frames: int = DRAG_FRAMES, run_frames: int | None = None,
     return Problem(name, size, sheet, start, grabbed, targets,
                    frames if run_frames is None else min(run_frames, frames),
                    moving=np.flatnonzero(is_end), **bend)
+
+
+def piece(name: str, size: str) -> SheetModel:
+    """The PIECES piece ``name`` quality-meshed by Triangle to about PIECE_VERTICES[size]
+    vertices."""
+    outline, holes = PIECES[name]
+    area = sum(_area(p) for p in outline) - sum(_area(h) for h in holes)
+    spacing = float(np.sqrt(1.83 * area / PIECE_VERTICES[size]))
+    return SheetModel(triangulate(outline, holes=holes, spacing=spacing,
+                                  source=f"bench piece {name}"))
+
+
+def _area(polygon: np.ndarray) -> float:
+    x, y = polygon[:, 0], polygon[:, 1]
+    return 0.5 * abs(float(x @ np.roll(y, -1) - y @ np.roll(x, -1)))
+
+
+def piece_drag(name: str, size: str, frames: int = DRAG_FRAMES, run_frames: int | None = None,
+               seed: int = 0) -> Problem:
+    """Two vertices of the piece ``name`` grabbed (drawn by ``seed``, at least 0.4 of the
+    piece's size apart), the second carried in ``frames`` frames PIECE_APPROACH of the way
+    to the first, up by PIECE_RISE of the size and swung sideways (across the line
+    between them) by up to PIECE_SWING of it; the piece starts flat."""
+    sheet = piece(name, size)
+    r = sheet.rest
+    rng = np.random.default_rng(seed)
+    while True:
+        a, b = (int(v) for v in rng.choice(sheet.n_vertices, 2, replace=False))
+        if np.linalg.norm(r[a] - r[b]) >= 0.4 * sheet.size:
+            break
+    grabbed = np.array(sorted((a, b)), np.int64)
+    start = sheet.flat_positions()
+    held, carried = start[a], start[b]
+    d = carried - held
+    goal = held + (1.0 - PIECE_APPROACH) * d + np.array([0.0, 0.0, PIECE_RISE * sheet.size])
+    across = np.array([-d[1], d[0], 0.0]) / np.linalg.norm(d[:2])
+    is_end = grabbed == b
+
+    def targets(f: int) -> np.ndarray:
+        s = f / frames
+        t = start[grabbed].copy()
+        t[is_end] = carried + s * (goal - carried) + PIECE_SWING * sheet.size \
+            * np.sin(np.pi * s) * across
+        return t
+
+    return Problem(f"point-drag-{name}", size, sheet, start, grabbed, targets,
+                   frames if run_frames is None else min(run_frames, frames),
+                   moving=np.flatnonzero(is_end))
 
 
 def relax(size: str, irregular: bool = False) -> Problem:

@@ -10,6 +10,10 @@ over the frames (a fold where paper should bend).
     python bench/meshes.py [--size 10k] [--seeds 20261215,0,1,2] [--frames 120]
                            [--cases point-drag,point-drag-isometric,drag-irregular]
 
+``--cases point-drag-L,point-drag-star,point-drag-disk`` runs the same point drag on
+pieces meshed by Triangle as a pattern file is (bench/cases.py ``piece_drag``), where
+the seed draws the two grabbed vertices (the mesh is the piece's own).
+
 Prints a markdown table, each row against the issue's target for its size (bench/docs.py
 puts the 10k one in docs/benchmarks.md, and the 100k point drag on the benchmark's mesh).
 """
@@ -28,14 +32,23 @@ from bench.report import DRAG_TARGET_S, POINT_DRAG_TARGET_S  # noqa: E402
 
 CASES = ("point-drag", "point-drag-isometric", "drag-irregular")
 SEEDS = (cases.JITTER_SEED, 0, 1, 2)
+#: the point drags of Triangle-meshed pieces (cases.piece_drag), each seed another pair
+#: of grabs: ``--cases`` takes them too (bench/docs.py's ``pieces`` part)
+PIECE_CASES = tuple(f"point-drag-{name}" for name in cases.PIECES)
+PIECE_SEEDS = (0, 1)
 BUDGET, TOLERANCE = 1000, 1e-3
 
 
 def run(case: str, size: str, seed: int, frames: int) -> dict:
-    """One drag with ``auto``: its frames' times, strains and angles."""
-    p = cases.drag(size, cases.DRAG_FRAMES, frames, irregular=True,
-                   points=case.startswith("point"), isometric=case.endswith("isometric"),
-                   seed=seed)
+    """One drag with ``auto``: its frames' times, strains and angles.  ``seed``: the
+    jittered strip's mesh, or a piece's grabs (PIECE_CASES)."""
+    piece = case.removeprefix("point-drag-")
+    if piece in cases.PIECES:
+        p = cases.piece_drag(piece, size, cases.DRAG_FRAMES, frames, seed=seed)
+    else:
+        p = cases.drag(size, cases.DRAG_FRAMES, frames, irregular=True,
+                       points=case.startswith("point"), isometric=case.endswith("isometric"),
+                       seed=seed)
     m = PaperpbdMethod("auto")
     angles = []
     r = runner.run_drag(m, p, BUDGET, math.inf, TOLERANCE,
@@ -61,7 +74,7 @@ def target(r: dict) -> str:
 def table(rows: list[dict]) -> str:
     def ms(s):
         return f"{1e3 * s:.1f} ms" if s < 1 else f"{s:.2f} s"
-    out = ["| case | mesh seed (vertices) | frame p50 / p90 / max | all frames | worst max "
+    out = ["| case | seed (vertices) | frame p50 / p90 / max | all frames | worst max "
            "strain, frames over 1e-3 | PD / Gauss-Newton steps | worst angle between faces "
            "| target |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:

@@ -4,6 +4,7 @@ the targets table says met or missed from the figures it is given."""
 import math
 
 import numpy as np
+import pytest
 from bench import cases, report, runner
 from bench.methods import PaperpbdMethod
 
@@ -33,6 +34,31 @@ def test_point_drag_grabs_one_vertex_at_each_short_end_and_moves_one():
     moved = p.grabbed[p.moving[0]]
     assert p.sheet.rest[moved, 0] == 1.0
     np.testing.assert_allclose(p.targets(p.frames)[p.moving[0]], [0.2, 0.125, 0.0], atol=1e-12)
+
+
+@pytest.mark.parametrize("name", sorted(cases.PIECES))
+def test_a_piece_drag_carries_one_of_two_seeded_grabs_on_a_triangle_mesh(name):
+    p = cases.piece_drag(name, "1k", seed=3)
+    again = cases.piece_drag(name, "1k", seed=3)
+    other = cases.piece_drag(name, "1k", seed=4)
+    assert 0.75 * 1000 <= p.n_vertices <= 1.25 * 1000
+    np.testing.assert_array_equal(p.grabbed, again.grabbed)
+    assert not np.array_equal(p.grabbed, other.grabbed)
+    rest = p.sheet.rest[p.grabbed]
+    assert np.linalg.norm(rest[0] - rest[1]) >= 0.4 * p.sheet.size
+    assert len(p.grabbed) == 2 and len(p.moving) == 1
+    held = 1 - p.moving[0]
+    start = p.start[p.grabbed]
+    for f in (1, p.frames // 2, p.frames):
+        np.testing.assert_array_equal(p.targets(f)[held], start[held])
+    end = p.targets(p.frames)[p.moving[0]]
+    d = start[p.moving[0]] - start[held]
+    np.testing.assert_allclose(end[:2], start[held, :2] + 0.65 * d[:2], atol=1e-12)
+    assert end[2] == pytest.approx(cases.PIECE_RISE * p.sheet.size)
+    # halfway it swings off the line between the grabs
+    mid = p.targets(p.frames // 2)[p.moving[0], :2] - start[held, :2]
+    off = abs(mid[0] * d[1] - mid[1] * d[0]) / np.linalg.norm(d[:2])
+    assert off == pytest.approx(cases.PIECE_SWING * p.sheet.size)
 
 
 def test_jittered_rectangle_is_irregular_with_the_exact_outline():
