@@ -10,12 +10,15 @@ hybrid strip drag by 5e-5 (a different rounding of the same Gauss-Newton steps, 
 frame solved to its tolerance, not to the bit). So the bound is 1e-4 of the size:
 rounding and factorisation backends pass, a changed method does not (the point-grab
 weights moved these scenes by 4e-2). A change meant to move a result re-pins with
-``python tests/test_pinned_results.py`` and says so in its commit (last: a solve's
-tail picking by strain (newton.TAIL_NEAR), which moved fig11_compress by 2.4e-3 of the
-size to a state as converged, 127 -> 113 iterations, strain 9.86e-7 -> 5.3e-7, energy
-3.53e-3 -> 3.62e-3 (its solve stops sooner: the tolerance is on strain), max dihedral
-160.8 degrees both, and the hybrid strip drag by 3.7e-5 (strain 9.88e-7 -> 9.93e-7,
-energy 4.07e-8 -> 4.18e-8); before it a solve's
+``python tests/test_pinned_results.py`` and says so in its commit (last: PD's
+Anderson mixing in the metric of its matrix in frames (solvers/kernels.py
+``anderson_mix``), which moved hybrid_pd_1500, ten iterations a frame, by 1.4e-3 of the
+size, strain 1.79e-3 -> 1.98e-3, energy 1.98 -> 1.60, max dihedral 17.0 -> 16.5
+degrees; before it a solve's tail picking by strain (newton.TAIL_NEAR), which moved
+fig11_compress by 2.4e-3 of the size to a state as converged, 127 -> 113 iterations,
+strain 9.86e-7 -> 5.3e-7, energy 3.53e-3 -> 3.62e-3 (its solve stops sooner: the
+tolerance is on strain), max dihedral 160.8 degrees both, and the hybrid strip drag by
+3.7e-5 (strain 9.88e-7 -> 9.93e-7, energy 4.07e-8 -> 4.18e-8); before it a solve's
 Gauss-Newton matrix without the bend links' couplings (solvers/newton.py), which moved
 the two scenes that end with a solve by 4.6e-4 and 3.7e-4 of the size to states as
 converged: fig11_compress strain 9.90e-7 -> 9.86e-7, energy 3.54e-3 -> 3.53e-3, max

@@ -221,17 +221,21 @@ def test_small_sheet_tracks_a_drag_like_newton():
 @pytest.mark.parametrize("m", [3, kernels.UNROLLED_DEPTH])
 def test_anderson_mix_matches_least_squares(rng, m):
     """The numba mixing against the textbook formula: with secant pairs from the
-    iterates of a linear map, gamma = lstsq(dF, f) and x+ = g - dG gamma; at depth 3
-    (the loops) and at the unrolled depth, its history filling and then wrapping
-    round its ring (PD's default depth is the unrolled one)."""
+    iterates of a linear map, gamma = lstsq in the metric of a symmetric positive
+    definite M (h = M f the force) and x+ = g - dG gamma; at depth 3 (the loops) and
+    at the unrolled depth, its history filling and then wrapping round its ring (PD's
+    default depth is the unrolled one)."""
     from paperpbd.solvers.pd import ANDERSON_DEPTH
 
     assert ANDERSON_DEPTH == kernels.UNROLLED_DEPTH
     n = 12
     a = 0.3 * rng.standard_normal((n, n))
     b = rng.standard_normal(n)
+    q = rng.standard_normal((n, n))
+    metric = q @ q.T + 0.5 * np.eye(n)
+    root = np.linalg.cholesky(metric).T  # |v|_M = |root v|
     xs = [rng.standard_normal(n)]
-    last = np.zeros((2, n))
+    last = np.zeros((3, n))
     d_g, d_f, gram = np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, m))
     state = np.zeros(3, np.int64)
     gs, fs = [], []
@@ -239,7 +243,7 @@ def test_anderson_mix_matches_least_squares(rng, m):
         x = xs[-1]
         g = a @ x + b
         cand = np.zeros(n)
-        mixed = kernels.anderson_mix(x, g, last, d_g, d_f, gram, state, cand)
+        mixed = kernels.anderson_mix(x, g, metric @ (g - x), last, d_g, d_f, gram, state, cand)
         gs.append(g)
         fs.append(g - x)
         assert mixed == (len(gs) > 1)
@@ -247,8 +251,12 @@ def test_anderson_mix_matches_least_squares(rng, m):
             k = min(len(gs) - 1, m)
             dg = np.column_stack([gs[i + 1] - gs[i] for i in range(len(gs) - 1 - k, len(gs) - 1)])
             df = np.column_stack([fs[i + 1] - fs[i] for i in range(len(fs) - 1 - k, len(fs) - 1)])
-            gamma = np.linalg.lstsq(df, fs[-1], rcond=None)[0]
-            np.testing.assert_allclose(cand, g - dg @ gamma, rtol=1e-8, atol=1e-10)
+            gamma = np.linalg.lstsq(root @ df, root @ fs[-1], rcond=None)[0]
+            # (normal equations against QR: M's metric squares their condition)
+            np.testing.assert_allclose(cand, g - dg @ gamma, rtol=1e-6, atol=1e-8)
+            # not the Euclidean least squares
+            euclid = np.linalg.lstsq(df, fs[-1], rcond=None)[0]
+            assert not np.allclose(gamma, euclid, rtol=1e-3)
             xs.append(cand)
         else:
             xs.append(g)
@@ -616,12 +624,14 @@ def test_pd_keeps_a_free_pieces_factor_in_double_precision():
 
 
 def test_a_solve_keeps_pds_anderson_history_through_a_rejected_step(monkeypatch):
-    """In a solve a rejected Anderson candidate leaves the history alone (a frame still
-    restarts it): on the jittered Delaunay square pushed together by 20% (bench
-    relax-irregular, 1089 vertices) most candidates are rejected, and restarted after
-    each the history never grew past one step.  PD's solve to 1e-3: 227 steps, against
-    301 with the restart (at 10k vertices 219 against 682; with the short edges' PD
-    weights at power 1, 440 against 896, and 254 against 1419 at 10k)."""
+    """In a solve a rejected Anderson candidate leaves the history alone, and the mixing
+    is Euclidean (a frame restarts it, in M's metric): on the jittered Delaunay square
+    pushed together by 20% (bench relax-irregular, 10k vertices) most candidates are
+    rejected, and restarted after each the history never grew past one step.  PD's
+    solve to 1e-3: 232 steps, against 302 with the restart in M's metric (pd.py
+    SOLVE_TOLERANCE; 1089 vertices: 207 against 201).  Before the metric, with the
+    restart Euclidean too: 219 against 682 (with the short edges' PD weights at power
+    1, 254 against 1419; 1089 vertices 440 against 896)."""
     from bench import cases
 
     from paperpbd.solvers import pd as pd_module
@@ -632,7 +642,7 @@ def test_a_solve_keeps_pds_anderson_history_through_a_rejected_step(monkeypatch)
     for restart in (False, True):
         if restart:
             monkeypatch.setattr(pd_module, "is_solve", lambda iterations, tolerance: False)
-        p = cases.relax("1k", irregular=True)
+        p = cases.relax("10k", irregular=True)
         sim = Simulator(p.sheet, method="pd", bend_stiffness=p.bend_stiffness,
                         positions=p.start)
         sim.grab(p.grabbed)

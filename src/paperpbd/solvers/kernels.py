@@ -38,16 +38,20 @@ def shepard_spread(x, verts, rest, src_rest, moves, eps2):
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def step_free_rows(x, step, free_index, out):
-    """out = x with rows free_index moved by step: out[free_index[r]] += step[r].
+def step_free_rows(x, step, force, free_index, out, h):
+    """out = x with rows free_index moved by step: out[free_index[r]] += step[r]; and h
+    = force in the same rows (the other rows of h are left as they are).
 
-    x, out: (N, 3) float64.  step: (F, 3) float64.  free_index: (F,) int64."""
+    x, out, h: (N, 3) float64.  step, force: (F, 3) float64.  free_index: (F,) int64."""
     out[:] = x
     for r in range(free_index.shape[0]):
         v = free_index[r]
         out[v, 0] += step[r, 0]
         out[v, 1] += step[r, 1]
         out[v, 2] += step[r, 2]
+        h[v, 0] = force[r, 0]
+        h[v, 1] = force[r, 1]
+        h[v, 2] = force[r, 2]
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
@@ -119,15 +123,27 @@ UNROLLED_DEPTH = 5
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def anderson_mix(x, g, last, d_g, d_f, gram, state, cand):
-    """One Anderson (type II) mixing of the fixed-point map G on flattened positions.
+def anderson_mix(x, g, h, last, d_g, d_f, gram, state, cand):
+    """One Anderson (type II) mixing of the fixed-point map G on flattened positions,
+    its least squares in the metric of PD's matrix M.
 
-    x: (n,) the iterate; g: (n,) G(x); f = g - x is its residual.  last: (2, n) G and
-    f of the previous iterate.  d_g, d_f: (m, n) ring of the last m differences of
-    consecutive G and f; gram: (m, m) their f-Gram matrix, kept up to date here.
-    state: (3,) int64 [count, head, have_last].  cand: (n,) out, the mixed iterate
-    g - sum_k gamma_k d_g[k] with gamma = argmin |f - sum_k gamma_k d_f[k]| (normal
-    equations, m x m).  Returns False when there is no history to mix yet.
+    x: (n,) the iterate; g: (n,) G(x); f = g - x is its residual, and h = M f (n,) the
+    force whose solve f is (zero where f is).  last: (3, n) G, f and h of the previous
+    iterate.  d_g, d_f: (m, n) ring of the last m differences of consecutive G and f;
+    gram: (m, m) their Gram matrix in M, kept up to date here.  state: (3,) int64
+    [count, head, have_last].  cand: (n,) out, the mixed iterate g - sum_k gamma_k
+    d_g[k] with gamma = argmin |f - sum_k gamma_k d_f[k]|_M, |v|_M^2 = v . M v (normal
+    equations, m x m: d_f[j] . M d_f[k] is the force difference d_h[j] . d_f[k], so only
+    the newest d_h is needed, and b_k = d_f[k] . h).
+
+    h = f gives the Euclidean least squares.  PD's frames mix in M's metric (pd.py
+    SOLVE_TOLERANCE); the point drags of bench/meshes.py (120 frames to 1e-3, PD steps
+    in all), Euclidean against M: Triangle-meshed pieces (L, star, disk; grab seeds 0
+    and 1) 13362 -> 9207, every one fewer (1819 / 1691, 2172 / 2337, 2451 / 2892 ->
+    1337 / 1284, 1545 / 1669, 1636 / 1736); the jittered strip's four meshes 4283 ->
+    4364; its isometric twin 3164 / 51 -> 2918 / 35 PD / Gauss-Newton steps; the
+    jittered edge drag 3043 / 27 -> 3242 / 21; the 100k strip's first 40 frames 968 ->
+    754.
 
     At depth UNROLLED_DEPTH its two passes run unrolled, each sum in a register
     (``_first_pass5``, ``_mixed5``): in the loops over the history, each one a chain of
@@ -147,7 +163,7 @@ def anderson_mix(x, g, last, d_g, d_f, gram, state, cand):
     if new and m == UNROLLED_DEPTH:
         # the slots not filled yet read the new one again (it is in cache); their sums
         # are not used
-        _first_pass5(x, g, last, d_g, d_f, s, d_f[0], d_f[1] if count > 1 else d_f[s],
+        _first_pass5(x, g, h, last, d_g, d_f, s, d_f[0], d_f[1] if count > 1 else d_f[s],
                      d_f[2] if count > 2 else d_f[s], d_f[3] if count > 3 else d_f[s],
                      d_f[4] if count > 4 else d_f[s], row, b)
     else:
@@ -157,17 +173,18 @@ def anderson_mix(x, g, last, d_g, d_f, gram, state, cand):
             fi = g[i] - x[i]
             if new:
                 d_g[s, i] = g[i] - last[0, i]
-                dfs = fi - last[1, i]
-                d_f[s, i] = dfs
+                d_f[s, i] = fi - last[1, i]
+                dhs = h[i] - last[2, i]
                 for k in range(count):
                     dfk = d_f[k, i]
-                    row[k] += dfs * dfk
-                    b[k] += dfk * fi
+                    row[k] += dhs * dfk
+                    b[k] += dfk * h[i]
             else:
                 for k in range(count):
-                    b[k] += d_f[k, i] * fi
+                    b[k] += d_f[k, i] * h[i]
             last[0, i] = g[i]
             last[1, i] = fi
+            last[2, i] = h[i]
     if new:
         for k in range(count):
             gram[s, k] = row[k]
@@ -201,31 +218,34 @@ def anderson_mix(x, g, last, d_g, d_f, gram, state, cand):
 
 
 @nb.njit(cache=True, fastmath=IN_ORDER)
-def _first_pass5(x, g, last, d_g, d_f, s, f0, f1, f2, f3, f4, row, b):
+def _first_pass5(x, g, h, last, d_g, d_f, s, f0, f1, f2, f3, f4, row, b):
     """``anderson_mix``'s first pass with five history rows f0..f4 (d_f's), the new
-    difference pair written into slot s: row[k] = d_f[s] . f_k, b[k] = f_k . f."""
+    difference pair written into slot s: row[k] = d_h . f_k (d_h the new force
+    difference), b[k] = f_k . h."""
     r0 = r1 = r2 = r3 = r4 = 0.0
     b0 = b1 = b2 = b3 = b4 = 0.0
     new_f, new_g = d_f[s], d_g[s]
-    last_g, last_f = last[0], last[1]
+    last_g, last_f, last_h = last[0], last[1], last[2]
     for i in range(x.shape[0]):
         fi = g[i] - x[i]
+        hi = h[i]
         new_g[i] = g[i] - last_g[i]
-        dfs = fi - last_f[i]
-        new_f[i] = dfs
+        new_f[i] = fi - last_f[i]
+        dhs = hi - last_h[i]
         a0, a1, a2, a3, a4 = f0[i], f1[i], f2[i], f3[i], f4[i]
-        r0 += dfs * a0
-        r1 += dfs * a1
-        r2 += dfs * a2
-        r3 += dfs * a3
-        r4 += dfs * a4
-        b0 += a0 * fi
-        b1 += a1 * fi
-        b2 += a2 * fi
-        b3 += a3 * fi
-        b4 += a4 * fi
+        r0 += dhs * a0
+        r1 += dhs * a1
+        r2 += dhs * a2
+        r3 += dhs * a3
+        r4 += dhs * a4
+        b0 += a0 * hi
+        b1 += a1 * hi
+        b2 += a2 * hi
+        b3 += a3 * hi
+        b4 += a4 * hi
         last_g[i] = g[i]
         last_f[i] = fi
+        last_h[i] = hi
     row[0], row[1], row[2], row[3], row[4] = r0, r1, r2, r3, r4
     b[0], b[1], b[2], b[3], b[4] = b0, b1, b2, b3, b4
 

@@ -210,7 +210,14 @@ PD_FRAME_ITERATIONS, PD_FRAME_TOLERANCE = 1000, 1e-3
 #: had median frames of 18.0-24.7 ms with it and 18.7-26.9 ms without, the jittered
 #: edge drag 11.5-13.2 against 11.9-17.4 ms; only the regular edge drag was faster
 #: without (the quick run's 40 frames: 3.7 against 1.9 ms; its point drag 14.7
-#: against 23.8 ms)
+#: against 23.8 ms).
+#: The mixing's least squares go with it: in M's metric where a rejection restarts the
+#: history (kernels.anderson_mix), Euclidean where the history is kept.  M's metric in
+#: frames took the point drags' slow frames down (bench/meshes.py, 120 frames, PD steps
+#: a frame p90 / max, Euclidean against M): the 10k disk with a hole 39 / 281 -> 24 /
+#: 62, the star 41 / 243 -> 23 / 113, the jittered strip 17 / 109 -> 15 / 193, the
+#: medians the same (12, 13 -> 12.5, 6); in solves it took more steps, the jittered
+#: square's solve(1e-3) 233 -> 271 (1089 vertices: 195 -> 228), with the restart 302
 SOLVE_TOLERANCE = 1e-4
 #: weight of the proximal term of the global step, relative to the mean degree
 PROXIMAL = 1e-8
@@ -450,9 +457,11 @@ class ProjectiveDynamics(Solver):
         if self._d_g is None or self._d_g.shape != (m, n):
             self._d_g, self._d_f = np.zeros((m, n)), np.zeros((m, n))
             self._gram = np.zeros((m, m))
-            self._last = np.zeros((2, n))
+            self._last = np.zeros((3, n))
             self._g = np.zeros((self.model.n_vertices, 3))
+            self._h = np.zeros((self.model.n_vertices, 3))
             self._cand = np.zeros((self.model.n_vertices, 3))
+        self._h[:] = 0.0  # the force in the free rows (step_free_rows), zero in the grabbed
         self._anderson_state = np.zeros(3, np.int64)  # count, head, have_last
 
     # ------------------------------------------------------------------ steps
@@ -478,8 +487,9 @@ class ProjectiveDynamics(Solver):
 
     def anderson_step(self, x: np.ndarray, control: Control, restart: bool = True) -> None:
         """One Anderson-accelerated PD step on x, in place; the PD energy does not rise.
-        ``restart``: a rejected candidate empties the history (in frames, not in solves:
-        ``is_solve``).
+        ``restart``: a rejected candidate empties the history and the mixing is in M's
+        metric (in frames); else the history is kept and the mixing is Euclidean (a
+        solve: ``is_solve``; SOLVE_TOLERANCE).
 
         The mixing runs in numba on flattened (N, 3) arrays (grabbed rows are fixed
         points of G, so they mix to themselves); at 10k vertices numpy's temporaries
@@ -493,10 +503,13 @@ class ProjectiveDynamics(Solver):
             self.local = self.local_step(x, control)
         e_x = self.local.energy
         g, cand = self._g, self._cand
-        kernels.step_free_rows(x, self._lu.solve(self.local.force), self.free_index, g)
+        step = self._lu.solve(self.local.force)
+        # h = M f, or f itself for the Euclidean metric (f = step in the free rows)
+        kernels.step_free_rows(x, step, self.local.force if restart else step,
+                               self.free_index, g, self._h)
         self._count_step()
-        if kernels.anderson_mix(x.reshape(-1), g.reshape(-1), self._last, self._d_g,
-                                self._d_f, self._gram, self._anderson_state,
+        if kernels.anderson_mix(x.reshape(-1), g.reshape(-1), self._h.reshape(-1), self._last,
+                                self._d_g, self._d_f, self._gram, self._anderson_state,
                                 cand.reshape(-1)):
             local = self.local_step(cand, control)
             if np.isfinite(local.energy) and local.energy < e_x:
