@@ -2,7 +2,8 @@
 
     python bench/docs.py                  # everything (a few minutes on 2 shared cores)
     python bench/docs.py --only pictures  # one part: shaping, strain, pictures, speed, bench,
-                                          # meshes, large, large-shape, large-drag
+                                          # meshes, pieces, large, large-shape,
+                                          # large-drag
 
 Each generated part of a markdown file sits between ``<!-- docs.py:begin NAME -->`` and
 ``<!-- docs.py:end NAME -->`` and is rewritten whole, ending with a line that names
@@ -292,6 +293,16 @@ def meshes() -> None:
     _table_part("meshes", "meshes", "meshes")
 
 
+def pieces() -> None:
+    """docs/benchmarks.md: the 10k point drags of Triangle-meshed pieces, two grab seeds
+    each (bench/meshes.py PIECE_CASES)."""
+    from bench.meshes import PIECE_CASES, PIECE_SEEDS
+
+    _table_part("meshes", "pieces", "pieces",
+                ("--cases", ",".join(PIECE_CASES),
+                 "--seeds", ",".join(str(s) for s in PIECE_SEEDS)))
+
+
 def large() -> None:
     """docs/benchmarks.md: solves on 20k and 30k sheets (bench/large_solve.py)."""
     _table_part("large_solve", "large-solve", "large")
@@ -313,7 +324,8 @@ def large_shape() -> None:
 
 
 PARTS = {"shaping": shaping, "strain": strain, "pictures": pictures, "speed": speed,
-         "bench": bench, "meshes": meshes, "large": large, "large-shape": large_shape,
+         "bench": bench, "meshes": meshes, "pieces": pieces, "large": large,
+         "large-shape": large_shape,
          "large-drag": large_drag}
 
 
