@@ -210,12 +210,13 @@ def test_step_free_rows_matches_numpy():
     expected = x.copy()
     expected[free] += step
     out = np.zeros_like(x)
-    h = np.full_like(x, 7.0)
-    step_free_rows(x, step, force, free, out, h)
-    np.testing.assert_allclose(out, expected, rtol=1e-15, atol=1e-15)
-    np.testing.assert_array_equal(h[free], force)
     grabbed = np.setdiff1d(np.arange(50), free)
-    assert (h[grabbed] == 7.0).all()  # the other rows as they were
+    for metric in (True, False):
+        h = np.full_like(x, 7.0)
+        step_free_rows(x, step, force, free, out, h, metric)
+        np.testing.assert_allclose(out, expected, rtol=1e-15, atol=1e-15)
+        np.testing.assert_array_equal(h[free], force if metric else out[free] - x[free])
+        assert (h[grabbed] == 7.0).all()  # the other rows as they were
 
 
 def test_entry_slots_are_numpys_masked_assignment():

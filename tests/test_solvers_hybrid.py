@@ -628,10 +628,10 @@ def test_a_solve_keeps_pds_anderson_history_through_a_rejected_step(monkeypatch)
     is Euclidean (a frame restarts it, in M's metric): on the jittered Delaunay square
     pushed together by 20% (bench relax-irregular, 10k vertices) most candidates are
     rejected, and restarted after each the history never grew past one step.  PD's
-    solve to 1e-3: 232 steps, against 302 with the restart in M's metric (pd.py
-    SOLVE_TOLERANCE; 1089 vertices: 207 against 201).  Before the metric, with the
-    restart Euclidean too: 219 against 682 (with the short edges' PD weights at power
-    1, 254 against 1419; 1089 vertices 440 against 896)."""
+    solve to 1e-3: 233 steps, against 302 with a frame's restart and its mixing in M's
+    metric (pd.py SOLVE_TOLERANCE; 1089 vertices: 195 against 201).  Before the metric,
+    with the restart Euclidean too: 219 against 682 (with the short edges' PD weights
+    at power 1, 254 against 1419; 1089 vertices 440 against 896)."""
     from bench import cases
 
     from paperpbd.solvers import pd as pd_module

@@ -524,7 +524,7 @@ class HybridSolver(Solver):
                 f.pd = False
                 self._measure_pd(f)
                 break
-            pd.anderson_step(x, control, restart=not self._pd_finishes)
+            pd.anderson_step(x, control, restart=not self._pd_finishes, frame=not self._solve)
             done += 1
             f.pd_count += 1
             strain = residual(self, x, control, pd.local.strain)  # the local step measured it

@@ -38,20 +38,18 @@ def shepard_spread(x, verts, rest, src_rest, moves, eps2):
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def step_free_rows(x, step, force, free_index, out, h):
-    """out = x with rows free_index moved by step: out[free_index[r]] += step[r]; and h
-    = force in the same rows (the other rows of h are left as they are).
+def step_free_rows(x, step, force, free_index, out, h, metric):
+    """out = x with rows free_index moved by step: out[free_index[r]] += step[r]; and in
+    the same rows h = force (``metric``) or out - x (the residual ``anderson_mix``
+    computes, to the bit); the other rows of h are left as they are.
 
     x, out, h: (N, 3) float64.  step, force: (F, 3) float64.  free_index: (F,) int64."""
     out[:] = x
     for r in range(free_index.shape[0]):
         v = free_index[r]
-        out[v, 0] += step[r, 0]
-        out[v, 1] += step[r, 1]
-        out[v, 2] += step[r, 2]
-        h[v, 0] = force[r, 0]
-        h[v, 1] = force[r, 1]
-        h[v, 2] = force[r, 2]
+        for c in range(3):
+            out[v, c] += step[r, c]
+            h[v, c] = force[r, c] if metric else out[v, c] - x[v, c]
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)

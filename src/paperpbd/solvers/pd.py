@@ -211,13 +211,15 @@ PD_FRAME_ITERATIONS, PD_FRAME_TOLERANCE = 1000, 1e-3
 #: edge drag 11.5-13.2 against 11.9-17.4 ms; only the regular edge drag was faster
 #: without (the quick run's 40 frames: 3.7 against 1.9 ms; its point drag 14.7
 #: against 23.8 ms).
-#: The mixing's least squares go with it: in M's metric where a rejection restarts the
-#: history (kernels.anderson_mix), Euclidean where the history is kept.  M's metric in
-#: frames took the point drags' slow frames down (bench/meshes.py, 120 frames, PD steps
-#: a frame p90 / max, Euclidean against M): the 10k disk with a hole 39 / 281 -> 24 /
-#: 62, the star 41 / 243 -> 23 / 113, the jittered strip 17 / 109 -> 15 / 193, the
-#: medians the same (12, 13 -> 12.5, 6); in solves it took more steps, the jittered
-#: square's solve(1e-3) 233 -> 271 (1089 vertices: 195 -> 228), with the restart 302
+#: The mixing's least squares are in M's metric in frames (kernels.anderson_mix),
+#: Euclidean in solves.  M's metric in frames took the point drags' slow frames down
+#: (bench/meshes.py, 120 frames, PD steps a frame p90 / max, Euclidean against M): the
+#: 10k disk with a hole 39 / 281 -> 24 / 62, the star 41 / 243 -> 23 / 113, the
+#: jittered strip 17 / 109 -> 15 / 193, the medians the same (12, 13 -> 12.5, 6); in
+#: solves it took more steps: the jittered square's solve(1e-3) 233 -> 271 (1089
+#: vertices: 195 -> 228; with the restart 302), and where PD leads Gauss-Newton in
+#: (restarting) the jumps of bench/large_solve.py 402 (42) -> 614 (48) and 264 (44)
+#: -> 646 (66) steps (Gauss-Newton's), 10.0 -> 11.3 and 17.8 -> 28.5 s
 SOLVE_TOLERANCE = 1e-4
 #: weight of the proximal term of the global step, relative to the mean degree
 PROXIMAL = 1e-8
@@ -485,11 +487,12 @@ class ProjectiveDynamics(Solver):
         x[self.free_index] += self._lu.solve(self.local_step(x, control).force)
         self._count_step()
 
-    def anderson_step(self, x: np.ndarray, control: Control, restart: bool = True) -> None:
+    def anderson_step(self, x: np.ndarray, control: Control, restart: bool = True,
+                      frame: bool = True) -> None:
         """One Anderson-accelerated PD step on x, in place; the PD energy does not rise.
-        ``restart``: a rejected candidate empties the history and the mixing is in M's
-        metric (in frames); else the history is kept and the mixing is Euclidean (a
-        solve: ``is_solve``; SOLVE_TOLERANCE).
+        ``restart``: a rejected candidate empties the history (in frames, not in solves:
+        ``is_solve``).  ``frame``: the mixing is in M's metric, else Euclidean (a solve;
+        SOLVE_TOLERANCE).
 
         The mixing runs in numba on flattened (N, 3) arrays (grabbed rows are fixed
         points of G, so they mix to themselves); at 10k vertices numpy's temporaries
@@ -503,10 +506,9 @@ class ProjectiveDynamics(Solver):
             self.local = self.local_step(x, control)
         e_x = self.local.energy
         g, cand = self._g, self._cand
-        step = self._lu.solve(self.local.force)
-        # h = M f, or f itself for the Euclidean metric (f = step in the free rows)
-        kernels.step_free_rows(x, step, self.local.force if restart else step,
-                               self.free_index, g, self._h)
+        # h = M f (the force), or f itself for the Euclidean metric
+        kernels.step_free_rows(x, self._lu.solve(self.local.force), self.local.force,
+                               self.free_index, g, self._h, frame)
         self._count_step()
         if kernels.anderson_mix(x.reshape(-1), g.reshape(-1), self._h.reshape(-1), self._last,
                                 self._d_g, self._d_f, self._gram, self._anderson_state,
@@ -556,7 +558,7 @@ class ProjectiveDynamics(Solver):
             strain = self.local.strain if self.local is not None else np.inf
             if tolerance > 0 and strain < tolerance:
                 break
-            self.anderson_step(x, control, restart)
+            self.anderson_step(x, control, restart, frame=restart)
             done += 1
         self.mark_end(x)
         return done
