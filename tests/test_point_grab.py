@@ -352,3 +352,21 @@ def test_a_point_drag_at_the_simulators_defaults_keeps_every_frame_paper(tmp_pat
     assert creased.method == "hybrid" and creased.sheet.n_vertices > 1000
     assert (creased.iterations, creased.tolerance) == (base.FRAME_ITERATIONS,
                                                        base.FRAME_TOLERANCE)
+
+
+@pytest.mark.parametrize("piece", ["disk", "star"])
+def test_pd_frames_mix_in_the_metric_of_pds_matrix(monkeypatch, piece):
+    """PD's Anderson mixing in frames takes its least squares in M's metric (the force
+    the step solved for); with the Euclidean one, as before, the point drag of a
+    Triangle-meshed 1k piece (bench/cases.py piece_drag, 120 frames to 1e-3) took more
+    PD steps: the disk 1324 against 1033, the star 1654 against 997."""
+    from bench import meshes
+
+    from paperpbd.solvers import kernels
+
+    steps = [meshes.run(f"point-drag-{piece}", "1k", 0, 120)["pd_steps"]]
+    mix = kernels.anderson_mix
+    monkeypatch.setattr(kernels, "anderson_mix",
+                        lambda x, g, h, *rest: mix(x, g, g - x, *rest))
+    steps.append(meshes.run(f"point-drag-{piece}", "1k", 0, 120)["pd_steps"])
+    assert steps[0] < 0.9 * steps[1], steps
