@@ -461,9 +461,10 @@ class ProjectiveDynamics(Solver):
             self._gram = np.zeros((m, m))
             self._last = np.zeros((3, n))
             self._g = np.zeros((self.model.n_vertices, 3))
+            # the force in the free rows (step_free_rows); its grabbed rows, stale after a
+            # new grab set, meet f = 0 there in every product of the mixing
             self._h = np.zeros((self.model.n_vertices, 3))
             self._cand = np.zeros((self.model.n_vertices, 3))
-        self._h[:] = 0.0  # the force in the free rows (step_free_rows), zero in the grabbed
         self._anderson_state = np.zeros(3, np.int64)  # count, head, have_last
 
     # ------------------------------------------------------------------ steps
