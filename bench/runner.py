@@ -5,10 +5,11 @@ paperpbd methods ``Simulator.step`` / ``Simulator.solve``); setting the frame's
 targets and measuring strain happen outside the timed region.  Numba kernels are
 warmed on small problems first.  Drag figures: p50 / p90 / max frame time over the
 frames run, and the max edge strain after every frame (its worst, and how many
-frames ended above 1e-3).  Relax figures: the time at which each strain level is
-first reached; the paperpbd methods are asked to ``solve`` to the next level, so
-theirs are the times a user's ``solve(tolerance)`` takes; the peers are checked
-after chunks of iterations (growing by the method's factor), upper bounds.
+frames ended above 1e-3 or with a grabbed vertex off its target).  Relax figures:
+the time at which each strain level is first reached; the paperpbd methods are asked
+to ``solve`` to the next level, so theirs are the times a user's
+``solve(tolerance)`` takes; the peers are checked after chunks of iterations
+(growing by the method's factor), upper bounds.
 """
 
 from __future__ import annotations
@@ -28,6 +29,13 @@ from paperpbd import metrics
 LEVELS = (1e-3, 1e-5)
 #: a drag frame "stays paper" below this max strain (the issue's interactive target)
 FRAME_STRAIN = 1e-3
+#: ... and with every grabbed vertex within this fraction of the sheet's size of its
+#: target: every method holds its grabs exactly (the Simulator's solvers, Jacobi's and
+#: scipy's fixed rows, pypbd's zero masses), and a solver that let them slip -- PD's
+#: Anderson mixing with its history kept over a frame's start mixed the grabbed rows
+#: back toward the last frame's targets, and its frames took one step each to 1e-3 --
+#: would read as fast frames of paper
+GRAB_TOLERANCE = 1e-9
 
 SETTINGS = {
     # sizes, drag budgets per method (how many of each method's list), caps in seconds
@@ -70,16 +78,29 @@ def strain_of(problem: cases.Problem, x: np.ndarray) -> float:
     return float(metrics.edge_strain(problem.sheet, x).max())
 
 
-def frame_stats(times: list[float], strains: list[float]) -> dict:
-    """p50 / p90 / max frame time (s) and the per-frame strain summary of a drag run."""
+def grab_miss(problem: cases.Problem, x: np.ndarray, targets: np.ndarray) -> float:
+    """The largest distance of a grabbed vertex from its target, over the sheet's size
+    (nan where x is not finite)."""
+    x = np.asarray(x, dtype=np.float64)
+    return metrics.grab_residual(x, problem.grabbed, targets) / problem.sheet.size
+
+
+def frame_stats(times: list[float], strains: list[float],
+                misses: list[float] | None = None) -> dict:
+    """p50 / p90 / max frame time (s) and the per-frame strain summary of a drag run;
+    a frame is over where its strain is over FRAME_STRAIN or (``misses``: each frame's
+    ``grab_miss``) a grab is off its target by more than GRAB_TOLERANCE."""
     t = np.asarray(times)
     finite = all(math.isfinite(s) for s in strains)
+    misses = [0.0] * len(strains) if misses is None else misses
     return {"median_frame_s": float(np.median(t)), "p90_frame_s": float(np.percentile(t, 90)),
             "max_frame_s": float(t.max()),
             "max_strain": float(max(strains)) if finite else float("nan"),
             "median_strain": float(np.median(strains)) if finite else float("nan"),
             "final_strain": float(strains[-1]),
-            "frames_over": int(sum(not s <= FRAME_STRAIN for s in strains))}
+            "max_grab_miss": float(np.max(misses)),
+            "frames_over": int(sum(not (s <= FRAME_STRAIN and m <= GRAB_TOLERANCE)
+                                   for s, m in zip(strains, misses, strict=True)))}
 
 
 def run_drag(method: Method, problem: cases.Problem, budget: int, cap: float,
@@ -88,20 +109,23 @@ def run_drag(method: Method, problem: cases.Problem, budget: int, cap: float,
     ``tolerance`` where > 0), until the frames end or ``cap`` seconds of frame time;
     ``on_frame(positions)`` after each frame, outside the timing."""
     method.prepare(problem, budget, tolerance)
-    times, strains = [], []
+    times, strains, misses = [], [], []
     for f in range(1, problem.frames + 1):
-        method.set_targets(problem.targets(f))
+        targets = problem.targets(f)
+        method.set_targets(targets)
         t0 = time.perf_counter()
         method.frame()
         times.append(time.perf_counter() - t0)
         strains.append(strain_of(problem, method.positions()))
+        misses.append(grab_miss(problem, method.positions(), targets))
         if on_frame is not None:
             on_frame(method.positions())
         if not math.isfinite(strains[-1]) or sum(times) > cap:
             break
     label = f"{budget} @ {tolerance:g}" if tolerance > 0 else budget
     return {"case": problem.case, "method": method.name, "budget": label,
-            "frames_run": len(times), "frames": problem.frames, **frame_stats(times, strains),
+            "frames_run": len(times), "frames": problem.frames,
+            **frame_stats(times, strains, misses),
             "final_max_dihedral_deg": max_dihedral_deg(problem, method.positions()),
             "frame_s": times, "frame_strain": strains}
 

@@ -25,6 +25,17 @@ def test_tiny_drag_and_relax_run_for_each_method_through_the_simulator():
         assert r["best_strain"] < r["trajectory"][0][2]  # it relaxed
 
 
+def test_a_frame_whose_grab_slipped_counts_as_over():
+    stats = runner.frame_stats([0.01, 0.01, 0.01], [5e-4, 5e-4, 2e-3], [0.0, 1e-6, 0.0])
+    assert stats["frames_over"] == 2 and stats["max_grab_miss"] == 1e-6
+    p = cases.drag("warmup", run_frames=1, points=True)
+    x = p.start.copy()
+    x[p.grabbed] = p.targets(1)
+    assert runner.grab_miss(p, x, p.targets(1)) == 0.0
+    x[p.grabbed[0], 2] += 0.01 * p.sheet.size
+    assert runner.grab_miss(p, x, p.targets(1)) == pytest.approx(0.01)
+
+
 def test_point_drag_grabs_one_vertex_at_each_short_end_and_moves_one():
     p = cases.drag("1k", irregular=True, points=True)
     assert len(p.grabbed) == 2 and len(p.moving) == 1

@@ -331,14 +331,16 @@ def test_a_point_drag_at_the_simulators_defaults_keeps_every_frame_paper(tmp_pat
     assert (sim.iterations, sim.tolerance) == (pd.PD_FRAME_ITERATIONS,
                                                pd.PD_FRAME_TOLERANCE)
     sim.grab(p.grabbed)
-    worst = 0.0
+    worst = slip = 0.0
     for f in range(1, p.frames + 1):
         t = p.targets(f)
         for k in p.moving:
             sim.set_target(int(p.grabbed[k]), t[k])
         sim.step()
         worst = max(worst, sim.max_strain())
-    assert worst <= 1e-3
+        # and the grabs are where the user put them (PD's mixing keeps them fixed points)
+        slip = max(slip, float(np.abs(sim.positions[p.grabbed] - t).max()))
+    assert worst <= 1e-3 and slip == 0.0
     small = Simulator(SheetModel(rectangle(1.0, 0.25, 20, 5)))
     assert small.method == "newton"
     assert (small.iterations, small.tolerance) == (base.FRAME_ITERATIONS,
