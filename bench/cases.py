@@ -195,10 +195,16 @@ def piece(name: str, size: str) -> SheetModel:
     """The PIECES piece ``name`` quality-meshed by Triangle to about PIECE_VERTICES[size]
     vertices."""
     outline, holes = PIECES[name]
+    return piece_from(outline, holes, PIECE_VERTICES[size], f"bench piece {name}")
+
+
+def piece_from(outline: list[np.ndarray], holes: list[np.ndarray], vertices: int,
+               source: str) -> SheetModel:
+    """A piece with these outlines and holes quality-meshed by Triangle to about
+    ``vertices`` vertices."""
     area = sum(_area(p) for p in outline) - sum(_area(h) for h in holes)
-    spacing = float(np.sqrt(1.83 * area / PIECE_VERTICES[size]))
-    return SheetModel(triangulate(outline, holes=holes, spacing=spacing,
-                                  source=f"bench piece {name}"))
+    spacing = float(np.sqrt(1.83 * area / vertices))
+    return SheetModel(triangulate(outline, holes=holes, spacing=spacing, source=source))
 
 
 def _area(polygon: np.ndarray) -> float:

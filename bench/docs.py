@@ -2,8 +2,8 @@
 
     python bench/docs.py                  # everything (a few minutes on 2 shared cores)
     python bench/docs.py --only pictures  # one part: shaping, strain, pictures, speed, bench,
-                                          # meshes, pieces, large, large-shape,
-                                          # large-drag
+                                          # meshes, pieces, sessions, large,
+                                          # large-shape, large-drag
 
 Each generated part of a markdown file sits between ``<!-- docs.py:begin NAME -->`` and
 ``<!-- docs.py:end NAME -->`` and is rewritten whole, ending with a line that names
@@ -303,6 +303,12 @@ def pieces() -> None:
                  "--seeds", ",".join(str(s) for s in PIECE_SEEDS)))
 
 
+def sessions() -> None:
+    """docs/benchmarks.md: user-like point-grab sessions on Triangle-meshed shapes
+    through the Simulator's defaults, and their solves (bench/sessions.py)."""
+    _table_part("sessions", "sessions", "sessions")
+
+
 def large() -> None:
     """docs/benchmarks.md: solves on 20k and 30k sheets (bench/large_solve.py)."""
     _table_part("large_solve", "large-solve", "large")
@@ -324,7 +330,8 @@ def large_shape() -> None:
 
 
 PARTS = {"shaping": shaping, "strain": strain, "pictures": pictures, "speed": speed,
-         "bench": bench, "meshes": meshes, "pieces": pieces, "large": large,
+         "bench": bench, "meshes": meshes, "pieces": pieces, "sessions": sessions,
+         "large": large,
          "large-shape": large_shape,
          "large-drag": large_drag}
 

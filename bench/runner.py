@@ -34,7 +34,8 @@ FRAME_STRAIN = 1e-3
 #: scipy's fixed rows, pypbd's zero masses), and a solver that let them slip -- PD's
 #: Anderson mixing with its history kept over a frame's start mixed the grabbed rows
 #: back toward the last frame's targets, and its frames took one step each to 1e-3 --
-#: would read as fast frames of paper
+#: would read as fast frames of paper.  (No drag of the benchmark asks for a taut sheet:
+#: the Simulator's held_targets are its targets in every frame of every case.)
 GRAB_TOLERANCE = 1e-9
 
 SETTINGS = {

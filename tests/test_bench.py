@@ -196,3 +196,18 @@ def test_the_drag_table_gives_each_runs_final_max_dihedral():
     results = {"settings": {"sizes": ["10k"]},
                "drag": [dict(_drag("10k", 3, 0.02, 5e-4), final_max_dihedral_deg=86.4)]}
     assert "; 86 deg |" in report.drag_table(results)
+
+
+@pytest.mark.parametrize("scenario, frames", [("one-lift", 40), ("two-lift", 60),
+                                              ("three-pinch", 60), ("regrab", 60),
+                                              ("jump", 5)])
+def test_a_user_like_session_runs_its_frames_and_solve_through_the_simulator(scenario, frames):
+    """bench/sessions.py on a small blob (Gauss-Newton's frames): each scenario plays its
+    frames, holds its grabs and solves to 1e-6."""
+    from bench import sessions
+
+    r = sessions.run("blob", scenario, 0, vertices=400)
+    assert r["frames"] == frames and r["frames_over"] == 0
+    assert r["max_strain"] <= 1e-3 and r["final_strain"] < sessions.TOLERANCE
+    assert r["median_frame_s"] <= r["max_frame_s"] <= r["all_s"]
+    assert "| blob | " + scenario in sessions.table([r])

@@ -72,7 +72,8 @@ def test_generated_blocks_are_well_formed():
         names += begins
     assert sorted(names) == sorted(["shaping-scenes", "shaping-timings", "strain-map",
                                     "pictures", "playback-speed", "quick-run", "meshes",
-                                    "pieces", "large-solve", "large-shape", "large-drag"])
+                                    "pieces", "sessions", "large-solve", "large-shape",
+                                    "large-drag"])
     assert len(set(names)) == len(names)
 
 
