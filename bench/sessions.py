@@ -150,9 +150,13 @@ def run(shape: str, scenario: str, seed: int, vertices: int = VERTICES) -> dict:
     """One session and its solve; the grabbed vertices are drawn by ``seed``."""
     sheet = piece_from([SHAPES[shape]], [], vertices, f"bench session {shape}")
     sim = Simulator(sheet)
-    grabs = np.random.default_rng(seed).choice(sheet.n_vertices, 3, replace=False)
+    rng = np.random.default_rng(seed)
+    grabs = [int(v) for v in rng.choice(sheet.n_vertices, 2, replace=False)]
+    while len(grabs) < 3:  # the third drawn on its own (how the sessions were first run)
+        v = int(rng.choice(sheet.n_vertices))
+        grabs += [] if v in grabs else [v]
     s = Session(sim)
-    SCENARIOS[scenario](s, sheet.flat_positions(), grabs)
+    SCENARIOS[scenario](s, sheet.flat_positions(), np.array(grabs))
     t0 = time.perf_counter()
     iterations = sim.solve(TOLERANCE)
     t = np.asarray(s.times)
