@@ -2,11 +2,12 @@
 defaults (``Simulator(sheet)``: ``auto``, each frame's own budget), then a solve.
 
     python bench/sessions.py [--vertices 5000] [--shapes blob,ring] [--scenarios jump]
-                             [--seeds 0,1]
+                             [--seeds 0,1] [--isometric 0.1]
 
 prints a markdown table, one row per shape, scenario and seed: the frames' p50 and
 max time and their worst strain, how many frames ended over 1e-3 or with a grab off
-its target, and the ``solve(1e-6)`` after them (iterations, time, final max strain).
+its target, the largest angle between neighbouring faces after any frame, and the
+``solve(1e-6)`` after them (iterations, time, final max strain).
 The drags of bench/meshes.py are one motion each; these are what a user does with the
 same grabs: lift one point, carry one of two, pinch three together, let go of one
 and drag another, drop a grab far off in one frame.  Every target stays within the
@@ -24,8 +25,11 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from bench.cases import piece_from  # noqa: E402
+from bench.cases import ISOMETRIC_PAPER, piece_from  # noqa: E402
 from bench.runner import FRAME_STRAIN, GRAB_TOLERANCE  # noqa: E402
+from paperpbd import metrics  # noqa: E402
+from paperpbd.constraints.isometric import isometric_bending  # noqa: E402
+from paperpbd.material import PRESETS  # noqa: E402
 from paperpbd.simulator import Simulator  # noqa: E402
 
 
@@ -59,13 +63,15 @@ class Session:
     """One session's frames on ``sim``: ``frame(targets)`` sets each grabbed vertex's
     target (a dict vertex -> (3,)), steps, and records the frame's time, strain and
     grab miss (the largest distance of a grabbed vertex from its target, over the
-    sheet's size)."""
+    sheet's size), and the largest angle between neighbouring faces (a fold or crumple
+    where paper bends smoothly)."""
 
     def __init__(self, sim: Simulator):
         self.sim = sim
         self.times: list[float] = []
         self.strains: list[float] = []
         self.misses: list[float] = []
+        self.angles: list[float] = []  # the largest angle between faces after each frame
 
     def frame(self, targets: dict[int, np.ndarray]) -> None:
         for v, t in targets.items():
@@ -75,6 +81,8 @@ class Session:
         self.times.append(time.perf_counter() - t0)
         self.strains.append(self.sim.max_strain())
         x = self.sim.positions
+        self.angles.append(float(np.degrees(np.nanmax(metrics.dihedral_angles(self.sim.sheet,
+                                                                             x)))))
         self.misses.append(max(float(np.linalg.norm(x[v] - t)) for v, t in targets.items())
                            / self.sim.sheet.size)
 
@@ -146,10 +154,18 @@ SCENARIOS: dict[str, Callable[[Session, np.ndarray, np.ndarray], None]] = {
     "regrab": regrab, "jump": jump}
 
 
-def run(shape: str, scenario: str, seed: int, vertices: int = VERTICES) -> dict:
-    """One session and its solve; the grabbed vertices are drawn by ``seed``."""
+def run(shape: str, scenario: str, seed: int, vertices: int = VERTICES,
+        isometric: float | None = None) -> dict:
+    """One session and its solve; the grabbed vertices are drawn by ``seed``.
+    ``isometric``: the shape is that many metres across (its bounding box's diagonal)
+    of ISOMETRIC_PAPER, bent by the isometric energy instead of the bend links."""
     sheet = piece_from([SHAPES[shape]], [], vertices, f"bench session {shape}")
-    sim = Simulator(sheet)
+    if isometric is None:
+        sim = Simulator(sheet)
+    else:
+        weight = PRESETS[ISOMETRIC_PAPER].isometric_stiffness(isometric / sheet.size, sheet)
+        sim = Simulator(sheet, bend_stiffness=0.0,
+                        constraints=(isometric_bending(sheet, weight),))
     rng = np.random.default_rng(seed)
     grabs = [int(v) for v in rng.choice(sheet.n_vertices, 2, replace=False)]
     while len(grabs) < 3:  # the third drawn on its own (how the sessions were first run)
@@ -166,7 +182,8 @@ def run(shape: str, scenario: str, seed: int, vertices: int = VERTICES) -> dict:
             "max_strain": float(max(s.strains)),
             "frames_over": int(sum(not (st <= FRAME_STRAIN and m <= GRAB_TOLERANCE)
                                    for st, m in zip(s.strains, s.misses, strict=True))),
-            "frames": len(t), "solve_iterations": int(iterations),
+            "frames": len(t), "worst_angle_deg": float(max(s.angles)),
+            "solve_iterations": int(iterations),
             "solve_s": time.perf_counter() - t0, "final_strain": sim.max_strain()}
 
 
@@ -175,13 +192,15 @@ def table(rows: list[dict]) -> str:
         return f"{1e3 * x:.1f} ms" if x < 1 else f"{x:.2f} s"
 
     lines = ["| shape | scenario | seed (vertices) | frame p50 / max | all frames "
-             "| worst max strain, frames over | solve(1e-6): iterations, time, max strain |",
-             "|---|---|---|---|---|---|---|"]
+             "| worst max strain, frames over | worst angle between faces "
+             "| solve(1e-6): iterations, time, max strain |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(
             f"| {r['shape']} | {r['scenario']} | {r['seed']} ({r['n_vertices']}) "
             f"| {ms(r['median_frame_s'])} / {ms(r['max_frame_s'])} | {ms(r['all_s'])} "
             f"| {r['max_strain']:.1e}, {r['frames_over']} of {r['frames']} "
+            f"| {r['worst_angle_deg']:.0f} deg "
             f"| {r['solve_iterations']}, {ms(r['solve_s'])}, {r['final_strain']:.2e} |")
     return "\n".join(lines)
 
@@ -192,9 +211,12 @@ def main(argv=None) -> str:
     ap.add_argument("--shapes", default=",".join(SHAPES))
     ap.add_argument("--scenarios", default=",".join(SCENARIOS))
     ap.add_argument("--seeds", default=",".join(str(s) for s in SEEDS))
+    ap.add_argument("--isometric", type=float, default=None, metavar="METRES",
+                    help=f"each shape that many metres across, of {ISOMETRIC_PAPER} bent by "
+                         "the isometric energy (default: the paper's bend links)")
     a = ap.parse_args(argv)
-    run("blob", "jump", 0, 1500)  # kernels compiled, caches warm
-    rows = [run(shape, scenario, int(seed), a.vertices)
+    run("blob", "jump", 0, 1500, a.isometric)  # kernels compiled, caches warm
+    rows = [run(shape, scenario, int(seed), a.vertices, a.isometric)
             for shape in a.shapes.split(",") for scenario in a.scenarios.split(",")
             for seed in a.seeds.split(",")]
     text = table(rows)
