@@ -26,7 +26,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from bench.cases import ISOMETRIC_PAPER, piece_from  # noqa: E402
-from bench.runner import FRAME_STRAIN, GRAB_TOLERANCE  # noqa: E402
+from bench.runner import frame_stats  # noqa: E402
 from paperpbd import metrics  # noqa: E402
 from paperpbd.constraints.isometric import isometric_bending  # noqa: E402
 from paperpbd.material import PRESETS  # noqa: E402
@@ -83,7 +83,8 @@ class Session:
         x = self.sim.positions
         self.angles.append(float(np.degrees(np.nanmax(metrics.dihedral_angles(self.sim.sheet,
                                                                              x)))))
-        self.misses.append(max(float(np.linalg.norm(x[v] - t)) for v, t in targets.items())
+        self.misses.append(metrics.grab_residual(x, np.fromiter(targets, np.int64),
+                                                 np.array(list(targets.values())))
                            / self.sim.sheet.size)
 
 
@@ -175,16 +176,13 @@ def run(shape: str, scenario: str, seed: int, vertices: int = VERTICES,
     SCENARIOS[scenario](s, sheet.flat_positions(), np.array(grabs))
     t0 = time.perf_counter()
     iterations = sim.solve(TOLERANCE)
-    t = np.asarray(s.times)
+    solve_s = time.perf_counter() - t0
+    # the drags' figures (a frame over 1e-3 or off a grab counts as over)
     return {"shape": shape, "scenario": scenario, "seed": seed,
-            "n_vertices": sheet.n_vertices, "median_frame_s": float(np.median(t)),
-            "max_frame_s": float(t.max()), "all_s": float(t.sum()),
-            "max_strain": float(max(s.strains)),
-            "frames_over": int(sum(not (st <= FRAME_STRAIN and m <= GRAB_TOLERANCE)
-                                   for st, m in zip(s.strains, s.misses, strict=True))),
-            "frames": len(t), "worst_angle_deg": float(max(s.angles)),
-            "solve_iterations": int(iterations),
-            "solve_s": time.perf_counter() - t0, "final_strain": sim.max_strain()}
+            "n_vertices": sheet.n_vertices, **frame_stats(s.times, s.strains, s.misses),
+            "all_s": float(sum(s.times)), "frames": len(s.times),
+            "worst_angle_deg": float(max(s.angles)), "solve_iterations": int(iterations),
+            "solve_s": solve_s, "solved_strain": sim.max_strain()}
 
 
 def table(rows: list[dict]) -> str:
@@ -201,7 +199,7 @@ def table(rows: list[dict]) -> str:
             f"| {ms(r['median_frame_s'])} / {ms(r['max_frame_s'])} | {ms(r['all_s'])} "
             f"| {r['max_strain']:.1e}, {r['frames_over']} of {r['frames']} "
             f"| {r['worst_angle_deg']:.0f} deg "
-            f"| {r['solve_iterations']}, {ms(r['solve_s'])}, {r['final_strain']:.2e} |")
+            f"| {r['solve_iterations']}, {ms(r['solve_s'])}, {r['solved_strain']:.2e} |")
     return "\n".join(lines)
 
 

@@ -208,7 +208,7 @@ def test_a_user_like_session_runs_its_frames_and_solve_through_the_simulator(sce
 
     r = sessions.run("blob", scenario, 0, vertices=400)
     assert r["frames"] == frames and r["frames_over"] == 0
-    assert r["max_strain"] <= 1e-3 and r["final_strain"] < sessions.TOLERANCE
+    assert r["max_strain"] <= 1e-3 and r["solved_strain"] < sessions.TOLERANCE
     assert r["median_frame_s"] <= r["max_frame_s"] <= r["all_s"]
     assert 0.0 <= r["worst_angle_deg"] <= 180.0
     assert "| blob | " + scenario in sessions.table([r])
@@ -218,5 +218,5 @@ def test_a_session_runs_on_paper_bent_by_the_isometric_energy():
     from bench import sessions
 
     r = sessions.run("blob", "two-lift", 0, vertices=400, isometric=0.1)
-    assert r["frames_over"] == 0 and r["final_strain"] < sessions.TOLERANCE
+    assert r["frames_over"] == 0 and r["solved_strain"] < sessions.TOLERANCE
     assert 0.0 < r["worst_angle_deg"] < 180.0
