@@ -28,7 +28,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from bench import cases, runner  # noqa: E402
 from bench.methods import PaperpbdMethod  # noqa: E402
-from bench.report import DRAG_TARGET_S, POINT_DRAG_TARGET_S  # noqa: E402
+from bench.report import DRAG_TARGET_S, POINT_DRAG_TARGET_S, duration  # noqa: E402
 
 CASES = ("point-drag", "point-drag-isometric", "drag-irregular")
 SEEDS = (cases.JITTER_SEED, 0, 1, 2)
@@ -72,8 +72,7 @@ def target(r: dict) -> str:
 
 
 def table(rows: list[dict]) -> str:
-    def ms(s):
-        return f"{1e3 * s:.1f} ms" if s < 1 else f"{s:.2f} s"
+    ms = duration
     out = ["| case | seed (vertices) | frame p50 / p90 / max | all frames | worst max "
            "strain, frames over 1e-3 | PD / Gauss-Newton steps | worst angle between faces "
            "| target |", "|---|---|---|---|---|---|---|---|"]

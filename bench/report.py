@@ -16,7 +16,8 @@ DRAG_TARGET_S = {"10k": 0.010, "100k": 0.100}
 TARGET_STRAIN = 1e-3
 
 
-def _ms(t: float | None) -> str:
+def duration(t: float | None) -> str:
+    """Seconds as "12.3 ms" under one second, "1.23 s" from it (— for None)."""
     return "—" if t is None else (f"{1e3 * t:.1f} ms" if t < 1 else f"{t:.2f} s")
 
 
@@ -45,8 +46,8 @@ def drag_table(results: dict, case: str = "drag") -> str:
             if r is None:
                 cells.append("—")
                 continue
-            times = (f"{_ms(r['median_frame_s'])} / {_ms(r.get('p90_frame_s'))} / "
-                     f"{_ms(r.get('max_frame_s'))}")
+            times = (f"{duration(r['median_frame_s'])} / {duration(r.get('p90_frame_s'))} / "
+                     f"{duration(r.get('max_frame_s'))}")
             fold = r.get("final_max_dihedral_deg")
             cells.append(f"{times}; {_e(r['max_strain'])}, {r.get('frames_over', '?')} "
                          f"({r['frames_run']}/{r['frames']})"
@@ -71,8 +72,8 @@ def relax_table(results: dict, case: str = "relax") -> str:
         for s in sizes:
             r = by.get(s)
             cells.append("—" if r is None else
-                         f"{_ms(r['time_to_0.001'])}, {_ms(r['time_to_1e-05'])}, "
-                         f"{_e(r['best_strain'])} ({_ms(r['total_s'])})")
+                         f"{duration(r['time_to_0.001'])}, {duration(r['time_to_1e-05'])}, "
+                         f"{_e(r['best_strain'])} ({duration(r['total_s'])})")
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -85,7 +86,8 @@ def shape_table(results: dict) -> str:
              "max strain | shape error rms | shape error max | iterations |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        t = _ms(r["time_s"]) if r.get("converged", True) else f"not reached in {_ms(r['time_s'])}"
+        t = duration(r["time_s"])
+        t = t if r.get("converged", True) else f"not reached in {t}"
         lines.append(f"| {r['shape']} | {r.get('mesh', 'grid')} | {r['size']} "
                      f"({r['n_vertices']}) | {r['method']} | "
                      f"{'developable' if r['shaped'] else 'none (B onto A)'} | "
@@ -254,23 +256,23 @@ def _drag_target(results: dict, ours: str, case: str, size: str, limit: float) -
         return None
     if not pts:
         best = min(runs, key=lambda r: r["median_frame_s"])
-        return (f"| {case} {size}: median frame < {_ms(limit)}, max strain < 1e-3 every "
+        return (f"| {case} {size}: median frame < {duration(limit)}, max strain < 1e-3 every "
                 f"frame | no run finished its frames within the cap (fastest: "
-                f"{_ms(best['median_frame_s'])} median, {best['frames_run']}/{best['frames']}"
+                f"{duration(best['median_frame_s'])} median, {best['frames_run']}/{best['frames']}"
                 f" frames, worst {_e(best['max_strain'])}) | missed |")
     ok = [r for r in pts if r["max_strain"] <= TARGET_STRAIN]
     if ok:
         best = min(ok, key=lambda r: r["median_frame_s"])
-        text = (f"{_ms(best['median_frame_s'])} median frame at worst {_e(best['max_strain'])}"
+        text = (f"{duration(best['median_frame_s'])} median frame at worst {_e(best['max_strain'])}"
                 f" ({best['budget']} it)")
         met = best["median_frame_s"] < limit
     else:
         best = min(pts, key=lambda r: r["max_strain"])
         text = (f"never under 1e-3 every frame; lowest worst {_e(best['max_strain'])} at "
-                f"{_ms(best['median_frame_s'])} ({best['budget']} it, "
+                f"{duration(best['median_frame_s'])} ({best['budget']} it, "
                 f"{best.get('frames_over', '?')} frames over)")
         met = False
-    return (f"| {case} {size}: median frame < {_ms(limit)}, max strain < 1e-3 every "
+    return (f"| {case} {size}: median frame < {duration(limit)}, max strain < 1e-3 every "
             f"frame | {text} | {'met' if met else 'missed'} |")
 
 
@@ -294,8 +296,8 @@ def targets(results: dict, ours: str = "auto") -> list[str]:
         levels = ((1e-3, 0.5),) if case == "relax-irregular" else ((1e-3, 0.5), (1e-5, 2.0))
         for level, limit in levels:
             t = r[f"time_to_{level:g}"]
-            text = _ms(t) if t is not None else (f"never; lowest {_e(r['best_strain'])} in "
-                                                  f"{_ms(r['total_s'])}")
+            text = duration(t) if t is not None else (f"never; lowest {_e(r['best_strain'])} in "
+                                                  f"{duration(r['total_s'])}")
             rows.append(f"| {case} 10k: max strain < {level:g} within {limit:g} s | {text} | "
                         f"{'met' if t is not None and t < limit else 'missed'} |")
     for r in results.get("shape", []):
@@ -303,10 +305,10 @@ def targets(results: dict, ours: str = "auto") -> list[str]:
         if r["method"] != ours or not r["shaped"] or limit is None:
             continue
         done = r.get("converged", False)
-        text = (_ms(r["time_s"]) if done else
-                f"not reached: {_e(r['max_strain'])} after {_ms(r['time_s'])}")
+        text = (duration(r["time_s"]) if done else
+                f"not reached: {_e(r['max_strain'])} after {duration(r['time_s'])}")
         rows.append(f"| shaped {r['shape']} ({r['mesh']}, {r['n_vertices']} vertices): solve "
-                    f"to 1e-6 within {_ms(limit)} | {text} | "
+                    f"to 1e-6 within {duration(limit)} | {text} | "
                     f"{'met' if done and r['time_s'] < limit else 'missed'} |")
     times = sorted((r["n_vertices"], r["time_to_0.001"]) for r in results["relax"]
                    if r["method"] == ours and r["time_to_0.001"]
@@ -349,11 +351,11 @@ def markdown(results: dict, ours: str = "auto") -> str:
         else:
             ratio = f"{'>' if q['lower_bound'] else ''}{q['ratio']:.0f}x"
         parts.append(f"| relax | {q['size']} | {q['peer']} | {q['level']:.1e} | "
-                     f"{_ms(q['peer_s'])} | {_ms(q['ours_s'])} | {ratio} |")
+                     f"{duration(q['peer_s'])} | {duration(q['ours_s'])} | {ratio} |")
     for q in drag_ratios(results, ours):
         ratio = "— (ours never as low)" if q["ratio"] is None else f"{q['ratio']:.1f}x"
         parts.append(f"| {q['case']} | {q['size']} | {q['peer']} ({q['peer_budget']} it) | "
-                     f"{q['peer_strain']:.1e} | {_ms(q['peer_s'])} | {_ms(q['ours_s'])} "
+                     f"{q['peer_strain']:.1e} | {duration(q['peer_s'])} | {duration(q['ours_s'])} "
                      f"({q['ours_budget']} it) | {ratio} |")
     return "\n".join(parts) + "\n"
 

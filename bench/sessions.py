@@ -26,6 +26,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from bench.cases import ISOMETRIC_PAPER, piece_from  # noqa: E402
+from bench.report import duration  # noqa: E402
 from bench.runner import frame_stats  # noqa: E402
 from paperpbd import metrics  # noqa: E402
 from paperpbd.constraints.isometric import isometric_bending  # noqa: E402
@@ -186,8 +187,7 @@ def run(shape: str, scenario: str, seed: int, vertices: int = VERTICES,
 
 
 def table(rows: list[dict]) -> str:
-    def ms(x):
-        return f"{1e3 * x:.1f} ms" if x < 1 else f"{x:.2f} s"
+    ms = duration
 
     lines = ["| shape | scenario | seed (vertices) | frame p50 / max | all frames "
              "| worst max strain, frames over | worst angle between faces "
