@@ -15,6 +15,7 @@ from paperpbd.model import Model
 from paperpbd.sheet import SheetModel
 from paperpbd.solvers import kernels, make_solver
 from paperpbd.solvers.base import residual
+from paperpbd.solvers.relay import RINGS, relay_patch
 from paperpbd.state import Control, State
 
 #: relative height of the bump a perfectly flat sheet gets before its first solve, so
@@ -33,6 +34,8 @@ JUMP_FRACTION = 0.25
 JUMP_EDGES = 0.5
 #: the warm start spreads grabbed moves from at most this many of the grabbed points
 SPREAD_SOURCES = 48
+#: a solve lays a crumpled patch again at most this many times (``_relay_stalls``)
+RELAY_TRIES = 3
 
 
 class Simulator:
@@ -226,8 +229,11 @@ class Simulator:
         return self._relax(budget, self.tolerance)
 
     def solve(self, tolerance: float = 1e-6, max_iterations: int = 10_000) -> int:
-        """Iterate until max edge strain < tolerance (or max_iterations); returns iterations."""
-        return self._relax(int(max_iterations), float(tolerance))
+        """Iterate until max edge strain < tolerance (or max_iterations); returns iterations.
+        Where the solver stops short of the tolerance on a crumpled patch (a local
+        minimum of the stretch), the patch is laid again smooth and the solve goes on
+        (``_relay_stalls``)."""
+        return self._relax(int(max_iterations), float(tolerance), relay_stalls=True)
 
     def drag(self, vertex: int, to, frames: int, iterations: int | None = None,
              on_frame: Callable[[int], None] | None = None) -> None:
@@ -240,7 +246,7 @@ class Simulator:
             if on_frame is not None:
                 on_frame(f)
 
-    def _relax(self, budget: int, tolerance: float) -> int:
+    def _relax(self, budget: int, tolerance: float, relay_stalls: bool = False) -> int:
         t0 = time.perf_counter()
         x = self.state.positions
         before = x.copy()
@@ -250,6 +256,8 @@ class Simulator:
         self._bump_if_flat(x)
         self.solver.begin_frame()
         done = self.solver.step(self.state, self.control, budget, tolerance)
+        if relay_stalls:
+            done += self._relay_stalls(budget - done, tolerance)
         idle = ~self.touched[self.sheet.piece]
         if idle.any():
             x[idle] = before[idle]
@@ -260,6 +268,32 @@ class Simulator:
         self.total_iterations += done
         self.frames += 1
         self.solve_time += time.perf_counter() - t0
+        return done
+
+    def _relay_stalls(self, budget: int, tolerance: float) -> int:
+        """After a solve that stopped early above its tolerance with the stretch as the
+        cause (no taut grab, no crease or seam held off): up to RELAY_TRIES times, the
+        strained patch laid again smooth (solvers/relay.py) and the solve run on with
+        what is left of the budget; the least strained state is kept.  Returns the
+        iterations run."""
+        x = self.state.positions
+        done = 0
+        held = np.zeros(self.sheet.n_vertices, bool)
+        held[self.control.grabbed] = True
+        best, best_strain = x.copy(), self.max_strain()
+        for k in range(RELAY_TRIES):
+            if not (budget - done > 0 and best_strain >= tolerance
+                    and residual(self.solver, x, self.control) <= best_strain) \
+                    or self.infeasible_grabs().size:
+                break
+            if relay_patch(self.sheet, x, held, RINGS * 2 ** k) == 0:
+                break
+            self.solver.begin_frame()
+            done += self.solver.step(self.state, self.control, budget - done, tolerance)
+            if self.max_strain() < best_strain:
+                best, best_strain = x.copy(), self.max_strain()
+            else:
+                x[:] = best  # no better: a wider patch from the best state
         return done
 
     def _is_flat(self, x: np.ndarray) -> np.ndarray | None:

@@ -1,0 +1,84 @@
+"""Re-lay a crumpled patch that a solve cannot undo.
+
+Inextensible paper has local minima of its stretch: a patch next to a point grab folded
+over itself into a knot of creases, whose edges cannot all come back to their length
+without first stretching more.  A solve stops there with a few dozen edges off by
+1e-3 to 1e-2 (the blob's regrab of bench/sessions.py, 5k vertices: Gauss-Newton flat
+at 6.1e-3 after 50 steps, 30 edges over 1e-3 about 19 vertices, folds of 150-180
+degrees among them).  Such a patch is laid again as the harmonic interpolation of the
+sheet about it (each vertex the mean of its neighbours), which has no fold, and the
+solve goes on from there: on that state 17 more iterations to 9.9e-7.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+from scipy.sparse.linalg import spsolve
+
+from paperpbd.core.geometry import edge_lengths
+from paperpbd.sheet import SheetModel
+
+#: the patch: the edges strained by at least this fraction of the worst edge's strain ...
+STRAINED_FRACTION = 0.1
+#: ... their vertices, and this many rings of neighbours about them
+RINGS = 2
+#: a patch of more than this fraction of its piece is no local knot (a sheet pushed
+#: together whose strain only crawls down everywhere): it is left as it is
+MAX_PIECE_FRACTION = 0.2
+
+
+def strained_patch(sheet: SheetModel, x: np.ndarray, held: np.ndarray,
+                   rings: int = RINGS) -> np.ndarray:
+    """(N,) bool: the vertices ``relay_patch`` lays again -- the ends of the edges
+    strained by STRAINED_FRACTION of the worst strain or more, and RINGS rings about
+    them, less the ``held`` vertices ((N,) bool), in the pieces where that patch is at
+    most MAX_PIECE_FRACTION of the piece, each of its parts next to a vertex outside it
+    (a part with nothing about it has nothing to interpolate)."""
+    e = sheet.edges
+    n = sheet.n_vertices
+    strain = np.abs(edge_lengths(x, e) / sheet.edge_rest_length - 1.0)
+    if not np.isfinite(strain).all() or not strain.size or strain.max() == 0.0:
+        return np.zeros(n, bool)
+    patch = np.zeros(n, bool)
+    patch[e[strain >= STRAINED_FRACTION * strain.max()].ravel()] = True
+    for _ in range(rings):
+        ring = patch.copy()
+        ring[e[:, 0][patch[e[:, 1]]]] = True
+        ring[e[:, 1][patch[e[:, 0]]]] = True
+        patch = ring
+    patch &= ~held
+    piece = sheet.piece
+    size = np.bincount(piece, minlength=sheet.n_pieces)
+    share = np.bincount(piece[patch], minlength=sheet.n_pieces) / np.maximum(size, 1)
+    patch &= share[piece] <= MAX_PIECE_FRACTION
+    # parts of the patch (connected through its own edges) that touch the rest
+    inner = patch[e[:, 0]] & patch[e[:, 1]]
+    graph = sp.coo_matrix((np.ones(int(inner.sum())), (e[inner, 0], e[inner, 1])),
+                          shape=(n, n))
+    _, part = connected_components(graph, directed=False)
+    crossing = patch[e[:, 0]] != patch[e[:, 1]]
+    bordered = np.zeros(n, bool)
+    bordered[part[np.where(patch[e[crossing, 0]], e[crossing, 0], e[crossing, 1])]] = True
+    return patch & bordered[part]
+
+
+def relay_patch(sheet: SheetModel, x: np.ndarray, held: np.ndarray, rings: int = RINGS) -> int:
+    """Lay the ``strained_patch`` of x ((N, 3), in place) again as the harmonic
+    interpolation of the vertices about it; returns how many vertices moved."""
+    patch = strained_patch(sheet, x, held, rings)
+    inside = np.flatnonzero(patch)
+    if inside.size == 0:
+        return 0
+    e = sheet.edges
+    n = sheet.n_vertices
+    adjacency = sp.coo_matrix((np.ones(2 * len(e)), (np.r_[e[:, 0], e[:, 1]],
+                                                    np.r_[e[:, 1], e[:, 0]])),
+                              shape=(n, n)).tocsr()
+    laplacian = (sp.diags(np.asarray(adjacency.sum(axis=1)).ravel()) - adjacency).tocsr()
+    rows = laplacian[inside]
+    outside = np.flatnonzero(~patch)
+    x[inside] = spsolve(rows[:, inside].tocsc(), -(rows[:, outside] @ x[outside])) \
+        .reshape(-1, 3)
+    return int(inside.size)
