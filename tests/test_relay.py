@@ -35,12 +35,14 @@ def test_a_solve_stuck_on_a_knot_next_to_a_grab_lays_it_again_and_converges(monk
     monkeypatch.setattr(simulator, "RELAY_TRIES", 0)
     stuck = sim.solve(1e-6)
     assert stuck < 1000 and sim.max_strain() > 1e-3  # Gauss-Newton flat: its stall
+    assert sim.relaid == 0
 
     sim = knotted_blob()
     monkeypatch.setattr(simulator, "RELAY_TRIES", 3)
     done = sim.solve(1e-6)
     assert sim.max_strain() < 1e-6
     assert done < stuck + 200
+    assert 0 < sim.relaid < 0.05 * sim.sheet.n_vertices  # a patch, not the sheet
     held = sim.positions[sim.control.grabbed]
     assert np.allclose(held, sim.control.targets, atol=1e-12)
 

@@ -128,6 +128,7 @@ def test_an_unconverged_solve_says_why(tmp_path):
         {"solve": {"tolerance": 1e-12, "max_iterations": 1}}]}, "s.json", tmp_path))
     s = capped.solves[0]
     assert not s["converged"] and s["reason"] == "the iteration cap (1) was reached"
+    assert s["relaid_vertices"] == 0  # at its cap: no stall to lay again
     taut = pp.run_scene(pp.scene.parse_scene({**base, "steps": [
         grab, {"drag": {"vertex": {"near": [1, 0.125]}, "to": [1.5, 0.125, 0.0], "frames": 0}},
         {"solve": {"tolerance": 1e-12, "max_iterations": 5}}]}, "s.json", tmp_path))

@@ -263,7 +263,8 @@ def _run_solve(step: Solve, sim: Simulator, run: SceneRun) -> None:
     done = sim.solve(step.tolerance, step.max_iterations)
     strain, residual = sim.max_strain(), sim.residual()
     record = {"tolerance": step.tolerance, "iterations": done, "max_strain": strain,
-              "residual": residual, "converged": bool(residual < step.tolerance)}
+              "residual": residual, "converged": bool(residual < step.tolerance),
+              "relaid_vertices": sim.relaid}
     if not record["converged"]:
         infeasible = sim.infeasible_grabs()
         record["taut_grabs"] = infeasible.tolist()

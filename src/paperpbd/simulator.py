@@ -81,6 +81,7 @@ class Simulator:
         # pieces something acted on (grab, shaping, fold, glue); the others stay exactly
         # where they are, whatever the solver does to its rounding
         self.touched = np.zeros(sheet.n_pieces, bool)
+        self.relaid = 0  # vertices the last solve laid again (_relay_stalls)
         if positions is not None:
             moved = np.flatnonzero((self.state.positions != sheet.flat_positions()).any(axis=1))
             self.touched[sheet.piece[moved]] = True
@@ -275,9 +276,9 @@ class Simulator:
         cause (no taut grab, no crease or seam held off): up to RELAY_TRIES times, the
         strained patch laid again smooth (solvers/relay.py) and the solve run on with
         what is left of the budget; the least strained state is kept.  Returns the
-        iterations run."""
+        iterations run; ``relaid`` is how many vertices the kept state had laid again."""
         x = self.state.positions
-        done = 0
+        done = self.relaid = 0
         held = np.zeros(self.sheet.n_vertices, bool)
         held[self.control.grabbed] = True
         best, best_strain = x.copy(), self.max_strain()
@@ -286,12 +287,14 @@ class Simulator:
                     and residual(self.solver, x, self.control) <= best_strain) \
                     or self.infeasible_grabs().size:
                 break
-            if relay_patch(self.sheet, x, held, RINGS * 2 ** k) == 0:
+            moved = relay_patch(self.sheet, x, held, RINGS * 2 ** k)
+            if moved == 0:
                 break
             self.solver.begin_frame()
             done += self.solver.step(self.state, self.control, budget - done, tolerance)
             if self.max_strain() < best_strain:
                 best, best_strain = x.copy(), self.max_strain()
+                self.relaid += moved
             else:
                 x[:] = best  # no better: a wider patch from the best state
         return done

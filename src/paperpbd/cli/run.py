@@ -102,6 +102,10 @@ def run(args: argparse.Namespace) -> int:
                   "are held short of their targets (the residual above): they are asked "
                   "to be farther apart than the paper between them allows")
         for s in metrics["solves"]:
+            if s["relaid_vertices"]:
+                print(f"  note: a solve stopped on a crumpled patch and laid its "
+                      f"{s['relaid_vertices']} vertices again smooth, then went on (a knot "
+                      "of folds is a local minimum of the stretch)")
             if not s["converged"]:
                 print(f"  warning: a solve stopped after {s['iterations']} iterations at "
                       f"{s['residual']:.3g}, above its tolerance {s['tolerance']:g}: "
