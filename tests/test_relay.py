@@ -76,3 +76,21 @@ def test_relay_leaves_held_vertices_and_a_sheet_strained_all_over():
     patch = strained_patch(sheet, stretched, np.zeros(sheet.n_vertices, bool))
     assert patch.sum() == 0 < MAX_PIECE_FRACTION
     assert relay_patch(sheet, stretched.copy(), np.zeros(sheet.n_vertices, bool)) == 0
+
+
+def test_a_frame_whose_gauss_newton_crawls_through_a_knot_lays_it_again(monkeypatch):
+    """A frame (the Simulator's defaults: at most 1000 steps to 1e-3) from the knotted
+    state: PD stalls, whole-sheet Gauss-Newton takes over, and after FRAME_RELAY_STEPS
+    of its steps the patch is laid again.  Without that (measured) the frame ran out its
+    1000 steps, 560 of them Gauss-Newton, in 28 s and ended at 2.3e-3; with it, 39
+    Gauss-Newton steps, 2.2 s, 6.0e-4."""
+    import paperpbd.solvers.hybrid as hybrid
+
+    laid = []
+    monkeypatch.setattr(hybrid, "relay_patch",
+                        lambda *a: laid.append(relay_patch(*a)) or laid[-1])
+    sim = knotted_blob()
+    done = sim.step()
+    assert sim.max_strain() < 1e-3 and done < 1000
+    assert len(laid) == 1 and 0 < laid[0] < 0.05 * sim.sheet.n_vertices
+    assert sim.solver.gn_steps < 200

@@ -34,6 +34,7 @@ from paperpbd.solvers.pd import (
     ProjectiveDynamics,
     is_solve,
 )
+from paperpbd.solvers.relay import relay_patch
 from paperpbd.state import Control, State
 
 #: the frame goes over to Gauss-Newton below this max strain
@@ -142,6 +143,15 @@ GN_CHUNK = 3
 #: handed back, ended at strain 2.1e-2; Gauss-Newton converged in 340 steps), nor
 #: with a stiff isometric energy, whose weight PD caps likewise (ENERGY_ROW_WEIGHT)
 GN_CHUNKS_JUDGED = 2
+#: a frame's whole-sheet Gauss-Newton above its tolerance after this many steps lays
+#: the strained patch again once (solvers/relay.py): a knot of folds next to a grab,
+#: which it crawls through.  bench/sessions.py's blob regrab of seed 1: a knot in its
+#: 53rd frame (123 vertices laid again), then 2-17 instead of 51-560 Gauss-Newton steps
+#: a frame; its frames 139-144 s -> 14 s in all, the slowest 32-36 s -> 2.5 s, none
+#: over 1e-3 (2 before), and its solve 576 -> 5 iterations.  Of the 24 two-, three-grab
+#: and regrab sessions only one more lays a patch (the cross's pinch of seed 1: 24.5
+#: -> 13.1 s); the others run to the step as before
+FRAME_RELAY_STEPS = 30
 #: Gauss-Newton's progress is the drop from the phase's start to its best error so far,
 #: as PD's is (its window's best), not to its last: its steps lower the energy while
 #: the max strain jumps up and down by 2-5x from step to step.  Judged by its last
@@ -213,6 +223,8 @@ class FramePhase:
     window_steps: int = 0  # PD steps in the window
     handbacks: int = 0  # times Gauss-Newton, slower than PD, handed the frame back
     retry_at: int = 0  # PD runs to this pd_count before it hands over again
+    gn_count: int = 0  # whole-sheet Gauss-Newton steps of the chunks in this frame
+    relaid: bool = False  # the strained patch was laid again (FRAME_RELAY_STEPS)
 
     @property
     def pd_only(self) -> bool:
@@ -437,6 +449,13 @@ class HybridSolver(Solver):
                 chunks += 1
                 if n < chunk:  # at the tolerance (or nothing free)
                     return done
+                f.gn_count += n
+                if f.gn_count >= FRAME_RELAY_STEPS and not (f.relaid or self._solve):
+                    f.relaid = True  # once a frame
+                    held = np.zeros(self.model.n_vertices, bool)
+                    held[control.grabbed] = True
+                    if relay_patch(self.sheet, x, held) > 0:
+                        self.gn.begin_frame()  # another start: its progress afresh
                 # the rate since the phase began, judged from the second chunk: from a
                 # stretched start Gauss-Newton's first steps lower the energy, not yet
                 # the max strain.  By the best error (GN_CHUNKS_JUDGED)

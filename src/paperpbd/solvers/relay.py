@@ -7,7 +7,10 @@ without first stretching more.  A solve stops there with a few dozen edges off b
 at 6.1e-3 after 50 steps, 30 edges over 1e-3 about 19 vertices, folds of 150-180
 degrees among them).  Such a patch is laid again as the harmonic interpolation of the
 sheet about it (each vertex the mean of its neighbours), which has no fold, and the
-solve goes on from there: on that state 17 more iterations to 9.9e-7.
+solve goes on from there: on that state 17 more iterations to 9.9e-7.  A frame's
+Gauss-Newton does not stop there but crawls (a frame from that state: 560 steps, 28 s,
+still 2.3e-3), so a frame lays the patch again once its whole-sheet Gauss-Newton has run
+hybrid.py FRAME_RELAY_STEPS steps (then 39 steps, 2.2 s, 6.0e-4).
 """
 
 from __future__ import annotations
