@@ -93,4 +93,5 @@ def test_a_frame_whose_gauss_newton_crawls_through_a_knot_lays_it_again(monkeypa
     done = sim.step()
     assert sim.max_strain() < 1e-3 and done < 1000
     assert len(laid) == 1 and 0 < laid[0] < 0.05 * sim.sheet.n_vertices
+    assert sim.solver.frames_relaid == 1  # what a scene's metrics report
     assert sim.solver.gn_steps < 200

@@ -579,6 +579,7 @@ class SceneRun:
                # the frame budget in use (the Simulator's default depends on the method)
                "frame_iterations": sim.iterations, "frame_tolerance": sim.tolerance,
                "max_frame_strain": max(self.frame_max_strain, default=0.0),
+               "frames_relaid": sim.solver.frames_relaid,
                "wall_time": self.wall_time, "solves": self.solves,
                "shapings": getattr(self, "shapings", []),
                **metrics.assembly_summary(sim.model, sim.control, sim.positions)}

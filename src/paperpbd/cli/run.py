@@ -101,6 +101,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"  note: the grabbed vertices {taut[:5]}{' ...' if len(taut) > 5 else ''} "
                   "are held short of their targets (the residual above): they are asked "
                   "to be farther apart than the paper between them allows")
+        if metrics["frames_relaid"]:
+            print(f"  note: {metrics['frames_relaid']} frame(s) laid a crumpled patch again "
+                  "smooth where Gauss-Newton crawled through a knot of folds")
         for s in metrics["solves"]:
             if s["relaid_vertices"]:
                 print(f"  note: a solve stopped on a crumpled patch and laid its "

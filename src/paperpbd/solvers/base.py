@@ -38,6 +38,7 @@ class Solver:
         self.bend_stiffness = model.bend_stiffness
         self.inv_mass = np.ones(model.n_vertices)
         self._version = None
+        self.frames_relaid = 0  # frames that laid a knotted patch again (hybrid.py)
 
     def refresh(self, control: Control) -> bool:
         """Rebuild what depends on the grab set and row scales, if they changed."""

@@ -455,6 +455,7 @@ class HybridSolver(Solver):
                     held = np.zeros(self.model.n_vertices, bool)
                     held[control.grabbed] = True
                     if relay_patch(self.sheet, x, held) > 0:
+                        self.frames_relaid += 1
                         self.gn.begin_frame()  # another start: its progress afresh
                 # the rate since the phase began, judged from the second chunk: from a
                 # stretched start Gauss-Newton's first steps lower the energy, not yet
