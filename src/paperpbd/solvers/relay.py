@@ -20,7 +20,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import spsolve
 
-from paperpbd.core.geometry import edge_lengths
+from paperpbd.core.geometry import edge_strain
 from paperpbd.sheet import SheetModel
 
 #: the patch: the edges strained by at least this fraction of the worst edge's strain ...
@@ -32,6 +32,13 @@ RINGS = 2
 MAX_PIECE_FRACTION = 0.2
 
 
+def _adjacency(sheet: SheetModel) -> sp.csr_matrix:
+    """The sheet's vertex adjacency over its mesh edges (its CSR arrays) as a matrix."""
+    n = sheet.n_vertices
+    return sp.csr_matrix((np.ones(len(sheet.neighbors)), sheet.neighbors,
+                          sheet.neighbors_ptr), shape=(n, n))
+
+
 def strained_patch(sheet: SheetModel, x: np.ndarray, held: np.ndarray,
                    rings: int = RINGS) -> np.ndarray:
     """(N,) bool: the vertices ``relay_patch`` lays again -- the ends of the edges
@@ -41,30 +48,28 @@ def strained_patch(sheet: SheetModel, x: np.ndarray, held: np.ndarray,
     (a part with nothing about it has nothing to interpolate)."""
     e = sheet.edges
     n = sheet.n_vertices
-    strain = np.abs(edge_lengths(x, e) / sheet.edge_rest_length - 1.0)
+    strain = edge_strain(x, e, sheet.edge_rest_length)
     if not np.isfinite(strain).all() or not strain.size or strain.max() == 0.0:
         return np.zeros(n, bool)
     patch = np.zeros(n, bool)
     patch[e[strain >= STRAINED_FRACTION * strain.max()].ravel()] = True
+    adjacency = _adjacency(sheet)
     for _ in range(rings):
-        ring = patch.copy()
-        ring[e[:, 0][patch[e[:, 1]]]] = True
-        ring[e[:, 1][patch[e[:, 0]]]] = True
-        patch = ring
+        patch |= (adjacency @ patch) > 0
     patch &= ~held
     piece = sheet.piece
     size = np.bincount(piece, minlength=sheet.n_pieces)
     share = np.bincount(piece[patch], minlength=sheet.n_pieces) / np.maximum(size, 1)
     patch &= share[piece] <= MAX_PIECE_FRACTION
-    # parts of the patch (connected through its own edges) that touch the rest
-    inner = patch[e[:, 0]] & patch[e[:, 1]]
-    graph = sp.coo_matrix((np.ones(int(inner.sum())), (e[inner, 0], e[inner, 1])),
-                          shape=(n, n))
-    _, part = connected_components(graph, directed=False)
-    crossing = patch[e[:, 0]] != patch[e[:, 1]]
+    # the parts of the patch (connected through its own edges) that touch the rest
+    inside = np.flatnonzero(patch)
+    if inside.size == 0:
+        return patch
+    _, part = connected_components(adjacency[inside][:, inside], directed=False)
+    touches = (adjacency[inside] @ ~patch) > 0
     bordered = np.zeros(n, bool)
-    bordered[part[np.where(patch[e[crossing, 0]], e[crossing, 0], e[crossing, 1])]] = True
-    return patch & bordered[part]
+    bordered[inside] = np.isin(part, part[touches])
+    return bordered
 
 
 def relay_patch(sheet: SheetModel, x: np.ndarray, held: np.ndarray, rings: int = RINGS) -> int:
@@ -74,13 +79,8 @@ def relay_patch(sheet: SheetModel, x: np.ndarray, held: np.ndarray, rings: int =
     inside = np.flatnonzero(patch)
     if inside.size == 0:
         return 0
-    e = sheet.edges
-    n = sheet.n_vertices
-    adjacency = sp.coo_matrix((np.ones(2 * len(e)), (np.r_[e[:, 0], e[:, 1]],
-                                                    np.r_[e[:, 1], e[:, 0]])),
-                              shape=(n, n)).tocsr()
-    laplacian = (sp.diags(np.asarray(adjacency.sum(axis=1)).ravel()) - adjacency).tocsr()
-    rows = laplacian[inside]
+    adjacency = _adjacency(sheet)
+    rows = (sp.diags(np.asarray(adjacency.sum(axis=1)).ravel()) - adjacency).tocsr()[inside]
     outside = np.flatnonzero(~patch)
     x[inside] = spsolve(rows[:, inside].tocsc(), -(rows[:, outside] @ x[outside])) \
         .reshape(-1, 3)
